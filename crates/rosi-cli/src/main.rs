@@ -1,0 +1,81 @@
+//! `rosi-cli`: the command line of the ROSI framework.
+//!
+//! Subcommands so far: `model` loads and validates a robot model and prints its geometry.
+//! `sim`, `run` and `replay` join as their issues land.
+
+use clap::{Parser, Subcommand};
+use rosi_kinematics::{ModuleId, RobotGeometry};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "rosi-cli", version, about = "The ROSI flipper-robot framework")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Load and validate a robot model (the bundled assets/rosi.urdf by default) and print it.
+    Model {
+        /// A URDF file to check instead of the bundled model.
+        #[arg(long)]
+        urdf: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Model { urdf } => model(urdf),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rosi-cli: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn model(urdf: Option<PathBuf>) -> Result<(), Box<dyn std::error::Error>> {
+    let g = match urdf {
+        Some(path) => RobotGeometry::from_urdf_file(path)?,
+        None => RobotGeometry::rosi(),
+    };
+    println!("robot `{}`: mass {:.1} kg", g.name, g.mass);
+    let c = &g.chassis.size;
+    println!("chassis box {:.3} x {:.3} x {:.3} m", c.x, c.y, c.z);
+    println!(
+        "pivots L = {:.4} m, W = {:.4} m; flipper length d = {:.3} m; wheel radius {:.4} m (effective {:.4} m), track {:.3} m",
+        g.pivot_length(),
+        g.pivot_width(),
+        g.flipper_length,
+        g.wheel_radius,
+        g.drive.effective_wheel_radius,
+        g.track_width()
+    );
+    let l = g.flipper_limits();
+    println!(
+        "flipper limits {:.1} .. {:.1} deg, {:.1} deg/s; skid-steer lambda {}, y_icr {} m; max speed {} m/s",
+        l.lower.to_degrees(),
+        l.upper.to_degrees(),
+        l.velocity.to_degrees(),
+        g.drive.lambda,
+        g.drive.y_icr,
+        g.drive.max_linear_speed
+    );
+    for id in ModuleId::ALL {
+        let m = g.module(id);
+        println!(
+            "module {} {:?}: pivot ({:+.4}, {:+.4}, {:+.4}) m",
+            id.number(),
+            id,
+            m.pivot.x,
+            m.pivot.y,
+            m.pivot.z
+        );
+    }
+    Ok(())
+}

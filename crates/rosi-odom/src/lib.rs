@@ -1,0 +1,1 @@
+//! LiDAR scan-matching odometry and the laser obstacle profile for ROSI (to be built).

@@ -1,0 +1,1 @@
+//! Predictive Functional Control of the ROSI body height through the flippers (to be built).

@@ -1,0 +1,1 @@
+//! rapier3d physics simulation of ROSI with step and rail obstacles (to be built).

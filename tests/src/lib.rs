@@ -1,0 +1,1 @@
+//! Cross-crate end-to-end tests of the ROSI framework; the tests live in `tests/tests/`.
