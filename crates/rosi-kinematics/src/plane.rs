@@ -58,7 +58,7 @@ impl ContactPlane {
         point: &Vector3<f64>,
     ) -> Result<ContactPlane, DegenerateContacts> {
         let norm = n.norm();
-        if !(norm > DEGENERATE_NORM) {
+        if norm.is_nan() || norm <= DEGENERATE_NORM {
             return Err(DegenerateContacts { normal_norm: norm });
         }
         let n = if n.z < 0.0 { -n } else { n };
