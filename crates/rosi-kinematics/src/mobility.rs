@@ -134,12 +134,15 @@ impl FlipperKinematics {
         };
         let (f, df) = tip(ModuleId::FrontRight, theta_front);
         let (r, dr) = tip(ModuleId::RearRight, theta_rear);
-        let num = r.x * f.z - f.x * r.z;
         let (dx, dz) = (f.x - r.x, f.z - r.z);
+        // The normal (-dz, dx) / D points toward the body while the front tip is ahead of the
+        // rear one; past that (crossed arms) it is flipped, as in `ContactPlane`.
+        let s = if dx < 0.0 { -1.0 } else { 1.0 };
+        let num = s * (r.x * f.z - f.x * r.z);
         let den = dx.hypot(dz);
         let h = num / den;
-        let dnum_f = r.x * df.z - df.x * r.z;
-        let dnum_r = dr.x * f.z - f.x * dr.z;
+        let dnum_f = s * (r.x * df.z - df.x * r.z);
+        let dnum_r = s * (dr.x * f.z - f.x * dr.z);
         let dden_f = (dx * df.x + dz * df.z) / den;
         let dden_r = -(dx * dr.x + dz * dr.z) / den;
         let jac = RowVector2::new((dnum_f - h * dden_f) / den, (dnum_r - h * dden_r) / den);

@@ -243,7 +243,8 @@ impl Loader<'_> {
     }
 
     /// The flipper arm at angle 0 and the joint axis, both in base_link, checked against the
-    /// angle convention (arm horizontal, perpendicular to the axis, positive angle lowers the tip).
+    /// angle convention (arm horizontal and outward, perpendicular to the axis, positive angle
+    /// lowers the tip).
     fn flipper_arm(
         &self,
         flipper: &Joint,
@@ -269,6 +270,11 @@ impl Loader<'_> {
         };
         if arm.z.abs() > CONVENTION_TOL * d {
             return Err(convention("the arm is not horizontal at angle 0"));
+        }
+        if arm.x * flipper.origin.xyz.0[0] <= 0.0 {
+            return Err(convention(
+                "the arm must point outward (away from the body centre) at angle 0",
+            ));
         }
         if arm.dot(&axis).abs() > CONVENTION_TOL * d {
             return Err(convention("the axis is not perpendicular to the arm"));

@@ -1,0 +1,227 @@
+//! The bundled model matches the published dimensions, and the loader rejects bad input with
+//! typed errors naming the file and the element.
+
+use rosi_kinematics::{ModelError, ModuleId, RobotGeometry};
+
+const URDF: &str = include_str!("../../../assets/rosi.urdf");
+
+fn load(text: &str) -> Result<RobotGeometry, ModelError> {
+    RobotGeometry::from_urdf_str(text, "test.urdf")
+}
+
+#[test]
+fn bundled_model_has_the_published_dimensions() {
+    let g = RobotGeometry::rosi();
+    assert_eq!(g.name, "rosi");
+    assert!((g.mass - 60.0).abs() < 1e-9, "mass {}", g.mass);
+    assert!((g.flipper_length - 0.45).abs() < 1e-12);
+    assert!((g.wheel_radius - 0.13).abs() < 1e-12);
+    assert!((g.drive.effective_wheel_radius - 0.1324).abs() < 1e-12);
+    assert!((g.drive.lambda - 0.965).abs() < 1e-12);
+    assert!((g.drive.y_icr - 0.531).abs() < 1e-12);
+    assert!((g.drive.max_linear_speed - 1.0).abs() < 1e-12);
+    assert!((g.chassis.size - nalgebra::Vector3::new(0.784, 0.390, 0.360)).norm() < 1e-12);
+    for id in ModuleId::ALL {
+        let m = g.module(id);
+        let sx = if id.is_front() { 1.0 } else { -1.0 };
+        let sy = if id.is_left() { 1.0 } else { -1.0 };
+        assert!(
+            (m.pivot - nalgebra::Vector3::new(sx * 0.3152, sy * 0.2210, -0.0993)).norm() < 1e-12
+        );
+        assert!(
+            (m.wheel_center - nalgebra::Vector3::new(sx * 0.3152, sy * 0.288, -0.0993)).norm()
+                < 1e-12
+        );
+        // The arm points outward at angle 0 and a positive angle lowers the tip.
+        assert!((m.arm - nalgebra::Vector3::new(sx * 0.45, 0.0, 0.0)).norm() < 1e-12);
+        assert!(m.flipper_axis.cross(&m.arm).z < 0.0);
+        assert!((m.flipper_limits.velocity - 30f64.to_radians()).abs() < 1e-12);
+    }
+    assert!((g.pivot_length() - 0.6304).abs() < 1e-12);
+    assert!((g.pivot_width() - 0.442).abs() < 1e-12);
+    assert!((g.track_width() - 0.576).abs() < 1e-12);
+    assert!(g.sensors.lidar.translation.z > g.chassis.size.z / 2.0);
+}
+
+#[test]
+fn the_file_loader_reads_the_asset_and_names_a_missing_file() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/rosi.urdf");
+    assert_eq!(
+        RobotGeometry::from_urdf_file(path).unwrap(),
+        RobotGeometry::rosi()
+    );
+    let err = RobotGeometry::from_urdf_file("/nonexistent/rosi.urdf").unwrap_err();
+    assert!(matches!(err, ModelError::Io { .. }));
+    assert!(err.to_string().contains("/nonexistent/rosi.urdf"), "{err}");
+}
+
+#[test]
+fn malformed_xml_is_a_typed_error() {
+    for text in [
+        "",
+        "not xml at all",
+        "<robot name=\"x\"><link name=\"a\"></robot>",
+        "<world/>",
+    ] {
+        let err = load(text).unwrap_err();
+        assert!(
+            matches!(err, ModelError::Malformed { .. }),
+            "{text:?}: {err:?}"
+        );
+        assert!(err.to_string().contains("test.urdf"), "{err}");
+    }
+}
+
+#[test]
+fn a_missing_joint_is_named() {
+    let text = URDF.replace("name=\"flipper_joint_3\"", "name=\"renamed\"");
+    let err = load(&text).unwrap_err();
+    match &err {
+        ModelError::BadJoint { joint, problem, .. } => {
+            assert_eq!(joint, "flipper_joint_3");
+            assert_eq!(problem, "missing");
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    assert!(err.to_string().contains("test.urdf") && err.to_string().contains("flipper_joint_3"));
+}
+
+#[test]
+fn a_missing_link_is_named() {
+    let text = URDF.replace("<link name=\"velodyne\">", "<link name=\"lidar_gone\">");
+    match load(&text).unwrap_err() {
+        ModelError::MissingLink { link, .. } => assert_eq!(link, "velodyne"),
+        other => panic!("unexpected {other:?}"),
+    }
+}
+
+#[test]
+fn a_wrong_joint_type_is_named() {
+    let text = URDF.replacen(
+        "<joint name=\"wheel_joint_2\" type=\"continuous\">",
+        "<joint name=\"wheel_joint_2\" type=\"fixed\">",
+        1,
+    );
+    match load(&text).unwrap_err() {
+        ModelError::BadJoint { joint, problem, .. } => {
+            assert_eq!(joint, "wheel_joint_2");
+            assert!(problem.contains("Continuous"), "{problem}");
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+}
+
+#[test]
+fn non_positive_lengths_masses_and_limits_are_rejected() {
+    let cases = [
+        // Flipper length zero.
+        (
+            URDF.replacen(
+                "<origin xyz=\"0.45 0 0\" rpy=\"0 0 0\"/>",
+                "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>",
+                1,
+            ),
+            "flipper_tip_joint_1",
+        ),
+        // Negative wheel radius.
+        (
+            URDF.replacen("<cylinder radius=\"0.13\"", "<cylinder radius=\"-0.13\"", 1),
+            "wheel_1",
+        ),
+        // Zero chassis mass.
+        (
+            URDF.replacen("<mass value=\"44.0\"/>", "<mass value=\"0\"/>", 1),
+            "base_link",
+        ),
+        // Zero flipper speed limit.
+        (
+            URDF.replacen("velocity=\"0.5235987755982988\"", "velocity=\"0\"", 1),
+            "flipper_joint_1",
+        ),
+        // Non-positive skid-steer parameter.
+        (
+            URDF.replace("y_icr=\"0.531\"", "y_icr=\"-1\""),
+            "rosi_drive@y_icr",
+        ),
+        // A chassis box of zero height.
+        (
+            URDF.replace(
+                "<box size=\"0.784 0.390 0.360\"/></geometry>\n    </collision>",
+                "<box size=\"0.784 0.390 0\"/></geometry>\n    </collision>",
+            ),
+            "base_link",
+        ),
+    ];
+    for (text, element) in cases {
+        assert_ne!(
+            text, URDF,
+            "the case for {element} did not change the model"
+        );
+        let err = load(&text).unwrap_err();
+        assert!(
+            matches!(err, ModelError::NonPositive { .. }),
+            "{element}: {err:?}"
+        );
+        let msg = err.to_string();
+        assert!(msg.contains(element) && msg.contains("test.urdf"), "{msg}");
+    }
+}
+
+#[test]
+fn missing_or_unreadable_drive_parameters_are_named() {
+    let text = URDF.replace("<rosi_drive", "<other_drive");
+    match load(&text).unwrap_err() {
+        ModelError::BadElement {
+            element, problem, ..
+        } => {
+            assert_eq!(element, "rosi_drive");
+            assert_eq!(problem, "missing");
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    let text = URDF.replace("lambda=\"0.965\"", "lambda=\"fast\"");
+    match load(&text).unwrap_err() {
+        ModelError::BadElement { element, .. } => assert_eq!(element, "rosi_drive@lambda"),
+        other => panic!("unexpected {other:?}"),
+    }
+    let text = URDF.replace("lambda=\"0.965\"", "lambda=\"1.5\"");
+    assert!(matches!(
+        load(&text).unwrap_err(),
+        ModelError::BadElement { .. }
+    ));
+}
+
+#[test]
+fn a_flipper_that_breaks_the_angle_convention_is_rejected() {
+    // Rear-right flipper frame not turned by yaw pi: its arm would point forward.
+    let text = URDF.replacen(
+        "<origin xyz=\"-0.3152 -0.2210 -0.0993\" rpy=\"0 0 3.141592653589793\"/>",
+        "<origin xyz=\"-0.3152 -0.2210 -0.0993\" rpy=\"0 0 0\"/>",
+        1,
+    );
+    assert_ne!(text, URDF);
+    let rejected = |text: &str, joint_name: &str| match load(text).unwrap_err() {
+        ModelError::BadJoint { joint, problem, .. } => {
+            assert_eq!(joint, joint_name);
+            assert!(problem.contains("convention"), "{problem}");
+        }
+        other => panic!("unexpected {other:?}"),
+    };
+    rejected(&text, "flipper_joint_2");
+    // Front-right flipper with a flipped axis: a positive angle would raise the tip.
+    let text = URDF.replacen(
+        "<child link=\"flipper_1\"/>\n    <origin xyz=\"0.3152 -0.2210 -0.0993\" rpy=\"0 0 0\"/>\n    <axis xyz=\"0 1 0\"/>",
+        "<child link=\"flipper_1\"/>\n    <origin xyz=\"0.3152 -0.2210 -0.0993\" rpy=\"0 0 0\"/>\n    <axis xyz=\"0 -1 0\"/>",
+        1,
+    );
+    assert_ne!(text, URDF);
+    rejected(&text, "flipper_joint_1");
+    // A pitched flipper frame: the arm is not horizontal at angle 0.
+    let text = URDF.replacen(
+        "<origin xyz=\"0.3152 0.2210 -0.0993\" rpy=\"0 0 0\"/>",
+        "<origin xyz=\"0.3152 0.2210 -0.0993\" rpy=\"0 0.2 0\"/>",
+        1,
+    );
+    assert_ne!(text, URDF);
+    rejected(&text, "flipper_joint_3");
+}
