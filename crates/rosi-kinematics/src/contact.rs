@@ -66,31 +66,31 @@ impl FlipperKinematics {
             .all(|(l, &t)| l.contains(t))
     }
 
-    /// Tip contact point of one module in base_link, m (eq. 3.8).
-    pub fn contact_point(&self, module: ModuleId, theta: f64) -> Vector3<f64> {
+    /// Tip contact point of one module in base_link (m, eq. 3.8) and its derivative with
+    /// respect to the joint angle (m/rad, eq. 3.13).
+    pub fn tip(&self, module: ModuleId, theta: f64) -> (Vector3<f64>, Vector3<f64>) {
         let i = module.index();
         let (s, c) = theta.sin_cos();
-        self.pivots[i] + c * self.arms[i] + s * self.arm_normals[i]
+        (
+            self.pivots[i] + c * self.arms[i] + s * self.arm_normals[i],
+            -s * self.arms[i] + c * self.arm_normals[i],
+        )
+    }
+
+    /// Tip contact point of one module in base_link, m (eq. 3.8).
+    pub fn contact_point(&self, module: ModuleId, theta: f64) -> Vector3<f64> {
+        self.tip(module, theta).0
     }
 
     /// Derivative of one tip contact point with respect to its joint angle, m/rad (eq. 3.13).
     pub fn contact_velocity(&self, module: ModuleId, theta: f64) -> Vector3<f64> {
-        let i = module.index();
-        let (s, c) = theta.sin_cos();
-        -s * self.arms[i] + c * self.arm_normals[i]
+        self.tip(module, theta).1
     }
 
     /// All four tip contact points and their derivatives with respect to their own angle.
     pub fn contacts(&self, theta: &FlipperAngles) -> (ContactPoints, ContactPoints) {
-        let mut p = [Vector3::zeros(); 4];
-        let mut dp = [Vector3::zeros(); 4];
-        for id in ModuleId::ALL {
-            let i = id.index();
-            let (s, c) = theta[i].sin_cos();
-            p[i] = self.pivots[i] + c * self.arms[i] + s * self.arm_normals[i];
-            dp[i] = -s * self.arms[i] + c * self.arm_normals[i];
-        }
-        (p, dp)
+        let tips = ModuleId::ALL.map(|m| self.tip(m, theta[m.index()]));
+        (tips.map(|t| t.0), tips.map(|t| t.1))
     }
 
     /// The stacked contact Jacobian `J_pf` (12 x 4): `d[p_1; p_2; p_3; p_4]/dt = J_pf theta_dot`.

@@ -124,16 +124,8 @@ impl FlipperKinematics {
     /// differentiates D. The front-right and rear-right modules supply the geometry (ROSI is
     /// left/right symmetric).
     pub fn paired_height(&self, theta_front: f64, theta_rear: f64) -> (f64, RowVector2<f64>) {
-        let tip = |m: ModuleId, t: f64| {
-            let i = m.index();
-            let (s, c) = t.sin_cos();
-            (
-                self.pivots[i] + c * self.arms[i] + s * self.arm_normals[i],
-                -s * self.arms[i] + c * self.arm_normals[i],
-            )
-        };
-        let (f, df) = tip(ModuleId::FrontRight, theta_front);
-        let (r, dr) = tip(ModuleId::RearRight, theta_rear);
+        let (f, df) = self.tip(ModuleId::FrontRight, theta_front);
+        let (r, dr) = self.tip(ModuleId::RearRight, theta_rear);
         let (dx, dz) = (f.x - r.x, f.z - r.z);
         // The normal (-dz, dx) / D points toward the body while the front tip is ahead of the
         // rear one; past that (crossed arms) it is flipped, as in `ContactPlane`.

@@ -13,6 +13,16 @@ pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
+/// The vector of the skew-symmetric part of `m` (the inverse of [`skew`]): for an angular
+/// velocity, `vee(R_dot R^T)` in the parent frame or `vee(R^T R_dot)` in the body frame.
+pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    ) / 2.0
+}
+
 /// The rotation `R = Rz(yaw) Ry(pitch) Rx(roll)` of the roll-pitch-yaw (ZYX) convention, radians.
 pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Rotation3<f64> {
     Rotation3::from_euler_angles(roll, pitch, yaw)

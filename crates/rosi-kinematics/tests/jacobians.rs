@@ -3,7 +3,7 @@
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use proptest::prelude::*;
 use rosi_kinematics::{
-    ContactPlane, FlipperAngles, FlipperKinematics, ModuleId, RobotGeometry, rotation_between,
+    ContactPlane, FlipperAngles, FlipperKinematics, ModuleId, RobotGeometry, rotation_between, vee,
 };
 use std::sync::LazyLock;
 
@@ -47,14 +47,6 @@ fn angles() -> impl Strategy<Value = FlipperAngles> {
     let l = KIN.limits()[0];
     let a = l.lower + 1e-3..l.upper - 1e-3;
     (a.clone(), a.clone(), a.clone(), a).prop_map(|(a, b, c, d)| FlipperAngles::new(a, b, c, d))
-}
-
-fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        m[(2, 1)] - m[(1, 2)],
-        m[(0, 2)] - m[(2, 0)],
-        m[(1, 0)] - m[(0, 1)],
-    ) / 2.0
 }
 
 proptest! {

@@ -2,7 +2,9 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
-use rosi_kinematics::{Pose, Twist, rotation_from_rpy, rpy_from_rotation, skew, transform_twist};
+use rosi_kinematics::{
+    Pose, Twist, rotation_from_rpy, rpy_from_rotation, skew, transform_twist, vee,
+};
 use std::f64::consts::FRAC_PI_2;
 
 fn rx(a: f64) -> Matrix3<f64> {
@@ -21,14 +23,6 @@ fn vec3() -> impl Strategy<Value = Vector3<f64>> {
 
 fn pose() -> impl Strategy<Value = Pose> {
     (vec3(), vec3()).prop_map(|(p, r)| Pose::new(p, Rotation3::new(r)))
-}
-
-fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
-    Vector3::new(
-        m[(2, 1)] - m[(1, 2)],
-        m[(0, 2)] - m[(2, 0)],
-        m[(1, 0)] - m[(0, 1)],
-    ) / 2.0
 }
 
 proptest! {
