@@ -16,6 +16,11 @@
   tip down toward the ground. pi/2 points the arm straight down, pi points it inward.
   The rear joint frames are turned by yaw pi so that the same rule holds for them.
 
+  Flipper limits: the real prototype's 20 deg .. 160 deg are measured from the arm pointing
+  straight up (the thesis' workspace [0, pi] of eq. 4.5 and its "theta_f < pi/2" for raised
+  flippers in Table 4.1), i.e. raw = ours + 90 deg; in the project convention they are
+  -70 deg .. +70 deg. Speed limit: the prototype's 30 deg/s.
+
   Mass budget (60 kg in all, thesis 2.1.2): chassis 44 kg, each wheel 2 kg, each flipper 2 kg.
 -->
 <robot name="rosi">
@@ -74,7 +79,7 @@
     <child link="flipper_1"/>
     <origin xyz="0.3152 -0.2210 -0.0993" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.2217304763960306" upper="2.792526803190927" effort="200.0" velocity="0.5235987755982988"/>
+    <limit lower="-1.2217304763960306" upper="1.2217304763960306" effort="200.0" velocity="0.5235987755982988"/>
   </joint>
   <link name="flipper_tip_1"/>
   <joint name="flipper_tip_joint_1" type="fixed">
@@ -117,7 +122,7 @@
     <child link="flipper_2"/>
     <origin xyz="-0.3152 -0.2210 -0.0993" rpy="0 0 3.141592653589793"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.2217304763960306" upper="2.792526803190927" effort="200.0" velocity="0.5235987755982988"/>
+    <limit lower="-1.2217304763960306" upper="1.2217304763960306" effort="200.0" velocity="0.5235987755982988"/>
   </joint>
   <link name="flipper_tip_2"/>
   <joint name="flipper_tip_joint_2" type="fixed">
@@ -160,7 +165,7 @@
     <child link="flipper_3"/>
     <origin xyz="0.3152 0.2210 -0.0993" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.2217304763960306" upper="2.792526803190927" effort="200.0" velocity="0.5235987755982988"/>
+    <limit lower="-1.2217304763960306" upper="1.2217304763960306" effort="200.0" velocity="0.5235987755982988"/>
   </joint>
   <link name="flipper_tip_3"/>
   <joint name="flipper_tip_joint_3" type="fixed">
@@ -203,7 +208,7 @@
     <child link="flipper_4"/>
     <origin xyz="-0.3152 0.2210 -0.0993" rpy="0 0 3.141592653589793"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-1.2217304763960306" upper="2.792526803190927" effort="200.0" velocity="0.5235987755982988"/>
+    <limit lower="-1.2217304763960306" upper="1.2217304763960306" effort="200.0" velocity="0.5235987755982988"/>
   </joint>
   <link name="flipper_tip_4"/>
   <joint name="flipper_tip_joint_4" type="fixed">

@@ -5,7 +5,7 @@ use crate::error::DegenerateContacts;
 use crate::geometry::ModuleId;
 use crate::plane::{ContactPlane, diagonal_normal};
 use crate::rotation::rotation_between;
-use nalgebra::{Matrix3, Matrix3x4, Rotation3, RowVector2, RowVector4, Vector3};
+use nalgebra::{Matrix3x4, Rotation3, RowVector2, RowVector4, Vector3};
 
 /// Height and orientation of the body relative to the contact plane, with their Jacobians with
 /// respect to the four flipper angles (module order). All vectors in base_link.
@@ -85,19 +85,20 @@ impl FlipperKinematics {
         let (p, dp) = self.contacts(theta);
         let raw = diagonal_normal(&p);
         let centroid = (p[0] + p[1] + p[2] + p[3]) * 0.25;
-        let plane = ContactPlane::from_contacts(&p)?;
-        // The raw normal always points up for ROSI's geometry; keep the sign consistent anyway.
-        let sign = if raw.z < 0.0 { -1.0 } else { 1.0 };
-        let e1 = p[ModuleId::FrontRight.index()] - p[ModuleId::RearLeft.index()];
-        let e2 = p[ModuleId::FrontLeft.index()] - p[ModuleId::RearRight.index()];
-        let mut dn_raw = Matrix3x4::zeros();
-        dn_raw.set_column(ModuleId::FrontRight.index(), &dp[0].cross(&e2));
-        dn_raw.set_column(ModuleId::RearLeft.index(), &(-dp[3].cross(&e2)));
-        dn_raw.set_column(ModuleId::FrontLeft.index(), &e1.cross(&dp[2]));
-        dn_raw.set_column(ModuleId::RearRight.index(), &(-e1.cross(&dp[1])));
+        let plane = ContactPlane::from_normal_through(raw, &centroid)?;
+        // The plane's normal is `raw` or `-raw` (oriented toward the body), normalised.
+        let scale = if raw.z < 0.0 { -1.0 } else { 1.0 } / raw.norm();
+        let [fr, rr, fl, rl] = ModuleId::ALL.map(ModuleId::index);
+        let e1 = p[fr] - p[rl];
+        let e2 = p[fl] - p[rr];
+        let mut dn = Matrix3x4::zeros();
+        dn.set_column(fr, &(dp[fr].cross(&e2) * scale));
+        dn.set_column(rl, &(-dp[rl].cross(&e2) * scale));
+        dn.set_column(fl, &(e1.cross(&dp[fl]) * scale));
+        dn.set_column(rr, &(-e1.cross(&dp[rr]) * scale));
         let n = plane.normal.into_inner();
-        let projector = (Matrix3::identity() - n * n.transpose()) * (sign / raw.norm());
-        let normal_jacobian = projector * dn_raw;
+        // (I - n n^T) dn, without forming the projector.
+        let normal_jacobian = dn - n * (n.transpose() * dn);
         let mut height_jacobian = -(centroid.transpose() * normal_jacobian);
         for i in 0..4 {
             height_jacobian[i] -= 0.25 * n.dot(&dp[i]);

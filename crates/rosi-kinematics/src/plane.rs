@@ -53,7 +53,8 @@ impl ContactPlane {
         Self::from_normal_through((b - c).cross(&(a - b)), a)
     }
 
-    fn from_normal_through(
+    /// The plane with raw normal `n` (either orientation) through `point`.
+    pub(crate) fn from_normal_through(
         n: Vector3<f64>,
         point: &Vector3<f64>,
     ) -> Result<ContactPlane, DegenerateContacts> {

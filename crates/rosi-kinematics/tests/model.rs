@@ -36,6 +36,9 @@ fn bundled_model_has_the_published_dimensions() {
         assert!((m.arm - nalgebra::Vector3::new(sx * 0.45, 0.0, 0.0)).norm() < 1e-12);
         assert!(m.flipper_axis.cross(&m.arm).z < 0.0);
         assert!((m.flipper_limits.velocity - 30f64.to_radians()).abs() < 1e-12);
+        // The prototype's 20 .. 160 deg, measured from the arm pointing up.
+        assert!((m.flipper_limits.lower - (20f64 - 90.0).to_radians()).abs() < 1e-12);
+        assert!((m.flipper_limits.upper - (160f64 - 90.0).to_radians()).abs() < 1e-12);
     }
     assert!((g.pivot_length() - 0.6304).abs() < 1e-12);
     assert!((g.pivot_width() - 0.442).abs() < 1e-12);
