@@ -1,0 +1,541 @@
+//! Typed, validated configuration, loadable from TOML.
+//!
+//! A file may hold the sections `[pfc]`, `[qp]` and `[sequence]` ([`Config`]); each section
+//! may also be parsed alone. Missing fields take the defaults shown on each field (the thesis'
+//! values where it gives them); unknown fields are rejected. Validation errors name the field
+//! with its section, e.g. `pfc.alpha`.
+
+use crate::basis::MAX_BASIS;
+use crate::compensation::MAX_DEGREE;
+use crate::error::ConfigError;
+use crate::model::Layout;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            format!("must be positive and finite, got {value}"),
+        ))
+    }
+}
+
+fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            format!("must be non-negative and finite, got {value}"),
+        ))
+    }
+}
+
+fn alpha(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value > 0.0 && value < 1.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::invalid(
+            field,
+            format!("must lie in (0, 1), got {value}"),
+        ))
+    }
+}
+
+fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ConfigError> {
+    Ok(toml::from_str(text)?)
+}
+
+fn read(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Parameters of the PFC (thesis 4.5, 5.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PfcConfig {
+    /// Process layout. Default `single` (the thesis').
+    pub layout: Layout,
+    /// Sample time dt, s. Default 0.05.
+    pub sample_time: f64,
+    /// Prediction horizon, s (a whole number of samples). Default 3.0.
+    pub horizon: f64,
+    /// Number of polynomial basis functions, 1 (step) to 3 (parabola). Default 3.
+    pub basis_functions: usize,
+    /// Coincidence points, samples after now, strictly increasing, within the horizon.
+    /// Default 10 points evenly spread over the horizon (6, 12, ..., 60).
+    pub coincidence_points: Vec<usize>,
+    /// Default decay factor of the reference trajectory (eq. 4.6), in (0, 1). Default 0.4
+    /// (Table 5.1). [`crate::Setpoint`] carries the alpha actually used at each step.
+    pub alpha: f64,
+    /// Move penalty lambda of eq. 4.7, m^2 per (rad/s)^2. Default 0.
+    pub lambda: f64,
+    /// Whether the auto-compensation of eq. 4.11-4.13 is applied. Default true.
+    pub auto_compensation: bool,
+    /// Degree r of the error extrapolation (eq. 4.13), 0 to 2. Default 0.
+    pub error_degree: usize,
+    /// Saturation of the flipper speed, rad/s (Fig. 4.12). Default 0.24 (thesis 5.3).
+    pub max_speed: f64,
+    /// Rate limit of the flipper speed, rad/s^2; absent for none. Default none.
+    pub rate_limit: Option<f64>,
+    /// Whether the joint-workspace guard is applied ([`crate::limits`]). Default true; false
+    /// only to study plain clamping.
+    pub workspace_guard: bool,
+    /// Weight of the pitch error against the lift error in the paired layout, m/rad. Default 0.5.
+    pub pitch_weight: f64,
+    /// Gauss-Newton passes through the nonlinear prediction per step, 1 to 5. Default 2.
+    pub iterations: usize,
+}
+
+impl Default for PfcConfig {
+    fn default() -> Self {
+        Self {
+            layout: Layout::Single,
+            sample_time: 0.05,
+            horizon: 3.0,
+            basis_functions: 3,
+            coincidence_points: (1..=10).map(|i| 6 * i).collect(),
+            alpha: 0.4,
+            lambda: 0.0,
+            auto_compensation: true,
+            error_degree: 0,
+            max_speed: 0.24,
+            rate_limit: None,
+            workspace_guard: true,
+            pitch_weight: 0.5,
+            iterations: 2,
+        }
+    }
+}
+
+impl PfcConfig {
+    /// Parses and validates a `[pfc]` table given as the whole text.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let c: Self = from_toml(text)?;
+        c.validate("pfc")?;
+        Ok(c)
+    }
+
+    /// The horizon in samples.
+    pub fn horizon_steps(&self) -> usize {
+        (self.horizon / self.sample_time).round() as usize
+    }
+
+    /// Checks every field; `section` prefixes the field names in errors.
+    pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("{section}.{name}");
+        positive(&f("sample_time"), self.sample_time)?;
+        positive(&f("horizon"), self.horizon)?;
+        let steps = self.horizon / self.sample_time;
+        if (steps - steps.round()).abs() > 1e-6 || steps.round() < 1.0 || steps > 10_000.0 {
+            return Err(ConfigError::invalid(
+                f("horizon"),
+                format!("must be 1 to 10000 whole sample times, is {steps} samples"),
+            ));
+        }
+        if !(1..=MAX_BASIS).contains(&self.basis_functions) {
+            return Err(ConfigError::invalid(
+                f("basis_functions"),
+                format!("must be 1 to {MAX_BASIS}, got {}", self.basis_functions),
+            ));
+        }
+        let points = &self.coincidence_points;
+        let n = self.horizon_steps();
+        if points.len() < self.basis_functions {
+            return Err(ConfigError::invalid(
+                f("coincidence_points"),
+                "needs at least as many points as basis functions",
+            ));
+        }
+        if points.iter().any(|&p| p == 0 || p > n) {
+            return Err(ConfigError::invalid(
+                f("coincidence_points"),
+                format!("every point must lie in 1..={n} (inside the horizon)"),
+            ));
+        }
+        if points.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(ConfigError::invalid(
+                f("coincidence_points"),
+                "must be strictly increasing",
+            ));
+        }
+        alpha(&f("alpha"), self.alpha)?;
+        non_negative(&f("lambda"), self.lambda)?;
+        if self.error_degree > MAX_DEGREE {
+            return Err(ConfigError::invalid(
+                f("error_degree"),
+                format!("must be 0 to {MAX_DEGREE}, got {}", self.error_degree),
+            ));
+        }
+        positive(&f("max_speed"), self.max_speed)?;
+        if let Some(rate) = self.rate_limit {
+            positive(&f("rate_limit"), rate)?;
+        }
+        positive(&f("pitch_weight"), self.pitch_weight)?;
+        if !(1..=5).contains(&self.iterations) {
+            return Err(ConfigError::invalid(
+                f("iterations"),
+                format!("must be 1 to 5, got {}", self.iterations),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Parameters of the constrained predictive controller ([`crate::QpController`]). It shares the
+/// model, sample time, reference trajectory, compensation and limits of its [`PfcConfig`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct QpConfig {
+    /// Horizon N, samples. Default 40.
+    pub horizon_steps: usize,
+    /// Weight of the lift tracking error, 1/m^2. Default 1.0.
+    pub lift_weight: f64,
+    /// Weight of the pitch tracking error (paired layout), 1/rad^2. Default 0.25.
+    pub pitch_weight: f64,
+    /// Weight of the input moves `u(i) - u(i-1)`, per (rad/s)^2. Default 1e-4.
+    pub move_weight: f64,
+    /// Weight of the inputs themselves, per (rad/s)^2 (a small regulariser). Default 1e-7.
+    pub speed_weight: f64,
+    /// Lowest allowed body pitch relative to the contact plane (paired layout), degrees,
+    /// REP 103 (negative is nose up). Default -20.
+    pub pitch_min_deg: f64,
+    /// Highest allowed body pitch (paired layout), degrees. Default 20.
+    pub pitch_max_deg: f64,
+    /// Interior-point iteration limit. Default 50.
+    pub max_iterations: u32,
+}
+
+impl Default for QpConfig {
+    fn default() -> Self {
+        Self {
+            horizon_steps: 40,
+            lift_weight: 1.0,
+            pitch_weight: 0.25,
+            move_weight: 1e-4,
+            speed_weight: 1e-7,
+            pitch_min_deg: -20.0,
+            pitch_max_deg: 20.0,
+            max_iterations: 50,
+        }
+    }
+}
+
+impl QpConfig {
+    /// Parses and validates a `[qp]` table given as the whole text.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let c: Self = from_toml(text)?;
+        c.validate("qp")?;
+        Ok(c)
+    }
+
+    /// Checks every field; `section` prefixes the field names in errors.
+    pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("{section}.{name}");
+        if !(1..=1000).contains(&self.horizon_steps) {
+            return Err(ConfigError::invalid(
+                f("horizon_steps"),
+                "must be 1 to 1000",
+            ));
+        }
+        positive(&f("lift_weight"), self.lift_weight)?;
+        positive(&f("pitch_weight"), self.pitch_weight)?;
+        non_negative(&f("move_weight"), self.move_weight)?;
+        positive(&f("speed_weight"), self.speed_weight)?;
+        if !(self.pitch_min_deg.is_finite()
+            && self.pitch_max_deg.is_finite()
+            && self.pitch_min_deg < self.pitch_max_deg
+            && self.pitch_max_deg.abs() < 90.0
+            && self.pitch_min_deg.abs() < 90.0)
+        {
+            return Err(ConfigError::invalid(
+                f("pitch_min_deg"),
+                "pitch bounds must be finite, within (-90, 90) and pitch_min_deg < pitch_max_deg",
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(ConfigError::invalid(
+                f("max_iterations"),
+                "must be positive",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The alpha and lift reference of one state of the sequence (Tables 5.2 and 5.4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateParams {
+    /// Decay factor of the reference trajectory, in (0, 1).
+    pub alpha: f64,
+    /// Lift reference, m (crate docs, "The controlled output").
+    pub lift: f64,
+}
+
+/// The per-state parameters of states A to D.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateTable {
+    /// A: approach, flippers raised just above the obstacle edge.
+    #[serde(rename = "A")]
+    pub a: StateParams,
+    /// B: nose lifted by the edge, flippers press down to lift the body.
+    #[serde(rename = "B")]
+    pub b: StateParams,
+    /// C: level on the flippers, keep the body lifted while driving over.
+    #[serde(rename = "C")]
+    pub c: StateParams,
+    /// D: nose down past the edge, raise the flippers.
+    #[serde(rename = "D")]
+    pub d: StateParams,
+}
+
+/// Parameters of the obstacle negotiation sequence (Table 4.1, 5.2-5.5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SequenceConfig {
+    /// Control period, s; data older than `stale_periods` periods is stale. Default 0.05.
+    #[serde(default = "default_period")]
+    pub control_period: f64,
+    /// Age, in control periods, beyond which input data is stale. Default 3.
+    #[serde(default = "default_stale")]
+    pub stale_periods: f64,
+    /// theta_pt: body pitch above which the nose is down past the edge (state D), degrees, REP 103
+    /// (positive nose down). Must be positive.
+    pub positive_threshold_deg: f64,
+    /// theta_nt: body pitch below which the nose is lifted by the edge (state B), degrees, REP 103
+    /// (negative nose up). Must be negative.
+    pub negative_threshold_deg: f64,
+    /// Hysteresis, degrees: "level" means strictly inside the thresholds shrunk by this much.
+    /// Default 1.0.
+    #[serde(default = "default_hysteresis")]
+    pub hysteresis_deg: f64,
+    /// Time a transition condition must hold without interruption before the state changes, s.
+    /// Default 0.2.
+    #[serde(default = "default_debounce")]
+    pub debounce: f64,
+    /// Flipper angle separating "flippers up" (below) from "flippers down" (above), degrees, in
+    /// the rosi-kinematics convention: the thesis' `theta_f = pi/2` (arm horizontal) is 0 here.
+    /// Default 0.
+    #[serde(default)]
+    pub flipper_down_angle_deg: f64,
+    /// Per-state alpha and lift reference.
+    pub states: StateTable,
+}
+
+fn default_period() -> f64 {
+    0.05
+}
+fn default_stale() -> f64 {
+    3.0
+}
+fn default_hysteresis() -> f64 {
+    1.0
+}
+fn default_debounce() -> f64 {
+    0.2
+}
+
+/// The thesis' step preset (Tables 5.2, 5.3 sim), TOML.
+pub const STEP_PRESET: &str = include_str!("../presets/step.toml");
+/// The thesis' rail preset (Tables 5.4, 5.5 sim), TOML.
+pub const RAIL_PRESET: &str = include_str!("../presets/rail.toml");
+
+impl SequenceConfig {
+    /// Parses and validates a sequence table given as the whole text.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let c: Self = from_toml(text)?;
+        c.validate("sequence")?;
+        Ok(c)
+    }
+
+    /// Reads and validates a sequence file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
+        Self::from_toml_str(&read(path.as_ref())?)
+    }
+
+    /// The thesis' step task (0.14 m step), lift references mapped per the crate docs.
+    pub fn thesis_step() -> Self {
+        Self::preset(STEP_PRESET)
+    }
+
+    /// The thesis' rail task (AS68 rail, 0.18 m), lift references mapped per the crate docs.
+    pub fn thesis_rail() -> Self {
+        Self::preset(RAIL_PRESET)
+    }
+
+    fn preset(text: &str) -> Self {
+        // The presets are compiled in and covered by tests; a failure here is a build defect.
+        #[allow(clippy::expect_used)]
+        Self::from_toml_str(text).expect("shipped sequence preset is valid")
+    }
+
+    /// Checks every field; `section` prefixes the field names in errors.
+    pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("{section}.{name}");
+        positive(&f("control_period"), self.control_period)?;
+        positive(&f("stale_periods"), self.stale_periods)?;
+        positive(&f("positive_threshold_deg"), self.positive_threshold_deg)?;
+        positive(&f("negative_threshold_deg"), -self.negative_threshold_deg).map_err(|_| {
+            ConfigError::invalid(
+                f("negative_threshold_deg"),
+                format!(
+                    "must be negative and finite, got {}",
+                    self.negative_threshold_deg
+                ),
+            )
+        })?;
+        non_negative(&f("hysteresis_deg"), self.hysteresis_deg)?;
+        if self.hysteresis_deg
+            >= self
+                .positive_threshold_deg
+                .min(-self.negative_threshold_deg)
+        {
+            return Err(ConfigError::invalid(
+                f("hysteresis_deg"),
+                "must be smaller than both thresholds' magnitudes",
+            ));
+        }
+        non_negative(&f("debounce"), self.debounce)?;
+        if !(self.flipper_down_angle_deg.is_finite() && self.flipper_down_angle_deg.abs() < 90.0) {
+            return Err(ConfigError::invalid(
+                f("flipper_down_angle_deg"),
+                "must lie in (-90, 90)",
+            ));
+        }
+        let s = &self.states;
+        for (name, p) in [("A", s.a), ("B", s.b), ("C", s.c), ("D", s.d)] {
+            alpha(&f(&format!("states.{name}.alpha")), p.alpha)?;
+            positive(&f(&format!("states.{name}.lift")), p.lift)?;
+        }
+        Ok(())
+    }
+}
+
+/// A whole controller configuration file: `[pfc]`, `[qp]` and `[sequence]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// PFC parameters (defaults if absent).
+    #[serde(default)]
+    pub pfc: PfcConfig,
+    /// Constrained controller parameters (defaults if absent).
+    #[serde(default)]
+    pub qp: QpConfig,
+    /// Sequence parameters (the step preset if absent).
+    #[serde(default = "SequenceConfig::thesis_step")]
+    pub sequence: SequenceConfig,
+}
+
+impl Config {
+    /// Parses and validates a whole configuration.
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        let c: Self = from_toml(text)?;
+        c.pfc.validate("pfc")?;
+        c.qp.validate("qp")?;
+        c.sequence.validate("sequence")?;
+        Ok(c)
+    }
+
+    /// Reads and validates a configuration file.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ConfigError> {
+        Self::from_toml_str(&read(path.as_ref())?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(e: ConfigError) -> String {
+        match e {
+            ConfigError::Invalid { field, .. } => field,
+            other => panic!("expected an invalid field, got {other}"),
+        }
+    }
+
+    #[test]
+    fn defaults_are_valid_and_match_the_thesis() {
+        let c = PfcConfig::default();
+        c.validate("pfc").unwrap();
+        assert_eq!(c.horizon_steps(), 60);
+        assert_eq!(c.coincidence_points.len(), 10);
+        QpConfig::default().validate("qp").unwrap();
+    }
+
+    #[test]
+    fn invalid_values_name_their_field() {
+        let cases = [
+            ("alpha = 1.0", "pfc.alpha"),
+            ("alpha = 0.0", "pfc.alpha"),
+            ("coincidence_points = [10, 70]", "pfc.coincidence_points"),
+            (
+                "coincidence_points = [10, 10, 20]",
+                "pfc.coincidence_points",
+            ),
+            ("basis_functions = 4", "pfc.basis_functions"),
+            ("max_speed = -0.1", "pfc.max_speed"),
+            ("rate_limit = 0.0", "pfc.rate_limit"),
+            ("horizon = 3.01", "pfc.horizon"),
+            ("error_degree = 3", "pfc.error_degree"),
+        ];
+        for (text, field) in cases {
+            assert_eq!(
+                field_of(PfcConfig::from_toml_str(text).unwrap_err()),
+                field,
+                "{text}"
+            );
+        }
+        let e = QpConfig::from_toml_str("pitch_min_deg = 5.0\npitch_max_deg = 1.0").unwrap_err();
+        assert_eq!(field_of(e), "qp.pitch_min_deg");
+        let mut s = SequenceConfig::thesis_step();
+        s.states.c.alpha = 1.5;
+        assert_eq!(
+            field_of(s.validate("sequence").unwrap_err()),
+            "sequence.states.C.alpha"
+        );
+        s = SequenceConfig::thesis_step();
+        s.negative_threshold_deg = 2.0;
+        assert_eq!(
+            field_of(s.validate("sequence").unwrap_err()),
+            "sequence.negative_threshold_deg"
+        );
+    }
+
+    #[test]
+    fn unknown_and_mistyped_keys_are_parse_errors_naming_the_key() {
+        let e = PfcConfig::from_toml_str("alpah = 0.5").unwrap_err();
+        assert!(matches!(e, ConfigError::Parse(_)));
+        assert!(e.to_string().contains("alpah"), "{e}");
+        let e = PfcConfig::from_toml_str("layout = \"triple\"").unwrap_err();
+        assert!(e.to_string().contains("layout"), "{e}");
+    }
+
+    #[test]
+    fn a_whole_file_parses() {
+        let text = format!(
+            "[pfc]\nlayout = \"paired\"\nalpha = 0.6\nrate_limit = 1.0\n[qp]\nhorizon_steps = 30\n[sequence]\n{}",
+            RAIL_PRESET
+        );
+        let c = Config::from_toml_str(&text).unwrap();
+        assert_eq!(c.pfc.layout, Layout::Paired);
+        assert_eq!(c.qp.horizon_steps, 30);
+        assert_eq!(c.sequence, SequenceConfig::thesis_rail());
+        assert!(matches!(
+            Config::from_file("/nonexistent/rosi.toml"),
+            Err(ConfigError::Read { .. })
+        ));
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("presets");
+        assert_eq!(
+            SequenceConfig::from_file(dir.join("step.toml")).unwrap(),
+            SequenceConfig::thesis_step()
+        );
+    }
+}

@@ -1,0 +1,298 @@
+//! The obstacle negotiation sequence (Table 4.1, thesis 5.3.1-5.3.2), with debounce, hysteresis
+//! and a latched Fault state.
+//!
+//! States and their rules, in REP 103 pitch (positive nose down, so the thesis' "negative
+//! threshold" is the nose lifted by the obstacle edge), with Table 4.1's duplicate B row
+//! corrected (DESIGN.md correction 5):
+//!
+//! | from | to | condition (held for `debounce`) |
+//! |---|---|---|
+//! | A | B | pitch < theta_nt (nose lifted by the edge) |
+//! | A | D | pitch > theta_pt (nose down at a drop: keep the flippers raised) |
+//! | B | C | level and flippers down (every angle > `flipper_down_angle`) |
+//! | C | D | pitch > theta_pt (nose down past the edge) |
+//! | D | A | level and flippers up (every angle < `flipper_down_angle`) |
+//!
+//! "Level" is `theta_nt + hysteresis < pitch < theta_pt - hysteresis`. The thesis' flipper
+//! condition `theta_f < pi/2` (resp. `> pi/2`) is, in the rosi-kinematics convention, the tips
+//! above (below) the pivots, i.e. `theta < 0` (`> 0`): `flipper_down_angle_deg = 0`.
+//!
+//! Any state goes to Fault, at once, on a non-finite input, invalid data, data older than
+//! `stale_periods` control periods, or a flipper outside its joint limits. Fault holds the
+//! flippers and stops traction until [`Sequence::reset`].
+
+use crate::config::{SequenceConfig, StateParams};
+use crate::error::ConfigError;
+use rosi_kinematics::{FlipperAngles, JointLimits, ModuleId};
+
+/// A state of the sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum State {
+    /// Approach: flippers raised just above the obstacle edge (reference r_h1).
+    A,
+    /// Nose lifted by the edge: flippers press down to lift the body (r_h2).
+    B,
+    /// Level on the flippers: keep the body lifted while driving over (r_h2).
+    C,
+    /// Nose down past the edge: raise the flippers (r_h1).
+    D,
+    /// Bad input: flippers hold, traction stops, until reset.
+    Fault,
+}
+
+/// One input sample of the sequence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SequenceInput {
+    /// Time stamp of the data, ns (monotonic clock).
+    pub stamp_ns: u64,
+    /// Body pitch from the IMU, rad, REP 103 (positive nose down).
+    pub pitch: f64,
+    /// Measured flipper angles, rad, module order, rosi-kinematics convention.
+    pub angles: FlipperAngles,
+    /// Whether the sources flagged the data valid.
+    pub valid: bool,
+}
+
+/// Why the sequence entered Fault.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultCause {
+    /// The pitch is NaN or infinite.
+    NonFinitePitch,
+    /// A flipper angle is NaN or infinite.
+    NonFiniteAngle {
+        /// The module.
+        module: ModuleId,
+    },
+    /// The data was flagged invalid.
+    InvalidData,
+    /// The data is older than the allowed age.
+    Stale {
+        /// Age of the data at the update, ns.
+        age_ns: u64,
+        /// Allowed age, ns.
+        limit_ns: u64,
+    },
+    /// A flipper is outside its joint limits.
+    FlipperOutOfLimits {
+        /// The module.
+        module: ModuleId,
+        /// Its angle, rad.
+        angle: f64,
+    },
+}
+
+/// Why a transition happened.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Cause {
+    /// The pitch (rad) stayed below the negative threshold for the debounce time.
+    NoseUp {
+        /// Pitch at the transition, rad.
+        pitch: f64,
+    },
+    /// The pitch (rad) stayed above the positive threshold for the debounce time.
+    NoseDown {
+        /// Pitch at the transition, rad.
+        pitch: f64,
+    },
+    /// The body stayed level with the flippers down (B to C) or up (D to A).
+    Level {
+        /// Pitch at the transition, rad.
+        pitch: f64,
+    },
+    /// A fault.
+    Fault(FaultCause),
+    /// An explicit reset from Fault.
+    Reset,
+}
+
+/// A recorded state change.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transition {
+    /// Update time of the change, ns.
+    pub at_ns: u64,
+    /// Previous state.
+    pub from: State,
+    /// New state.
+    pub to: State,
+    /// Why.
+    pub cause: Cause,
+}
+
+/// What the flippers should do.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FlipperAction {
+    /// Track a lift reference with this alpha.
+    Track(StateParams),
+    /// Hold the flippers where they are (zero speed).
+    Hold,
+}
+
+/// The output of one update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Decision {
+    /// The current state.
+    pub state: State,
+    /// The flipper action of this state.
+    pub flippers: FlipperAction,
+    /// Whether the tracks may drive.
+    pub traction_allowed: bool,
+}
+
+/// The sequence state machine. Call [`Sequence::update`] every control period.
+#[derive(Debug, Clone)]
+pub struct Sequence {
+    config: SequenceConfig,
+    limits: [JointLimits; 4],
+    state: State,
+    /// A candidate transition and the time its condition started to hold.
+    pending: Option<(State, u64)>,
+    transitions: Vec<Transition>,
+}
+
+impl Sequence {
+    /// A sequence in state A with `config`, checking flipper angles against `limits`
+    /// (module order, e.g. `FlipperKinematics::limits()`).
+    pub fn new(config: SequenceConfig, limits: [JointLimits; 4]) -> Result<Self, ConfigError> {
+        config.validate("sequence")?;
+        Ok(Self {
+            config,
+            limits,
+            state: State::A,
+            pending: None,
+            transitions: Vec::new(),
+        })
+    }
+
+    /// The current state.
+    pub fn state(&self) -> State {
+        self.state
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SequenceConfig {
+        &self.config
+    }
+
+    /// Every transition so far, oldest first.
+    pub fn transitions(&self) -> &[Transition] {
+        &self.transitions
+    }
+
+    /// Removes and returns the recorded transitions (for a node that publishes them).
+    pub fn take_transitions(&mut self) -> Vec<Transition> {
+        std::mem::take(&mut self.transitions)
+    }
+
+    /// Leaves Fault for state A (recorded with [`Cause::Reset`]); no effect in other states.
+    /// If the data is still bad, the next update faults again.
+    pub fn reset(&mut self, now_ns: u64) {
+        if self.state == State::Fault {
+            self.change(now_ns, State::A, Cause::Reset);
+        }
+    }
+
+    /// The decision of the current state.
+    pub fn decision(&self) -> Decision {
+        let s = &self.config.states;
+        let flippers = match self.state {
+            State::A => FlipperAction::Track(s.a),
+            State::B => FlipperAction::Track(s.b),
+            State::C => FlipperAction::Track(s.c),
+            State::D => FlipperAction::Track(s.d),
+            State::Fault => FlipperAction::Hold,
+        };
+        Decision {
+            state: self.state,
+            flippers,
+            traction_allowed: self.state != State::Fault,
+        }
+    }
+
+    /// Processes the input sample at time `now_ns` (ns, same clock as the stamps).
+    pub fn update(&mut self, now_ns: u64, input: &SequenceInput) -> Decision {
+        if self.state == State::Fault {
+            return self.decision();
+        }
+        if let Some(cause) = self.fault(now_ns, input) {
+            self.change(now_ns, State::Fault, Cause::Fault(cause));
+            return self.decision();
+        }
+        match self.candidate(input) {
+            Some((next, cause)) => {
+                let since = match self.pending {
+                    Some((s, t)) if s == next => t,
+                    _ => now_ns,
+                };
+                self.pending = Some((next, since));
+                let debounce_ns = (self.config.debounce * 1e9) as u64;
+                if now_ns.saturating_sub(since) >= debounce_ns {
+                    self.change(now_ns, next, cause);
+                }
+            }
+            None => self.pending = None,
+        }
+        self.decision()
+    }
+
+    fn fault(&self, now_ns: u64, input: &SequenceInput) -> Option<FaultCause> {
+        if !input.pitch.is_finite() {
+            return Some(FaultCause::NonFinitePitch);
+        }
+        for m in ModuleId::ALL {
+            if !input.angles[m.index()].is_finite() {
+                return Some(FaultCause::NonFiniteAngle { module: m });
+            }
+        }
+        if !input.valid {
+            return Some(FaultCause::InvalidData);
+        }
+        let limit_ns = (self.config.stale_periods * self.config.control_period * 1e9) as u64;
+        let age_ns = now_ns.saturating_sub(input.stamp_ns);
+        if age_ns > limit_ns {
+            return Some(FaultCause::Stale { age_ns, limit_ns });
+        }
+        for m in ModuleId::ALL {
+            let angle = input.angles[m.index()];
+            if !self.limits[m.index()].contains(angle) {
+                return Some(FaultCause::FlipperOutOfLimits { module: m, angle });
+            }
+        }
+        None
+    }
+
+    /// The transition whose condition holds now, if any.
+    fn candidate(&self, input: &SequenceInput) -> Option<(State, Cause)> {
+        let c = &self.config;
+        let pitch = input.pitch;
+        let (pt, nt) = (
+            c.positive_threshold_deg.to_radians(),
+            c.negative_threshold_deg.to_radians(),
+        );
+        let hyst = c.hysteresis_deg.to_radians();
+        let nose_up = pitch < nt;
+        let nose_down = pitch > pt;
+        let level = pitch > nt + hyst && pitch < pt - hyst;
+        let down = c.flipper_down_angle_deg.to_radians();
+        let flippers_down = input.angles.iter().all(|&a| a > down);
+        let flippers_up = input.angles.iter().all(|&a| a < down);
+        match self.state {
+            State::A if nose_up => Some((State::B, Cause::NoseUp { pitch })),
+            State::A if nose_down => Some((State::D, Cause::NoseDown { pitch })),
+            State::B if level && flippers_down => Some((State::C, Cause::Level { pitch })),
+            State::C if nose_down => Some((State::D, Cause::NoseDown { pitch })),
+            State::D if level && flippers_up => Some((State::A, Cause::Level { pitch })),
+            _ => None,
+        }
+    }
+
+    fn change(&mut self, at_ns: u64, to: State, cause: Cause) {
+        self.transitions.push(Transition {
+            at_ns,
+            from: self.state,
+            to,
+            cause,
+        });
+        self.state = to;
+        self.pending = None;
+    }
+}

@@ -1,0 +1,230 @@
+//! The obstacle negotiation sequence on synthetic data, closed with the PFC on the kinematic plant.
+
+// Test and bench code outside #[test] functions: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+mod common;
+
+use common::{DT, Noise, Plant};
+use rosi_kinematics::FlipperAngles;
+use rosi_pfc::{
+    Cause, FaultCause, FlipperAction, Layout, Pfc, PfcConfig, ProcessModel, Sequence,
+    SequenceConfig, SequenceInput, Setpoint, State,
+};
+
+const NS: u64 = 1_000_000_000;
+
+fn ns(t: f64) -> u64 {
+    (t * NS as f64).round() as u64
+}
+
+/// Body pitch of a step climb (REP 103): level approach, nose up while the front climbs the edge,
+/// level on top of the flippers, nose down as the centre of mass passes the edge, level again.
+fn climb_pitch(t: f64) -> f64 {
+    let deg: f64 = match t {
+        t if t < 3.0 => 0.0,
+        t if t < 5.0 => -12.0,
+        t if t < 14.0 => 0.0,
+        t if t < 16.0 => 10.0,
+        _ => 0.0,
+    };
+    deg.to_radians()
+}
+
+/// Runs the sequence and the PFC together for `seconds` on `pitch(t)` plus noise of `sigma_deg`.
+fn climb(config: SequenceConfig, sigma_deg: f64, seconds: f64) -> (Sequence, Vec<State>) {
+    let model = ProcessModel::rosi(Layout::Single);
+    let mut seq = Sequence::new(config, *model.kinematics().limits()).unwrap();
+    let mut pfc = Pfc::new(PfcConfig::default(), model.clone()).unwrap();
+    let mut plant = Plant::new(model.clone(), -1.2);
+    let mut noise = Noise::new(7);
+    let mut states = Vec::new();
+    for k in 0..(seconds / DT) as usize {
+        let t = k as f64 * DT;
+        let input = SequenceInput {
+            stamp_ns: ns(t),
+            pitch: climb_pitch(t) + sigma_deg.to_radians() * noise.normal(),
+            angles: plant.angles,
+            valid: true,
+        };
+        let decision = seq.update(ns(t), &input);
+        states.push(decision.state);
+        assert!(decision.traction_allowed);
+        let FlipperAction::Track(p) = decision.flippers else {
+            panic!("no fault expected");
+        };
+        let c = pfc
+            .step(&plant.measure(), &Setpoint::lift(p.lift, p.alpha))
+            .unwrap();
+        plant.apply(&c);
+    }
+    (seq, states)
+}
+
+#[test]
+fn a_step_climb_goes_a_b_c_d_a() {
+    for sigma in [0.0, 1.0] {
+        let (seq, _) = climb(SequenceConfig::thesis_step(), sigma, 30.0);
+        let path: Vec<(State, State)> = seq.transitions().iter().map(|t| (t.from, t.to)).collect();
+        assert_eq!(
+            path,
+            [
+                (State::A, State::B),
+                (State::B, State::C),
+                (State::C, State::D),
+                (State::D, State::A)
+            ],
+            "noise {sigma} deg"
+        );
+        let t = seq.transitions();
+        assert!(matches!(t[0].cause, Cause::NoseUp { .. }));
+        assert!(matches!(t[1].cause, Cause::Level { .. }));
+        assert!(matches!(t[2].cause, Cause::NoseDown { .. }));
+        assert!(matches!(t[3].cause, Cause::Level { .. }));
+        // Debounced: B is entered 0.2 s after the nose rose at 3 s.
+        let b_at = t[0].at_ns as f64 / NS as f64;
+        assert!((3.2..3.3).contains(&b_at), "B at {b_at} s");
+        println!(
+            "noise {sigma} deg: transitions at {:?} s",
+            t.iter().map(|t| t.at_ns as f64 / 1e9).collect::<Vec<_>>()
+        );
+    }
+}
+
+#[test]
+fn the_rail_preset_also_completes() {
+    let (seq, states) = climb(SequenceConfig::thesis_rail(), 0.5, 30.0);
+    assert_eq!(seq.transitions().len(), 4);
+    assert_eq!(states.last(), Some(&State::A));
+}
+
+fn level_noise(config: SequenceConfig, start_angles: f64, seconds: f64) -> usize {
+    let model = ProcessModel::rosi(Layout::Single);
+    let mut seq = Sequence::new(config, *model.kinematics().limits()).unwrap();
+    let mut noise = Noise::new(11);
+    for k in 0..(seconds / DT) as usize {
+        let now = ns(k as f64 * DT);
+        let input = SequenceInput {
+            stamp_ns: now,
+            pitch: 1f64.to_radians() * noise.normal(),
+            angles: FlipperAngles::repeat(start_angles),
+            valid: true,
+        };
+        seq.update(now, &input);
+    }
+    seq.transitions().len()
+}
+
+#[test]
+fn one_degree_of_pitch_noise_does_not_change_the_state() {
+    // 1 deg standard deviation for two minutes, flippers up (state A stays A).
+    assert_eq!(level_noise(SequenceConfig::thesis_step(), -0.4, 120.0), 0);
+    assert_eq!(level_noise(SequenceConfig::thesis_rail(), -0.4, 120.0), 0);
+    // Without debounce the same noise crosses the 3 deg thresholds: the filter matters.
+    let mut raw = SequenceConfig::thesis_step();
+    raw.debounce = 0.0;
+    raw.hysteresis_deg = 0.0;
+    assert!(level_noise(raw, -0.4, 120.0) > 0);
+}
+
+#[test]
+fn hysteresis_keeps_b_until_clearly_level() {
+    let model = ProcessModel::rosi(Layout::Single);
+    let mut seq =
+        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let mut t = 0.0;
+    let mut feed = |seq: &mut Sequence, pitch_deg: f64, angle: f64, seconds: f64| {
+        for _ in 0..(seconds / DT) as usize {
+            t += DT;
+            let input = SequenceInput {
+                stamp_ns: ns(t),
+                pitch: pitch_deg.to_radians(),
+                angles: FlipperAngles::repeat(angle),
+                valid: true,
+            };
+            seq.update(ns(t), &input);
+        }
+    };
+    feed(&mut seq, -5.0, -0.4, 1.0);
+    assert_eq!(seq.state(), State::B);
+    // Inside the threshold but within the 1 deg hysteresis band: not level yet.
+    feed(&mut seq, -2.5, 0.6, 2.0);
+    assert_eq!(seq.state(), State::B);
+    feed(&mut seq, -1.5, 0.6, 1.0);
+    assert_eq!(seq.state(), State::C);
+    // A short spike past the positive threshold is debounced away.
+    feed(&mut seq, 6.0, 0.6, 0.1);
+    feed(&mut seq, 0.0, 0.6, 1.0);
+    assert_eq!(seq.state(), State::C);
+}
+
+fn faulted(mutate: impl Fn(&mut SequenceInput, &mut u64)) -> (Sequence, FaultCause) {
+    let model = ProcessModel::rosi(Layout::Single);
+    let mut seq =
+        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let good = |now: u64| SequenceInput {
+        stamp_ns: now,
+        pitch: 0.0,
+        angles: FlipperAngles::repeat(-0.4),
+        valid: true,
+    };
+    for k in 0..10u64 {
+        let now = k * ns(DT);
+        assert_eq!(seq.update(now, &good(now)).state, State::A);
+    }
+    let mut now = 10 * ns(DT);
+    let mut input = good(now);
+    mutate(&mut input, &mut now);
+    let d = seq.update(now, &input);
+    assert_eq!(d.state, State::Fault);
+    assert_eq!(d.flippers, FlipperAction::Hold);
+    assert!(!d.traction_allowed);
+    let last = *seq.transitions().last().unwrap();
+    let Cause::Fault(cause) = last.cause else {
+        panic!("fault without a fault cause: {last:?}");
+    };
+    // Good data does not leave Fault; only a reset does.
+    now += ns(DT);
+    assert_eq!(seq.update(now, &good(now)).state, State::Fault);
+    seq.reset(now);
+    assert_eq!(seq.state(), State::A);
+    assert_eq!(seq.transitions().last().unwrap().cause, Cause::Reset);
+    now += ns(DT);
+    assert_eq!(seq.update(now, &good(now)).state, State::A);
+    (seq, cause)
+}
+
+#[test]
+fn nan_stale_invalid_and_out_of_range_data_fault() {
+    let (_, c) = faulted(|i, _| i.pitch = f64::NAN);
+    assert_eq!(c, FaultCause::NonFinitePitch);
+    let (_, c) = faulted(|i, _| i.angles[3] = f64::NAN);
+    assert!(matches!(c, FaultCause::NonFiniteAngle { module } if module.number() == 4));
+    let (_, c) = faulted(|i, _| i.valid = false);
+    assert_eq!(c, FaultCause::InvalidData);
+    // Data older than 3 periods (0.15 s).
+    let (_, c) = faulted(|i, now| i.stamp_ns = *now - ns(0.16));
+    assert!(
+        matches!(c, FaultCause::Stale { age_ns, limit_ns } if age_ns == ns(0.16) && limit_ns == ns(0.15))
+    );
+    // Module 2 just beyond its upper joint limit.
+    let (_, c) = faulted(|i, _| {
+        i.angles[1] = ProcessModel::rosi(Layout::Single).kinematics().limits()[1].upper + 0.01
+    });
+    assert!(matches!(c, FaultCause::FlipperOutOfLimits { module, .. } if module.number() == 2));
+}
+
+#[test]
+fn data_exactly_three_periods_old_is_not_stale() {
+    let model = ProcessModel::rosi(Layout::Single);
+    let mut seq =
+        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let now = ns(1.0);
+    let input = SequenceInput {
+        stamp_ns: now - ns(0.15),
+        pitch: 0.0,
+        angles: FlipperAngles::repeat(-0.4),
+        valid: true,
+    };
+    assert_eq!(seq.update(now, &input).state, State::A);
+}
