@@ -1,0 +1,264 @@
+//! The simulation clock: lock-step (every participant answers each tick before the next) or
+//! free-running against the wall clock.
+//!
+//! Lock-step protocol, per tick k:
+//! 1. the clock owner publishes its data for tick k (for example sensor messages stamped with
+//!    the tick's time), then the [`Clock`] tick k;
+//! 2. each participant receives tick k ([`ClockParticipant::next_tick`]), reads its inputs,
+//!    publishes its outputs, then acknowledges ([`ClockParticipant::ack`]) on its own topic
+//!    `clock_ack/<name>`;
+//! 3. the owner's [`ClockOwner::tick`] returns once every participant acknowledged tick k;
+//!    their outputs are then already queued in the owner's subscribers (a message is delivered
+//!    when it is sent, before the acknowledgement).
+//!
+//! Nothing depends on timing, so a run is identical however loaded the machine is. Before the
+//! first tick every participant announces itself ([`ClockParticipant::join`], after creating
+//! its other ports) and the owner waits for all ([`ClockOwner::wait_for_participants`]).
+
+use crate::bus::Bus;
+use crate::error::BusError;
+use crate::liveness::Liveness;
+use crate::messages::{Clock, ClockAck, Header};
+use crate::publisher::Publisher;
+use crate::subscriber::Subscriber;
+use crate::waitset::{Waitable, Waiter};
+use std::time::{Duration, Instant};
+
+/// How often a blocked wait checks that its peers are still alive.
+const LIVENESS_PERIOD: Duration = Duration::from_millis(100);
+
+/// The topic of `participant`'s acknowledgements.
+fn ack_topic(participant: &str) -> String {
+    format!("{}/{participant}", <ClockAck as crate::Message>::TOPIC)
+}
+
+/// A lock-step participant as the owner sees it.
+#[derive(Debug)]
+struct Member {
+    name: String,
+    acks: Subscriber<ClockAck>,
+    /// Joined, and acknowledged the last tick sent.
+    ready: bool,
+}
+
+/// The owner of the clock (the simulator, or a replay).
+#[derive(Debug)]
+pub struct ClockOwner {
+    clock: Publisher<Clock>,
+    members: Vec<Member>,
+    waiter: Waiter,
+    /// Free-running: the wall-clock time of tick 0, once it was sent.
+    free_running: Option<Option<Instant>>,
+    tick: u64,
+    time_ns: u64,
+    step_ns: u64,
+    timeout: Duration,
+}
+
+impl ClockOwner {
+    /// A lock-step clock of period `step_ns` whose ticks wait for the named participants.
+    /// A participant that stays silent for `timeout` is an error (so is one that dies).
+    pub fn lock_step(
+        bus: &Bus,
+        participants: &[&str],
+        step_ns: u64,
+        timeout: Duration,
+    ) -> Result<Self, BusError> {
+        let members = participants
+            .iter()
+            .map(|&name| {
+                Ok(Member {
+                    name: name.to_owned(),
+                    acks: bus.subscriber_on(&ack_topic(name))?,
+                    ready: false,
+                })
+            })
+            .collect::<Result<Vec<_>, BusError>>()?;
+        Self::new(bus, members, None, step_ns, timeout)
+    }
+
+    /// A free-running clock: [`tick`](Self::tick) publishes on the wall clock every `step_ns`
+    /// (counted from the first tick) and waits for nobody (the real robot, or a simulation in
+    /// real time).
+    pub fn free_running(bus: &Bus, step_ns: u64) -> Result<Self, BusError> {
+        Self::new(bus, Vec::new(), Some(None), step_ns, Duration::MAX)
+    }
+
+    fn new(
+        bus: &Bus,
+        members: Vec<Member>,
+        free_running: Option<Option<Instant>>,
+        step_ns: u64,
+        timeout: Duration,
+    ) -> Result<Self, BusError> {
+        Ok(Self {
+            clock: bus.publisher()?,
+            members,
+            waiter: Waiter::new()?,
+            free_running,
+            tick: 0,
+            time_ns: 0,
+            step_ns,
+            timeout,
+        })
+    }
+
+    /// Waits until every participant has joined (lock-step only; returns at once otherwise).
+    pub fn wait_for_participants(&mut self) -> Result<(), BusError> {
+        self.collect(|member, ack| {
+            if ack.tick == ClockAck::HELLO {
+                member.ready = true;
+            }
+            Ok(())
+        })?;
+        Ok(())
+    }
+
+    /// Publishes the next tick and, in lock-step, returns once every participant acknowledged
+    /// it; in free-running mode it first sleeps until the tick's wall-clock time.
+    pub fn tick(&mut self) -> Result<Clock, BusError> {
+        if let Some(first_tick) = &mut self.free_running {
+            let start = *first_tick.get_or_insert_with(Instant::now);
+            let due = Duration::from_nanos(self.time_ns);
+            if let Some(sleep) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(sleep);
+            }
+        }
+        let clock = Clock {
+            header: Header::at(self.time_ns),
+            tick: self.tick,
+            step_ns: self.step_ns,
+        };
+        if let Some(member) = self.members.iter().find(|m| !m.ready) {
+            return Err(BusError::Protocol(format!(
+                "participant {} has not joined; call wait_for_participants first",
+                member.name
+            )));
+        }
+        for member in &mut self.members {
+            member.ready = false;
+        }
+        self.clock.publish(&clock)?;
+        let tick = self.tick;
+        self.collect(|member, ack| match ack.tick {
+            t if t == tick => {
+                member.ready = true;
+                Ok(())
+            }
+            ClockAck::HELLO => Ok(()),
+            t => Err(BusError::Protocol(format!(
+                "participant {} acknowledged tick {t} during tick {tick}",
+                member.name
+            ))),
+        })?;
+        self.tick += 1;
+        self.time_ns += self.step_ns;
+        Ok(clock)
+    }
+
+    /// Receives acknowledgements, handing each to `on_ack`, until every member is `ready`.
+    fn collect(
+        &mut self,
+        mut on_ack: impl FnMut(&mut Member, &ClockAck) -> Result<(), BusError>,
+    ) -> Result<(), BusError> {
+        let mut last_progress = Instant::now();
+        loop {
+            for member in &mut self.members {
+                while let Some(ack) = member.acks.receive()? {
+                    on_ack(member, &ack)?;
+                    last_progress = Instant::now();
+                }
+            }
+            let Some(pending) = self.members.iter().position(|m| !m.ready) else {
+                return Ok(());
+            };
+            let sources: Vec<&dyn Waitable> = self
+                .members
+                .iter()
+                .filter(|m| !m.ready)
+                .map(|m| &m.acks as &dyn Waitable)
+                .collect();
+            if !self.waiter.wait(&sources, LIVENESS_PERIOD)?.is_empty() {
+                continue;
+            }
+            // Nothing for a while: are the silent participants still there?
+            for member in self.members.iter_mut().filter(|m| !m.ready) {
+                if member.acks.liveness(Duration::MAX) == Liveness::Gone {
+                    return Err(BusError::Gone {
+                        what: format!("lock-step participant {}", member.name),
+                    });
+                }
+            }
+            if last_progress.elapsed() > self.timeout {
+                return Err(BusError::Timeout {
+                    what: format!("participant {}", self.members[pending].name),
+                    timeout: self.timeout,
+                });
+            }
+        }
+    }
+}
+
+/// A component that takes part in the lock-step clock (controller, odometry, recorder).
+#[derive(Debug)]
+pub struct ClockParticipant {
+    name: String,
+    clock: Subscriber<Clock>,
+    acks: Publisher<ClockAck>,
+    timeout: Duration,
+}
+
+impl ClockParticipant {
+    /// Joins the clock as `name`: waits up to `timeout` for the owner, then announces itself.
+    /// Create every other port of the component before, so none misses the first tick's data.
+    /// Later waits fail if the owner stays silent for `timeout` or dies.
+    pub fn join(bus: &Bus, name: &str, timeout: Duration) -> Result<Self, BusError> {
+        let clock = bus.subscriber()?;
+        let mut acks = bus.publisher_on(&ack_topic(name))?;
+        acks.wait_for_subscribers(1, timeout)?;
+        acks.publish(&ClockAck {
+            header: Header::default(),
+            tick: ClockAck::HELLO,
+        })?;
+        Ok(Self {
+            name: name.to_owned(),
+            clock,
+            acks,
+            timeout,
+        })
+    }
+
+    /// The participant's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Waits for the next tick.
+    pub fn next_tick(&mut self) -> Result<Clock, BusError> {
+        let start = Instant::now();
+        loop {
+            if let Some(clock) = self.clock.wait(LIVENESS_PERIOD)? {
+                return Ok(*clock);
+            }
+            if self.clock.liveness(Duration::MAX) == Liveness::Gone {
+                return Err(BusError::Gone {
+                    what: "clock owner".to_owned(),
+                });
+            }
+            if start.elapsed() > self.timeout {
+                return Err(BusError::Timeout {
+                    what: format!("clock tick for {}", self.name),
+                    timeout: self.timeout,
+                });
+            }
+        }
+    }
+
+    /// Acknowledges `clock`: everything for this tick has been published.
+    pub fn ack(&mut self, clock: &Clock) -> Result<(), BusError> {
+        self.acks.publish(&ClockAck {
+            header: Header::at(clock.header.stamp_ns),
+            tick: clock.tick,
+        })
+    }
+}

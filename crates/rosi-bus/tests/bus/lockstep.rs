@@ -1,0 +1,106 @@
+//! Lock-step runs are deterministic under CPU load, a run after `kill -9` of a previous one
+//! works, and a participant that dies is reported.
+
+use crate::peer::Peer;
+use crate::scenario;
+use rosi_bus::{Bus, BusError, Clock, ClockOwner, unique_prefix};
+use std::time::{Duration, Instant};
+
+const TICKS: u64 = 300;
+
+/// The trajectory the scenario must produce: the same law and step, without any bus.
+fn reference() -> Vec<[f64; 4]> {
+    let mut position = [0.0; 4];
+    (0..TICKS)
+        .map(|_| {
+            position = scenario::step(position, scenario::flipper_speed(position));
+            position
+        })
+        .collect()
+}
+
+/// One lock-step run against a controller process under a fresh prefix.
+fn run(prefix: &str) -> Vec<[f64; 4]> {
+    let controller = Peer::start(&["controller", prefix]);
+    let trajectory = scenario::simulate(prefix, TICKS, |_| {}).unwrap();
+    // The controller leaves when the clock owner has gone.
+    let (ok, err) = controller.finish();
+    assert!(ok, "controller failed: {err}");
+    trajectory
+}
+
+#[test]
+fn lock_step_is_deterministic_under_cpu_load() {
+    let _load = Peer::start(&["burn", "60"]);
+    // Two runs at once (different prefixes), competing with the load and with each other.
+    let runs: Vec<_> = (0..2)
+        .map(|_| {
+            let prefix = unique_prefix("lockstep");
+            std::thread::spawn(move || run(&prefix))
+        })
+        .collect();
+    let expected = reference();
+    for handle in runs {
+        let trajectory = handle.join().unwrap();
+        // Bitwise equal: not a step lost, repeated or taken with a stale command.
+        assert_eq!(trajectory, expected);
+    }
+    // The loop really moved toward its equilibrium.
+    assert!(expected[0] != expected[TICKS as usize - 1]);
+}
+
+#[test]
+fn a_run_after_kill_9_of_the_previous_run_works() {
+    let prefix = unique_prefix("killed");
+    let mut sim = Peer::start(&["sim", &prefix]);
+    let controller = Peer::start(&["controller", &prefix]);
+    sim.expect_line("running");
+    sim.kill_9();
+    controller.kill_9();
+    // Same prefix, same services: the dead run's resources are removed on start-up.
+    assert_eq!(run(&prefix), reference());
+}
+
+#[test]
+fn a_participant_that_dies_is_reported() {
+    let prefix = unique_prefix("dies");
+    let mut controller = Some(Peer::start(&["controller", &prefix]));
+    let result = scenario::simulate(&prefix, TICKS, |tick| {
+        if tick == 5
+            && let Some(peer) = controller.take()
+        {
+            peer.kill_9();
+        }
+    });
+    match result {
+        Err(BusError::Gone { what }) => assert!(what.contains(scenario::CONTROLLER), "{what}"),
+        other => panic!("expected the dead participant to be reported, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_free_running_clock_follows_the_wall_clock() {
+    let bus = Bus::open(&unique_prefix("free"), "test").unwrap();
+    let mut ticks = bus.subscriber::<Clock>().unwrap();
+    let step = Duration::from_millis(5);
+    let mut clock = ClockOwner::free_running(&bus, step.as_nanos() as u64).unwrap();
+    let start = Instant::now();
+    for k in 0..4 {
+        let sent = clock.tick().unwrap();
+        let received = ticks.receive().unwrap().expect("the tick");
+        assert_eq!((sent.tick, received.tick), (k, k));
+        assert_eq!(received.header.stamp_ns, k * step.as_nanos() as u64);
+    }
+    // Tick k is not sent before k steps of wall-clock time.
+    assert!(start.elapsed() >= 3 * step);
+}
+
+#[test]
+fn ticking_before_the_participants_joined_is_an_error() {
+    let bus = Bus::open(&unique_prefix("early"), "test").unwrap();
+    let mut clock = ClockOwner::lock_step(&bus, &["late"], 1, Duration::from_secs(1)).unwrap();
+    match clock.tick() {
+        Err(BusError::Protocol(reason)) => assert!(reason.contains("late"), "{reason}"),
+        other => panic!("expected a protocol error, got {other:?}"),
+    }
+}
