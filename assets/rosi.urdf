@@ -21,6 +21,9 @@
   flippers in Table 4.1), i.e. raw = ours + 90 deg; in the project convention they are
   -70 deg .. +70 deg. Speed limit: the prototype's 30 deg/s.
 
+  Wheel speed limit: the 1 m/s top speed through the skid-steer model, 1 / (lambda r_eff)
+  = 1 / (0.965 * 0.1324 m) = 7.8268 rad/s, rounded up to 7.827.
+
   Mass budget (60 kg in all, thesis 2.1.2): chassis 44 kg, each wheel 2 kg, each flipper 2 kg.
 -->
 <robot name="rosi">
@@ -61,7 +64,7 @@
     <child link="wheel_1"/>
     <origin xyz="0.3152 -0.288 -0.0993" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="60.0" velocity="7.5529"/>
+    <limit effort="60.0" velocity="7.827"/>
   </joint>
   <link name="flipper_1">
     <inertial>
@@ -104,7 +107,7 @@
     <child link="wheel_2"/>
     <origin xyz="-0.3152 -0.288 -0.0993" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="60.0" velocity="7.5529"/>
+    <limit effort="60.0" velocity="7.827"/>
   </joint>
   <link name="flipper_2">
     <inertial>
@@ -147,7 +150,7 @@
     <child link="wheel_3"/>
     <origin xyz="0.3152 0.288 -0.0993" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="60.0" velocity="7.5529"/>
+    <limit effort="60.0" velocity="7.827"/>
   </joint>
   <link name="flipper_3">
     <inertial>
@@ -190,7 +193,7 @@
     <child link="wheel_4"/>
     <origin xyz="-0.3152 0.288 -0.0993" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="60.0" velocity="7.5529"/>
+    <limit effort="60.0" velocity="7.827"/>
   </joint>
   <link name="flipper_4">
     <inertial>
