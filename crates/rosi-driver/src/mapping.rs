@@ -1,0 +1,503 @@
+//! Raw robot data <-> the project's conventions: the pure core of the bridge.
+//!
+//! Joint topics carry one value per module, keyed by the robot's node id; the profile's
+//! [`JointMap`]s say which module a node id is and how its sign and zero differ from the
+//! project's ([`crate::profile`]). Sensor messages become bus messages stamped with the bus
+//! clock. Every check that can fail on bad input returns a [`MappingError`]; nothing panics.
+
+use crate::msg::rosi_interfaces::{RosiJoint, RosiJointArray};
+use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2, PointField};
+use crate::msg::std_msgs::Header;
+use crate::profile::JointMap;
+use rosi_bus::{CapacityError, CloudPoint};
+use thiserror::Error;
+
+/// A message that does not fit the profile or is inconsistent in itself.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MappingError {
+    /// A joint array with another number of joints than the profile's four.
+    #[error("{got} joints, expected {expected}")]
+    JointCount {
+        /// Joints the profile maps.
+        expected: usize,
+        /// Joints in the message.
+        got: usize,
+    },
+    /// A node id the profile does not know.
+    #[error("unknown node id {0}")]
+    UnknownNode(i64),
+    /// A node id listed twice.
+    #[error("node id {0} appears twice")]
+    DuplicateNode(i64),
+    /// A NaN or infinite value.
+    #[error("non-finite value for node id {0}")]
+    NonFinite(i64),
+    /// A point cloud without a field it must have, or with a field of an unusable type.
+    #[error("point field {name:?}: {reason}")]
+    Field {
+        /// The field.
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Sizes that do not agree (data length, steps, counts).
+    #[error("inconsistent sizes: {0}")]
+    Size(String),
+    /// More points or ranges than a bus message holds.
+    #[error(transparent)]
+    Capacity(#[from] CapacityError),
+}
+
+/// The raw values of a joint array in module order, keyed by the node ids of `maps`; the
+/// array must hold each mapped node exactly once and only those, with finite values.
+pub fn raw_by_module(msg: &RosiJointArray, maps: &[JointMap; 4]) -> Result<[f64; 4], MappingError> {
+    if msg.joint_array.len() != maps.len() {
+        return Err(MappingError::JointCount {
+            expected: maps.len(),
+            got: msg.joint_array.len(),
+        });
+    }
+    let mut values = [None; 4];
+    for joint in &msg.joint_array {
+        let module = maps
+            .iter()
+            .position(|m| m.node_id == joint.node_id)
+            .ok_or(MappingError::UnknownNode(joint.node_id))?;
+        if !joint.joint_var.is_finite() {
+            return Err(MappingError::NonFinite(joint.node_id));
+        }
+        if values[module].replace(joint.joint_var).is_some() {
+            return Err(MappingError::DuplicateNode(joint.node_id));
+        }
+    }
+    // Four distinct known ids in four entries: every module is set.
+    Ok(values.map(|v| v.unwrap_or(f64::NAN)))
+}
+
+/// Project flipper angles (rad) from raw positions: `sign * raw + offset`.
+pub fn angles_from_raw(
+    msg: &RosiJointArray,
+    maps: &[JointMap; 4],
+) -> Result<[f64; 4], MappingError> {
+    let raw = raw_by_module(msg, maps)?;
+    Ok(std::array::from_fn(|i| {
+        maps[i].sign * raw[i] + maps[i].offset
+    }))
+}
+
+/// Project speeds (rad/s) from raw speeds: `sign * raw`.
+pub fn speeds_from_raw(
+    msg: &RosiJointArray,
+    maps: &[JointMap; 4],
+) -> Result<[f64; 4], MappingError> {
+    let raw = raw_by_module(msg, maps)?;
+    Ok(std::array::from_fn(|i| maps[i].sign * raw[i]))
+}
+
+/// The raw command of project speeds (rad/s, module order): `raw = sign * speed`, one joint
+/// per module in module order, keyed by node id.
+pub fn speeds_to_raw(speed: [f64; 4], maps: &[JointMap; 4], header: Header) -> RosiJointArray {
+    RosiJointArray {
+        header,
+        joint_array: maps
+            .iter()
+            .zip(speed)
+            .map(|(m, v)| RosiJoint {
+                node_id: m.node_id,
+                joint_var: m.sign * v,
+            })
+            .collect(),
+    }
+}
+
+/// The bus IMU message of a ROS IMU message (the IMU frame is taken as aligned with
+/// `base_link`), stamped `stamp_ns` on the bus clock.
+pub fn imu_to_bus(msg: &Imu, stamp_ns: u64) -> rosi_bus::Imu {
+    let q = msg.orientation;
+    let (w, a) = (msg.angular_velocity, msg.linear_acceleration);
+    rosi_bus::Imu {
+        header: rosi_bus::Header::at(stamp_ns),
+        orientation: [q.x, q.y, q.z, q.w],
+        angular_velocity: [w.x, w.y, w.z],
+        linear_acceleration: [a.x, a.y, a.z],
+    }
+}
+
+/// Writes the LaserScan `msg` into the bus scan `out`, stamped `stamp_ns`. Intensities must
+/// be absent or one per range; more ranges than the bus holds is an error.
+pub fn fill_laser_scan(
+    msg: &LaserScan,
+    stamp_ns: u64,
+    out: &mut rosi_bus::LaserScan,
+) -> Result<(), MappingError> {
+    if !msg.intensities.is_empty() && msg.intensities.len() != msg.ranges.len() {
+        return Err(MappingError::Size(format!(
+            "{} intensities for {} ranges",
+            msg.intensities.len(),
+            msg.ranges.len()
+        )));
+    }
+    if !(msg.angle_min.is_finite() && msg.angle_increment.is_finite()) {
+        return Err(MappingError::Size("non-finite beam angles".into()));
+    }
+    out.set_ranges(&msg.ranges)?;
+    out.header = rosi_bus::Header::at(stamp_ns);
+    out.angle_min = f64::from(msg.angle_min);
+    out.angle_increment = f64::from(msg.angle_increment);
+    out.range_min = msg.range_min;
+    out.range_max = msg.range_max;
+    Ok(())
+}
+
+/// One field of a point: where it is and how to read it.
+#[derive(Debug, Clone, Copy)]
+struct FieldReader {
+    offset: usize,
+    datatype: u8,
+    big_endian: bool,
+}
+
+impl FieldReader {
+    fn size(datatype: u8) -> Option<usize> {
+        match datatype {
+            PointField::INT8 | PointField::UINT8 => Some(1),
+            PointField::INT16 | PointField::UINT16 => Some(2),
+            PointField::INT32 | PointField::UINT32 | PointField::FLOAT32 => Some(4),
+            PointField::FLOAT64 => Some(8),
+            _ => None,
+        }
+    }
+
+    /// The field of `cloud` named `name`, if it is there; it must be a single known numeric
+    /// element inside the point.
+    fn find(cloud: &PointCloud2, name: &str) -> Result<Option<Self>, MappingError> {
+        let Some(field) = cloud.fields.iter().find(|f| f.name == name) else {
+            return Ok(None);
+        };
+        let bad = |reason: String| MappingError::Field {
+            name: name.to_owned(),
+            reason,
+        };
+        let size = Self::size(field.datatype)
+            .ok_or_else(|| bad(format!("unknown datatype {}", field.datatype)))?;
+        if field.count != 1 {
+            return Err(bad(format!("count {} (expected 1)", field.count)));
+        }
+        let offset = field.offset as usize;
+        if offset + size > cloud.point_step as usize {
+            return Err(bad(format!(
+                "offset {offset} + {size} bytes exceeds the point step {}",
+                cloud.point_step
+            )));
+        }
+        Ok(Some(Self {
+            offset,
+            datatype: field.datatype,
+            big_endian: cloud.is_bigendian,
+        }))
+    }
+
+    fn required(cloud: &PointCloud2, name: &str) -> Result<Self, MappingError> {
+        Self::find(cloud, name)?.ok_or_else(|| MappingError::Field {
+            name: name.to_owned(),
+            reason: "missing".into(),
+        })
+    }
+
+    /// The value in `point` (whose length is the point step, checked by the caller).
+    fn read(&self, point: &[u8]) -> f64 {
+        let at = &point[self.offset..];
+        macro_rules! num {
+            ($t:ty, $n:literal) => {{
+                let mut b = [0u8; $n];
+                b.copy_from_slice(&at[..$n]);
+                if self.big_endian {
+                    <$t>::from_be_bytes(b) as f64
+                } else {
+                    <$t>::from_le_bytes(b) as f64
+                }
+            }};
+        }
+        match self.datatype {
+            PointField::INT8 => num!(i8, 1),
+            PointField::UINT8 => num!(u8, 1),
+            PointField::INT16 => num!(i16, 2),
+            PointField::UINT16 => num!(u16, 2),
+            PointField::INT32 => num!(i32, 4),
+            PointField::UINT32 => num!(u32, 4),
+            PointField::FLOAT32 => num!(f32, 4),
+            _ => num!(f64, 8),
+        }
+    }
+}
+
+/// Writes the points of `msg` into the bus cloud `out`, stamped `stamp_ns`: fields `x`, `y`,
+/// `z` (m) required; `intensity`, `ring` and `time` (s after the stamp, as the Velodyne
+/// driver writes it) used when present. Points with a non-finite coordinate (the holes of a
+/// non-dense cloud) are left out. Sizes must agree: `data` is `row_step * height` bytes and
+/// a row holds `width` points of `point_step` bytes.
+pub fn fill_point_cloud(
+    msg: &PointCloud2,
+    stamp_ns: u64,
+    out: &mut rosi_bus::PointCloud,
+) -> Result<(), MappingError> {
+    let (step, width, height) = (
+        msg.point_step as usize,
+        msg.width as usize,
+        msg.height as usize,
+    );
+    let row = msg.row_step as usize;
+    if step == 0 || width.checked_mul(step).is_none_or(|w| w > row) {
+        return Err(MappingError::Size(format!(
+            "width {width} x point_step {step} does not fit row_step {row}"
+        )));
+    }
+    if row.checked_mul(height) != Some(msg.data.len()) {
+        return Err(MappingError::Size(format!(
+            "{} data bytes, expected row_step {row} x height {height}",
+            msg.data.len()
+        )));
+    }
+    let [x, y, z] = ["x", "y", "z"].map(|n| FieldReader::required(msg, n));
+    let (x, y, z) = (x?, y?, z?);
+    let intensity = FieldReader::find(msg, "intensity")?;
+    let ring = FieldReader::find(msg, "ring")?;
+    let time = FieldReader::find(msg, "time")?;
+    out.clear();
+    out.header = rosi_bus::Header::at(stamp_ns);
+    for r in 0..height {
+        let row_bytes = &msg.data[r * row..r * row + width * step];
+        for point in row_bytes.chunks_exact(step) {
+            let position = [x.read(point), y.read(point), z.read(point)];
+            if position.iter().any(|c| !c.is_finite()) {
+                continue;
+            }
+            let time_s = time.map_or(0.0, |t| t.read(point));
+            out.push(CloudPoint {
+                position: position.map(|c| c as f32),
+                intensity: intensity.map_or(0.0, |f| f.read(point) as f32),
+                time_offset_ns: (time_s * 1e9).clamp(0.0, f64::from(u32::MAX)) as u32,
+                ring: ring
+                    .map_or(0.0, |f| f.read(point))
+                    .clamp(0.0, f64::from(u16::MAX)) as u16,
+            })?;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::geometry_msgs::Vector3;
+
+    fn maps() -> [JointMap; 4] {
+        [
+            JointMap {
+                node_id: 1,
+                sign: 1.0,
+                offset: 0.0,
+            },
+            JointMap {
+                node_id: 2,
+                sign: -1.0,
+                offset: 0.5,
+            },
+            JointMap {
+                node_id: 13,
+                sign: 1.0,
+                offset: -0.25,
+            },
+            JointMap {
+                node_id: 4,
+                sign: -1.0,
+                offset: 0.0,
+            },
+        ]
+    }
+
+    fn joints(pairs: &[(i64, f64)]) -> RosiJointArray {
+        RosiJointArray {
+            header: Header::default(),
+            joint_array: pairs
+                .iter()
+                .map(|&(node_id, joint_var)| RosiJoint { node_id, joint_var })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn angles_map_by_node_id_with_sign_and_offset() {
+        let msg = joints(&[(4, 0.4), (13, 0.3), (1, 0.1), (2, 0.2)]);
+        let angles = angles_from_raw(&msg, &maps()).unwrap();
+        let expected = [0.1, -0.2 + 0.5, 0.3 - 0.25, -0.4];
+        for (a, e) in angles.iter().zip(expected) {
+            assert!((a - e).abs() < 1e-12, "{angles:?}");
+        }
+        assert_eq!(
+            speeds_from_raw(&msg, &maps()).unwrap(),
+            [0.1, -0.2, 0.3, -0.4]
+        );
+    }
+
+    #[test]
+    fn commands_round_trip_through_the_raw_convention() {
+        let cmd = speeds_to_raw([0.1, 0.2, 0.3, 0.4], &maps(), Header::default());
+        let ids: Vec<i64> = cmd.joint_array.iter().map(|j| j.node_id).collect();
+        assert_eq!(ids, [1, 2, 13, 4]);
+        assert_eq!(cmd.joint_array[1].joint_var, -0.2);
+        assert_eq!(
+            speeds_from_raw(&cmd, &maps()).unwrap(),
+            [0.1, 0.2, 0.3, 0.4]
+        );
+    }
+
+    #[test]
+    fn malformed_joint_arrays_are_errors() {
+        let m = maps();
+        assert_eq!(
+            raw_by_module(&joints(&[(1, 0.0), (2, 0.0), (13, 0.0)]), &m),
+            Err(MappingError::JointCount {
+                expected: 4,
+                got: 3
+            })
+        );
+        assert_eq!(
+            raw_by_module(&joints(&[(1, 0.0), (2, 0.0), (3, 0.0), (4, 0.0)]), &m),
+            Err(MappingError::UnknownNode(3))
+        );
+        assert_eq!(
+            raw_by_module(&joints(&[(1, 0.0), (2, 0.0), (2, 0.0), (4, 0.0)]), &m),
+            Err(MappingError::DuplicateNode(2))
+        );
+        assert_eq!(
+            raw_by_module(&joints(&[(1, 0.0), (2, f64::NAN), (13, 0.0), (4, 0.0)]), &m),
+            Err(MappingError::NonFinite(2))
+        );
+    }
+
+    #[test]
+    fn imu_copies_into_bus_order() {
+        let mut msg = Imu::default();
+        msg.orientation.z = 0.6;
+        msg.orientation.w = 0.8;
+        msg.angular_velocity = Vector3 {
+            x: 1.0,
+            y: 2.0,
+            z: 3.0,
+        };
+        msg.linear_acceleration.z = 9.81;
+        let bus = imu_to_bus(&msg, 42);
+        assert_eq!(bus.header.stamp_ns, 42);
+        assert_eq!(bus.orientation, [0.0, 0.0, 0.6, 0.8]);
+        assert_eq!(bus.angular_velocity, [1.0, 2.0, 3.0]);
+        assert_eq!(bus.linear_acceleration, [0.0, 0.0, 9.81]);
+    }
+
+    #[test]
+    fn laser_scans_are_checked_and_copied() {
+        let mut scan = LaserScan {
+            angle_min: -1.0,
+            angle_increment: 0.5,
+            range_min: 0.1,
+            range_max: 30.0,
+            ranges: vec![1.0, 2.0, 3.0, 4.0, 5.0],
+            ..LaserScan::default()
+        };
+        let mut out = rosi_bus::LaserScan::default();
+        fill_laser_scan(&scan, 7, &mut out).unwrap();
+        assert_eq!(out.ranges(), &[1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!((out.header.stamp_ns, out.angle(2)), (7, 0.0));
+        scan.intensities = vec![1.0];
+        assert!(matches!(
+            fill_laser_scan(&scan, 7, &mut out),
+            Err(MappingError::Size(_))
+        ));
+        scan.intensities.clear();
+        scan.ranges = vec![1.0; rosi_bus::LASER_SCAN_CAPACITY + 1];
+        assert!(matches!(
+            fill_laser_scan(&scan, 7, &mut out),
+            Err(MappingError::Capacity(_))
+        ));
+    }
+
+    fn field(name: &str, offset: u32, datatype: u8) -> PointField {
+        PointField {
+            name: name.into(),
+            offset,
+            datatype,
+            count: 1,
+        }
+    }
+
+    /// A Velodyne-style cloud: x y z intensity (f32), ring (u16), time (f32), 22 bytes.
+    fn velodyne(points: &[[f32; 3]]) -> PointCloud2 {
+        let mut data = Vec::new();
+        for (i, p) in points.iter().enumerate() {
+            for v in p {
+                data.extend(v.to_le_bytes());
+            }
+            data.extend(10.0f32.to_le_bytes());
+            data.extend((i as u16).to_le_bytes());
+            data.extend(1e-3f32.to_le_bytes());
+        }
+        PointCloud2 {
+            height: 1,
+            width: points.len() as u32,
+            fields: vec![
+                field("x", 0, PointField::FLOAT32),
+                field("y", 4, PointField::FLOAT32),
+                field("z", 8, PointField::FLOAT32),
+                field("intensity", 12, PointField::FLOAT32),
+                field("ring", 16, PointField::UINT16),
+                field("time", 18, PointField::FLOAT32),
+            ],
+            point_step: 22,
+            row_step: 22 * points.len() as u32,
+            data,
+            ..PointCloud2::default()
+        }
+    }
+
+    #[test]
+    fn point_clouds_are_unpacked_by_their_fields() {
+        let msg = velodyne(&[[1.0, 2.0, 3.0], [f32::NAN, 0.0, 0.0], [-1.0, 0.5, 0.25]]);
+        let mut out = rosi_bus::PointCloud::new_boxed();
+        fill_point_cloud(&msg, 9, &mut out).unwrap();
+        assert_eq!(out.len(), 2);
+        let p = out.points()[1];
+        assert_eq!(p.position, [-1.0, 0.5, 0.25]);
+        assert_eq!((p.intensity, p.ring), (10.0, 2));
+        assert!((i64::from(p.time_offset_ns) - 1_000_000).abs() <= 1);
+        assert_eq!(out.header.stamp_ns, 9);
+    }
+
+    #[test]
+    fn wrongly_sized_clouds_are_errors() {
+        let mut out = rosi_bus::PointCloud::new_boxed();
+        let mut msg = velodyne(&[[1.0, 2.0, 3.0]; 2]);
+        msg.data.pop();
+        assert!(matches!(
+            fill_point_cloud(&msg, 0, &mut out),
+            Err(MappingError::Size(_))
+        ));
+        let mut msg = velodyne(&[[1.0, 2.0, 3.0]; 2]);
+        msg.width = 3;
+        assert!(matches!(
+            fill_point_cloud(&msg, 0, &mut out),
+            Err(MappingError::Size(_))
+        ));
+        let mut msg = velodyne(&[[1.0, 2.0, 3.0]; 2]);
+        msg.fields.retain(|f| f.name != "z");
+        assert!(matches!(
+            fill_point_cloud(&msg, 0, &mut out),
+            Err(MappingError::Field { .. })
+        ));
+        let mut msg = velodyne(&[[1.0, 2.0, 3.0]; 2]);
+        msg.fields[5].offset = 20;
+        assert!(matches!(
+            fill_point_cloud(&msg, 0, &mut out),
+            Err(MappingError::Field { .. })
+        ));
+    }
+}
