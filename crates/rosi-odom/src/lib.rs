@@ -1,1 +1,35 @@
-//! LiDAR scan-matching odometry and the laser obstacle profile for ROSI (to be built).
+//! LiDAR scan-matching odometry (2D and 3D), the laser obstacle profile and trajectory
+//! evaluation for ROSI.
+//!
+//! Frames follow REP 103 (x forward, y left, z up), units are SI, angles radians; poses are
+//! [`rosi_kinematics::Pose`] / [`rosi_kinematics::Pose2`]. The cores take plain slices of points
+//! and do no I/O; the only I/O is in the explicit readers and writers ([`clf`], [`relations`],
+//! [`tum`]) and the offline runner [`run2d`].
+//!
+//! - 2D: [`clf`] reads Carmen logs, [`icp2d`] is point-to-line ICP, [`odom2d`] the keyframe
+//!   odometry, [`run2d`] runs it on a log and writes the trajectory and metrics.
+//! - Evaluation: [`trajectory`], [`tum`], [`metrics`] (APE, RPE), [`relations`].
+//! - Obstacle profile: [`profile`] (laser points in base_link, obstacle estimate) on [`ransac`].
+//! - 3D: [`odom3d`] (the pipeline) on [`deskew`], [`voxel`], [`local_map`] and [`icp3d`];
+//!   [`synthetic`] scans an analytic hall for tests and benches.
+
+pub mod clf;
+pub mod deskew;
+pub mod error;
+pub mod icp2d;
+pub mod icp3d;
+pub mod local_map;
+pub mod metrics;
+pub mod odom2d;
+pub mod odom3d;
+pub mod profile;
+pub mod ransac;
+pub mod relations;
+pub mod run2d;
+pub mod se2;
+pub mod synthetic;
+pub mod trajectory;
+pub mod tum;
+pub mod voxel;
+
+pub use error::OdomError;

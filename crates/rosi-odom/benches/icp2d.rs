@@ -1,0 +1,43 @@
+//! 2D scan matching per scan on the real `aces` log (scan-to-local-map point-to-line ICP with
+//! the constant-velocity prior, keyframe map updates included). Skips without the data.
+
+use std::path::PathBuf;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rosi_odom::clf::read_clf;
+use rosi_odom::odom2d::{Odometry2d, Odometry2dConfig};
+
+fn bench(c: &mut Criterion) {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/radish/aces.clf.bz2");
+    let Ok(log) = read_clf(&path) else {
+        eprintln!("skipped: {} is absent", path.display());
+        return;
+    };
+    let config = Odometry2dConfig {
+        max_range: log.max_range().min(Odometry2dConfig::default().max_range),
+        ..Odometry2dConfig::default()
+    };
+    let scans = &log.scans[..log.scans.len().min(1000)];
+    let mut odom = Odometry2d::new(config.clone());
+    let mut k = 0;
+    c.bench_function("odom2d_scan_aces", |b| {
+        b.iter(|| {
+            if k % scans.len() == 0 {
+                odom = Odometry2d::new(config.clone());
+            }
+            let s = &scans[k % scans.len()];
+            k += 1;
+            odom.process(
+                s.time,
+                &s.ranges,
+                s.angle_min,
+                s.angle_increment,
+                Some(s.odom),
+            )
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,212 @@
+//! Reader of Carmen `.clf` logs (plain text or bzip2-compressed): `FLASER` scans and `ODOM`
+//! wheel odometry. Other messages (`PARAM`, `SYNC`, `RLASER`, ...) and `#` comments are skipped.
+//!
+//! Line formats (Carmen):
+//! - `FLASER n r1..rn x y theta odom_x odom_y odom_theta ipc_timestamp ipc_hostname logger_timestamp`
+//! - `ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp`
+//!
+//! Times are the `ipc_timestamp` in seconds (the clock of the ground-truth relations).
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
+use std::path::Path;
+
+use rosi_kinematics::Pose2;
+
+use crate::error::OdomError;
+
+/// One planar laser scan of a Carmen log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LaserScan2 {
+    /// Time of the scan, s (ipc timestamp).
+    pub time: f64,
+    /// Ranges, m, beam `i` at angle `angle_min + i * angle_increment`.
+    pub ranges: Vec<f64>,
+    /// Angle of the first beam in the laser frame, rad (0 = forward, counter-clockwise).
+    pub angle_min: f64,
+    /// Angle between consecutive beams, rad.
+    pub angle_increment: f64,
+    /// Wheel-odometry pose of the robot when the scan was taken (odometry frame, m, rad).
+    pub odom: Pose2,
+}
+
+impl LaserScan2 {
+    /// Angle of beam `i` in the laser frame, rad.
+    pub fn beam_angle(&self, i: usize) -> f64 {
+        self.angle_min + i as f64 * self.angle_increment
+    }
+}
+
+/// One `ODOM` record: the wheel-odometry pose and velocities.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OdomRecord {
+    /// Time, s (ipc timestamp).
+    pub time: f64,
+    /// Pose in the odometry frame (m, rad).
+    pub pose: Pose2,
+    /// Forward speed, m/s.
+    pub tv: f64,
+    /// Turn rate, rad/s.
+    pub rv: f64,
+}
+
+/// The scans and odometry of a Carmen log, in file order.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ClfLog {
+    /// `FLASER` scans.
+    pub scans: Vec<LaserScan2>,
+    /// `ODOM` records.
+    pub odometry: Vec<OdomRecord>,
+}
+
+impl ClfLog {
+    /// The largest range in the log, m: Carmen logs mark "no return" with the sensor's maximum.
+    pub fn max_range(&self) -> f64 {
+        self.scans
+            .iter()
+            .flat_map(|s| s.ranges.iter().copied())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Reads a Carmen log from a file; a name ending in `.bz2` is decompressed.
+pub fn read_clf(path: &Path) -> Result<ClfLog, OdomError> {
+    let file = File::open(path).map_err(|e| OdomError::io(path, e))?;
+    let reader: Box<dyn Read> = if path.extension().is_some_and(|e| e == "bz2") {
+        Box::new(bzip2::read::MultiBzDecoder::new(file))
+    } else {
+        Box::new(file)
+    };
+    parse_clf(BufReader::new(reader)).map_err(|e| match e {
+        OdomError::Io { source, .. } => OdomError::io(path, source),
+        other => other,
+    })
+}
+
+/// Parses a Carmen log from text. A malformed `FLASER` or `ODOM` line is an error that names
+/// its 1-based line number.
+pub fn parse_clf(reader: impl BufRead) -> Result<ClfLog, OdomError> {
+    let mut log = ClfLog::default();
+    for (index, line) in reader.lines().enumerate() {
+        let line_no = index + 1;
+        let line = line.map_err(|e| OdomError::io("<clf>", e))?;
+        let mut fields = line.split_ascii_whitespace();
+        let parse = |reason: String| OdomError::Parse {
+            line: line_no,
+            reason,
+        };
+        match fields.next() {
+            Some("FLASER") => {
+                let values: Vec<&str> = fields.collect();
+                log.scans.push(parse_flaser(&values).map_err(parse)?);
+            }
+            Some("ODOM") => {
+                let values: Vec<&str> = fields.collect();
+                log.odometry.push(parse_odom(&values).map_err(parse)?);
+            }
+            _ => {}
+        }
+    }
+    Ok(log)
+}
+
+fn number(field: &str, what: &str) -> Result<f64, String> {
+    let v: f64 = field
+        .parse()
+        .map_err(|_| format!("{what}: '{field}' is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{what}: '{field}' is not finite"))
+    }
+}
+
+fn parse_flaser(values: &[&str]) -> Result<LaserScan2, String> {
+    let n: usize = values
+        .first()
+        .ok_or("FLASER without a beam count")?
+        .parse()
+        .map_err(|_| "FLASER beam count is not an integer".to_string())?;
+    // n ranges, 6 pose values, ipc timestamp, hostname, logger timestamp.
+    let expected = 1 + n + 6 + 3;
+    if values.len() != expected {
+        return Err(format!(
+            "FLASER with {n} beams needs {expected} fields after the tag, found {}",
+            values.len()
+        ));
+    }
+    if n < 2 {
+        return Err(format!("FLASER with {n} beams"));
+    }
+    let ranges = values[1..=n]
+        .iter()
+        .map(|f| number(f, "range"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let p = |k: usize, what: &str| number(values[1 + n + k], what);
+    let odom = Pose2::new(p(3, "odom_x")?, p(4, "odom_y")?, p(5, "odom_theta")?);
+    let time = p(6, "ipc_timestamp")?;
+    // Carmen's 180-beam front laser spans -90 deg .. +89 deg, 1 deg apart (n beams over 180 deg).
+    let angle_increment = std::f64::consts::PI / n as f64;
+    Ok(LaserScan2 {
+        time,
+        ranges,
+        angle_min: -std::f64::consts::FRAC_PI_2,
+        angle_increment,
+        odom,
+    })
+}
+
+fn parse_odom(values: &[&str]) -> Result<OdomRecord, String> {
+    if values.len() != 9 {
+        return Err(format!(
+            "ODOM needs 9 fields after the tag, found {}",
+            values.len()
+        ));
+    }
+    let v = |k: usize, what: &str| number(values[k], what);
+    Ok(OdomRecord {
+        time: v(6, "ipc_timestamp")?,
+        pose: Pose2::new(v(0, "x")?, v(1, "y")?, v(2, "theta")?),
+        tv: v(3, "tv")?,
+        rv: v(4, "rv")?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LOG: &str = "# comment\nPARAM robot_use_laser on nohost 0\n\
+ODOM 1.0 2.0 0.5 0.1 0.0 0.0 70.1 nohost 0.0\n\
+FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
+
+    #[test]
+    fn parses_scans_and_odometry() {
+        let log = parse_clf(LOG.as_bytes()).expect("valid log");
+        assert_eq!(log.odometry.len(), 1);
+        assert_eq!(log.scans.len(), 1);
+        let s = &log.scans[0];
+        assert_eq!(s.ranges, vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(s.time, 70.2);
+        assert_eq!(s.odom, Pose2::new(1.0, 2.0, 0.5));
+        assert!((s.beam_angle(2) - 0.0).abs() < 1e-12);
+        assert_eq!(log.max_range(), 4.0);
+    }
+
+    #[test]
+    fn malformed_line_reports_its_number() {
+        let bad = format!("{LOG}FLASER 3 1.0 2.0 0 0 0 1 2 3 70.3 nohost 0.2\n");
+        match parse_clf(bad.as_bytes()) {
+            Err(OdomError::Parse { line, .. }) => assert_eq!(line, 5),
+            other => panic!("expected a parse error, got {other:?}"),
+        }
+        let bad = LOG.replace("ODOM 1.0", "ODOM x1.0");
+        match parse_clf(bad.as_bytes()) {
+            Err(OdomError::Parse { line, reason }) => {
+                assert_eq!(line, 3);
+                assert!(reason.contains("x1.0"), "{reason}");
+            }
+            other => panic!("expected a parse error, got {other:?}"),
+        }
+    }
+}

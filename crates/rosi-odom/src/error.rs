@@ -1,0 +1,37 @@
+//! Typed errors of the readers, writers and the offline evaluation.
+
+use std::path::PathBuf;
+
+/// An error reading or writing a log, a trajectory or a relations file.
+#[derive(Debug, thiserror::Error)]
+pub enum OdomError {
+    /// The file could not be opened, read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A line of a Carmen log or a relations file could not be parsed.
+    #[error("line {line}: {reason}")]
+    Parse {
+        /// 1-based line number in the (decompressed) file.
+        line: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The log holds no laser scan.
+    #[error("the log holds no laser scan")]
+    NoScans,
+}
+
+impl OdomError {
+    /// Wraps an I/O error with the path it concerns.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        OdomError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,332 @@
+//! Point-to-line ICP of a planar scan against a planar point map (Censi's PL-ICP residual,
+//! solved by Gauss-Newton with a Cauchy kernel).
+//!
+//! Points are in metres; the map is in the world frame and the scan in the laser/robot frame,
+//! so the result is the pose of the scan frame in the world.
+
+use std::num::NonZero;
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use nalgebra::{Matrix2, Matrix3, Point2, SymmetricEigen, Vector2, Vector3};
+use rosi_kinematics::{Pose2, wrap_angle};
+
+use crate::se2;
+
+/// Parameters of [`match_scan`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Icp2dConfig {
+    /// Largest distance of a correspondence in the first iteration, m; it halves every
+    /// iteration down to `min_correspondence_distance` (coarse to fine).
+    pub max_correspondence_distance: f64,
+    /// Largest distance of a correspondence in the final iterations, m.
+    pub min_correspondence_distance: f64,
+    /// Scale of the Cauchy kernel on the point-to-line residual, m.
+    pub kernel_scale: f64,
+    /// Most Gauss-Newton iterations.
+    pub max_iterations: usize,
+    /// Stop when the update is below this (m, and rad for the heading).
+    pub convergence: f64,
+    /// Fewest correspondences for an estimate.
+    pub min_correspondences: usize,
+}
+
+impl Default for Icp2dConfig {
+    fn default() -> Self {
+        Self {
+            max_correspondence_distance: 1.0,
+            min_correspondence_distance: 0.3,
+            kernel_scale: 0.05,
+            max_iterations: 40,
+            convergence: 1e-6,
+            min_correspondences: 20,
+        }
+    }
+}
+
+/// Why a scan could not be matched.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MatchError2 {
+    /// Fewer correspondences than `min_correspondences`.
+    #[error("only {found} correspondences, {needed} needed")]
+    TooFewCorrespondences {
+        /// Correspondences found.
+        found: usize,
+        /// Correspondences needed.
+        needed: usize,
+    },
+    /// The normal equations are singular: the scene does not constrain every direction.
+    #[error("degenerate geometry (smallest/largest eigenvalue of the normal matrix {ratio:.2e})")]
+    Degenerate {
+        /// Ratio of the smallest to the largest eigenvalue of the normal matrix.
+        ratio: f64,
+    },
+}
+
+/// A planar point map with, per point, the local line of its neighbourhood (centroid and unit
+/// normal; `None` where the neighbourhood is not line-like), and a k-d tree over the points.
+pub struct LineMap2 {
+    points: Vec<Point2<f64>>,
+    lines: Vec<Option<(Point2<f64>, Vector2<f64>)>>,
+    tree: ImmutableKdTree<f64, 2>,
+}
+
+impl LineMap2 {
+    /// Builds the map from world-frame points; normals come from the `neighbours` nearest points
+    /// within `radius` (m). Returns `None` for an empty point set.
+    pub fn new(points: Vec<Point2<f64>>, neighbours: usize, radius: f64) -> Option<Self> {
+        if points.is_empty() {
+            return None;
+        }
+        let coords: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
+        let tree = ImmutableKdTree::<f64, 2>::new_from_slice(&coords);
+        let k = NonZero::new(neighbours.max(3)).unwrap_or(NonZero::<usize>::MIN);
+        let lines = coords
+            .iter()
+            .map(|q| {
+                let near: Vec<Point2<f64>> = tree
+                    .nearest_n::<SquaredEuclidean>(q, k)
+                    .iter()
+                    .filter(|n| n.distance <= radius * radius)
+                    .map(|n| points[n.item as usize])
+                    .collect();
+                local_line(&near)
+            })
+            .collect();
+        Some(Self {
+            points,
+            lines,
+            tree,
+        })
+    }
+
+    /// The map points, world frame, m.
+    pub fn points(&self) -> &[Point2<f64>] {
+        &self.points
+    }
+}
+
+/// Centroid and unit normal of the line through `points` (PCA), or `None` when there are fewer
+/// than three points or they are not spread along a line.
+fn local_line(points: &[Point2<f64>]) -> Option<(Point2<f64>, Vector2<f64>)> {
+    if points.len() < 3 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let mean = points.iter().fold(Vector2::zeros(), |a, p| a + p.coords) / n;
+    let cov = points.iter().fold(Matrix2::zeros(), |a, p| {
+        let d = p.coords - mean;
+        a + d * d.transpose()
+    }) / n;
+    let eig = SymmetricEigen::new(cov);
+    let (small, large) = if eig.eigenvalues[0] < eig.eigenvalues[1] {
+        (0, 1)
+    } else {
+        (1, 0)
+    };
+    if eig.eigenvalues[large] <= 0.0 || eig.eigenvalues[small] > 0.1 * eig.eigenvalues[large] {
+        return None;
+    }
+    Some((
+        Point2::from(mean),
+        eig.eigenvectors.column(small).into_owned(),
+    ))
+}
+
+/// A Gaussian prior on the pose of the scan: the predicted pose and its standard deviations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PosePrior2 {
+    /// The predicted pose (also the initial guess).
+    pub pose: Pose2,
+    /// Standard deviation of each position coordinate, m.
+    pub sigma_translation: f64,
+    /// Standard deviation of the heading, rad.
+    pub sigma_rotation: f64,
+    /// Standard deviation of a point-to-line residual, m: weighs the prior against the points.
+    pub sigma_point: f64,
+}
+
+impl PosePrior2 {
+    /// An uninformative prior: only the initial guess.
+    pub fn initial_guess(pose: Pose2) -> Self {
+        Self {
+            pose,
+            sigma_translation: f64::INFINITY,
+            sigma_rotation: f64::INFINITY,
+            sigma_point: 0.01,
+        }
+    }
+}
+
+/// The result of [`match_scan`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Match2 {
+    /// Pose of the scan frame in the map (world) frame.
+    pub pose: Pose2,
+    /// Gauss-Newton iterations run.
+    pub iterations: usize,
+    /// Correspondences in the last iteration.
+    pub correspondences: usize,
+    /// Root-mean-square point-to-line residual of the last iteration, m.
+    pub rms: f64,
+}
+
+/// Registers `scan` (points in the scan frame, m) to `map`, starting from and regularised by
+/// `prior` (a maximum a posteriori estimate: point-to-line residuals plus the prior).
+pub fn match_scan(
+    map: &LineMap2,
+    scan: &[Point2<f64>],
+    prior: &PosePrior2,
+    config: &Icp2dConfig,
+) -> Result<Match2, MatchError2> {
+    let mut pose = prior.pose;
+    let point_var = prior.sigma_point.powi(2);
+    let prior_info = Vector3::new(
+        point_var / prior.sigma_translation.powi(2),
+        point_var / prior.sigma_translation.powi(2),
+        point_var / prior.sigma_rotation.powi(2),
+    );
+    let mut threshold = config.max_correspondence_distance;
+    let c2 = config.kernel_scale.powi(2);
+    let mut result = Match2 {
+        pose,
+        iterations: 0,
+        correspondences: 0,
+        rms: 0.0,
+    };
+    for iteration in 1..=config.max_iterations {
+        let max_d2 = threshold * threshold;
+        let mut h = Matrix3::<f64>::zeros();
+        let mut g = Vector3::<f64>::zeros();
+        let mut count = 0;
+        let mut sum_r2 = 0.0;
+        for p in scan {
+            let q = se2::transform(&pose, p);
+            let nearest = map.tree.nearest_one::<SquaredEuclidean>(&[q.x, q.y]);
+            if nearest.distance > max_d2 {
+                continue;
+            }
+            let i = nearest.item as usize;
+            let Some((c, n)) = map.lines[i] else { continue };
+            let r = n.dot(&(q - c));
+            // d(R p)/d(yaw) = perp(R p).
+            let rp = q - Vector2::new(pose.x, pose.y);
+            let j = Vector3::new(n.x, n.y, n.x * -rp.y + n.y * rp.x);
+            let w = 1.0 / (1.0 + r * r / c2);
+            h += w * j * j.transpose();
+            g += w * r * j;
+            count += 1;
+            sum_r2 += r * r;
+        }
+        if count < config.min_correspondences {
+            return Err(MatchError2::TooFewCorrespondences {
+                found: count,
+                needed: config.min_correspondences,
+            });
+        }
+        let eig = h.symmetric_eigenvalues();
+        // The prior, in the same (point residual) units.
+        let e = Vector3::new(
+            pose.x - prior.pose.x,
+            pose.y - prior.pose.y,
+            wrap_angle(pose.yaw - prior.pose.yaw),
+        );
+        h += Matrix3::from_diagonal(&prior_info);
+        g += prior_info.component_mul(&e);
+        let ratio = eig.min() / eig.max();
+        if ratio.is_nan() || ratio <= 1e-9 {
+            return Err(MatchError2::Degenerate { ratio });
+        }
+        let Some(delta) = h.cholesky().map(|c| c.solve(&-g)) else {
+            return Err(MatchError2::Degenerate { ratio });
+        };
+        // Rotation about the scan origin, then translation: q' = R_d (q - t) + t + d_t.
+        pose = Pose2::new(
+            pose.x + delta.x,
+            pose.y + delta.y,
+            wrap_angle(pose.yaw + delta.z),
+        );
+        result = Match2 {
+            pose,
+            iterations: iteration,
+            correspondences: count,
+            rms: (sum_r2 / count as f64).sqrt(),
+        };
+        let fine = threshold <= config.min_correspondence_distance;
+        if fine && delta.norm() < config.convergence {
+            break;
+        }
+        threshold = (0.5 * threshold).max(config.min_correspondence_distance);
+    }
+    Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A room: four walls of a 6 m x 4 m rectangle and a 0.5 m box, sampled every 2 cm.
+    fn room() -> Vec<Point2<f64>> {
+        let mut pts = Vec::new();
+        let mut segment = |a: Point2<f64>, b: Point2<f64>| {
+            let n = ((b - a).norm() / 0.02) as usize;
+            for k in 0..=n {
+                pts.push(a + (b - a) * (k as f64 / n as f64));
+            }
+        };
+        let c = [(-3.0, -2.0), (3.0, -2.0), (3.0, 2.0), (-3.0, 2.0)];
+        for k in 0..4 {
+            let (a, b) = (c[k], c[(k + 1) % 4]);
+            segment(Point2::new(a.0, a.1), Point2::new(b.0, b.1));
+        }
+        segment(Point2::new(1.0, 0.5), Point2::new(1.5, 0.5));
+        segment(Point2::new(1.5, 0.5), Point2::new(1.5, 1.0));
+        pts
+    }
+
+    #[test]
+    fn recovers_a_known_offset() {
+        let map = LineMap2::new(room(), 5, 0.2).expect("map");
+        let truth = Pose2::new(0.12, -0.07, 0.05);
+        let inv = se2::inverse(&truth);
+        let scan: Vec<Point2<f64>> = room()
+            .iter()
+            .step_by(7)
+            .map(|p| se2::transform(&inv, p))
+            .collect();
+        let m = match_scan(
+            &map,
+            &scan,
+            &PosePrior2::initial_guess(Pose2::default()),
+            &Icp2dConfig::default(),
+        )
+        .expect("match");
+        assert!((m.pose.x - truth.x).abs() < 2e-3, "{m:?}");
+        assert!((m.pose.y - truth.y).abs() < 2e-3, "{m:?}");
+        assert!((m.pose.yaw - truth.yaw).abs() < 1e-3, "{m:?}");
+    }
+
+    #[test]
+    fn a_single_wall_is_degenerate_or_too_few() {
+        let wall: Vec<Point2<f64>> = (0..200)
+            .map(|k| Point2::new(k as f64 * 0.02, 1.0))
+            .collect();
+        let map = LineMap2::new(wall.clone(), 5, 0.2).expect("map");
+        let r = match_scan(
+            &map,
+            &wall,
+            &PosePrior2::initial_guess(Pose2::default()),
+            &Icp2dConfig::default(),
+        );
+        assert!(matches!(r, Err(MatchError2::Degenerate { .. })), "{r:?}");
+        let r = match_scan(
+            &map,
+            &wall[..5],
+            &PosePrior2::initial_guess(Pose2::default()),
+            &Icp2dConfig::default(),
+        );
+        assert!(
+            matches!(r, Err(MatchError2::TooFewCorrespondences { .. })),
+            "{r:?}"
+        );
+    }
+}

@@ -1,0 +1,294 @@
+//! 3D LiDAR odometry on one revolution at a time: drop bad points, deskew with the current
+//! velocity, voxel-downsample, predict with constant velocity (and the IMU's rotation when
+//! given), register against the voxel local map, update the map.
+//!
+//! Frames: points are in the sensor frame; the output pose is the sensor's pose in the
+//! odometry frame (the sensor frame of the first scan); the twist is the sensor's body twist
+//! (its own frame). Units m, s, rad.
+
+use nalgebra::{Point3, Rotation3};
+use rosi_kinematics::{Pose, Twist};
+
+use crate::deskew::{deskew, motion};
+use crate::icp3d::{AdaptiveThreshold, Icp3dConfig, RegistrationError, register};
+use crate::local_map::VoxelMap;
+use crate::voxel::voxel_downsample;
+
+/// One LiDAR return.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LidarPoint {
+    /// Position in the sensor frame, m.
+    pub position: Point3<f32>,
+    /// Time of the return relative to the scan stamp, s.
+    pub time: f32,
+    /// Laser ring (0 = lowest beam); carried along, not needed by the core.
+    pub ring: u16,
+}
+
+/// Parameters of [`Odometry3d`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Odometry3dConfig {
+    /// Edge of the map voxels, m.
+    pub voxel_size: f64,
+    /// Scans are downsampled at this for registration, m.
+    pub registration_voxel: f64,
+    /// Returns nearer than this are dropped (the robot itself), m.
+    pub min_range: f64,
+    /// Returns farther than this are dropped, and map voxels farther than it from the sensor
+    /// are removed, m.
+    pub max_range: f64,
+    /// Most points in a map voxel.
+    pub max_points_per_voxel: usize,
+    /// Least distance between two points of a map voxel, m; scans are downsampled at it
+    /// before they enter the map.
+    pub min_point_distance: f64,
+    /// Sigma of the prior error before any sample, m.
+    pub initial_sigma: f64,
+    /// Floor of the adaptive sigma, m.
+    pub min_sigma: f64,
+    /// Ceiling of the adaptive sigma, m (bounds the correspondence search).
+    pub max_sigma: f64,
+    /// Prior errors below this are not sampled by the adaptive threshold, m.
+    pub min_motion: f64,
+    /// Fewest valid returns of a scan.
+    pub min_points: usize,
+    /// Registration parameters.
+    pub icp: Icp3dConfig,
+    /// Deskew the scans with the current velocity.
+    pub deskew: bool,
+}
+
+impl Default for Odometry3dConfig {
+    fn default() -> Self {
+        Self {
+            voxel_size: 1.0,
+            registration_voxel: 0.5,
+            min_range: 0.5,
+            max_range: 60.0,
+            max_points_per_voxel: 40,
+            min_point_distance: 0.1,
+            initial_sigma: 0.1,
+            max_sigma: 0.15,
+            min_sigma: 0.05,
+            min_motion: 0.01,
+            min_points: 100,
+            icp: Icp3dConfig::default(),
+            deskew: true,
+        }
+    }
+}
+
+/// Counts of a processed scan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ScanStats {
+    /// Points given.
+    pub input: usize,
+    /// NaN or infinite points (or times) dropped.
+    pub non_finite: usize,
+    /// Points outside `[min_range, max_range]` dropped.
+    pub out_of_range: usize,
+    /// Points used for registration after downsampling.
+    pub registered: usize,
+    /// Correspondences in the last ICP iteration.
+    pub correspondences: usize,
+    /// ICP iterations.
+    pub iterations: usize,
+}
+
+/// A scan's estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate3 {
+    /// Time the pose refers to, s: the stamp plus the middle of the revolution's point times.
+    pub time: f64,
+    /// Sensor pose in the odometry frame.
+    pub pose: Pose,
+    /// Sensor body twist (linear m/s and angular rad/s, sensor frame).
+    pub twist: Twist,
+    /// What was done.
+    pub stats: ScanStats,
+}
+
+/// Why a scan gave no estimate (the state is left as it was).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NoEstimate3 {
+    /// Too few valid returns.
+    #[error("only {valid} valid points ({non_finite} non-finite dropped)")]
+    TooFewPoints {
+        /// Valid returns.
+        valid: usize,
+        /// Non-finite points dropped.
+        non_finite: usize,
+    },
+    /// The scan time does not increase.
+    #[error("scan time {stamp} s is not after the previous {previous} s")]
+    TimeNotIncreasing {
+        /// This scan's time (stamp plus mid-revolution), s.
+        stamp: f64,
+        /// The previous stamp, s.
+        previous: f64,
+    },
+    /// Registration failed.
+    #[error("registration failed: {0}")]
+    Registration(#[from] RegistrationError),
+}
+
+/// The 3D odometry state.
+#[derive(Debug, Clone)]
+pub struct Odometry3d {
+    config: Odometry3dConfig,
+    map: VoxelMap,
+    threshold: AdaptiveThreshold,
+    last: Option<(f64, Pose)>,
+    twist: Twist,
+}
+
+impl Odometry3d {
+    /// A new odometry; the first scan defines the odometry frame.
+    pub fn new(config: Odometry3dConfig) -> Self {
+        Self {
+            map: VoxelMap::new(
+                config.voxel_size,
+                config.max_points_per_voxel,
+                config.min_point_distance,
+            ),
+            threshold: AdaptiveThreshold::new(
+                config.initial_sigma,
+                config.min_sigma,
+                config.min_motion,
+                config.max_range,
+            ),
+            config,
+            last: None,
+            twist: Twist::default(),
+        }
+    }
+
+    /// The last pose, if any scan was accepted.
+    pub fn pose(&self) -> Option<Pose> {
+        self.last.map(|(_, p)| p)
+    }
+
+    /// The local map.
+    pub fn map(&self) -> &VoxelMap {
+        &self.map
+    }
+
+    /// Processes one revolution stamped `stamp` (s; point times are relative to it); the
+    /// estimate refers to the middle of the revolution. `imu_rotation`, when given, is the
+    /// sensor's rotation since the previous scan (sensor frame), which replaces the
+    /// constant-velocity rotation of the prior.
+    pub fn process(
+        &mut self,
+        stamp: f64,
+        points: &[LidarPoint],
+        imu_rotation: Option<Rotation3<f64>>,
+    ) -> Result<Estimate3, NoEstimate3> {
+        let c = &self.config;
+        let mut stats = ScanStats {
+            input: points.len(),
+            ..ScanStats::default()
+        };
+        let mut valid = Vec::with_capacity(points.len());
+        let mut times = Vec::with_capacity(points.len());
+        for p in points {
+            let q = p.position.cast::<f64>();
+            if !(q.coords.iter().all(|v| v.is_finite()) && p.time.is_finite()) {
+                stats.non_finite += 1;
+                continue;
+            }
+            let r = q.coords.norm();
+            if r < c.min_range || r > c.max_range {
+                stats.out_of_range += 1;
+                continue;
+            }
+            valid.push(q);
+            times.push(p.time as f64);
+        }
+        if valid.len() < c.min_points {
+            return Err(NoEstimate3::TooFewPoints {
+                valid: valid.len(),
+                non_finite: stats.non_finite,
+            });
+        }
+        // Deskew to the middle of the revolution: the cloud's centroid then does not move with
+        // an error of the velocity, which would otherwise feed back into the next velocity.
+        let (t_min, t_max) = times
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+                (a.min(t), b.max(t))
+            });
+        let t_mid = 0.5 * (t_min + t_max);
+        let time = stamp + t_mid;
+        let dt = match self.last {
+            Some((previous, _)) if time.is_nan() || time <= previous => {
+                return Err(NoEstimate3::TimeNotIncreasing {
+                    stamp: time,
+                    previous,
+                });
+            }
+            Some((previous, _)) => time - previous,
+            None => 0.0,
+        };
+        for t in &mut times {
+            *t -= t_mid;
+        }
+        let deskewed = if c.deskew {
+            deskew(&valid, &times, &self.twist)
+        } else {
+            valid.clone()
+        };
+        let source = voxel_downsample(&deskewed, c.registration_voxel);
+        stats.registered = source.len();
+        let Some((_, last_pose)) = self.last else {
+            self.map
+                .add(&voxel_downsample(&deskewed, c.min_point_distance));
+            self.last = Some((time, Pose::identity()));
+            return Ok(Estimate3 {
+                time,
+                pose: Pose::identity(),
+                twist: Twist::default(),
+                stats,
+            });
+        };
+        let mut step = motion(&self.twist, dt);
+        if let Some(r) = imu_rotation {
+            step.rotation = r;
+        }
+        let predicted = last_pose.compose(&step);
+        let sigma = self.threshold.sigma().min(c.max_sigma);
+        let reg = register(
+            &self.map,
+            &source,
+            predicted,
+            3.0 * sigma,
+            sigma / 3.0,
+            &c.icp,
+        )?;
+        stats.correspondences = reg.correspondences;
+        stats.iterations = reg.iterations;
+        self.threshold
+            .update(&predicted.inverse().compose(&reg.pose));
+        let delta = last_pose.inverse().compose(&reg.pose);
+        self.twist = Twist::new(delta.translation / dt, delta.rotation.scaled_axis() / dt);
+        // Into the map, deskewed with this scan's own velocity.
+        let fresh = if c.deskew {
+            deskew(&valid, &times, &self.twist)
+        } else {
+            deskewed
+        };
+        let world: Vec<Point3<f64>> = voxel_downsample(&fresh, c.min_point_distance)
+            .iter()
+            .map(|p| Point3::from(reg.pose.transform_point(&p.coords)))
+            .collect();
+        self.map.add(&world);
+        self.map
+            .remove_far(&Point3::from(reg.pose.translation), self.config.max_range);
+        self.last = Some((time, reg.pose));
+        Ok(Estimate3 {
+            time,
+            pose: reg.pose,
+            twist: self.twist,
+            stats,
+        })
+    }
+}

@@ -1,0 +1,400 @@
+//! The obstacle profile of the 2D laser (thesis 4.1): the laser's points in the robot frame
+//! and an estimate of the obstacle ahead from RANSAC lines.
+//!
+//! In the laser frame beam angle `psi` and range `r` give the point `(r cos psi, r sin psi, 0)`
+//! (eq. 4.2); the mounting pose `T` of the laser in base_link gives `p = T (r cos psi, r sin psi, 0)`
+//! (eq. 4.1). On ROSI the scan plane is turned vertical (roll pi/2) and pitched down, so the scan
+//! plane is the base_link x-z plane and a profile point is `(x, z)`: x forward, z up, metres.
+
+use nalgebra::{Point2, Vector3};
+use rosi_kinematics::Pose;
+
+use crate::ransac::{Line2, RansacConfig, extract_lines};
+
+/// Field of view, resolution and range limits of a 2D laser.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaserSpec {
+    /// Field of view, rad, centred on the laser's x axis.
+    pub fov: f64,
+    /// Angle between beams, rad.
+    pub resolution: f64,
+    /// Ranges below this are no return, m.
+    pub min_range: f64,
+    /// Ranges at or above this are no return, m.
+    pub max_range: f64,
+}
+
+impl LaserSpec {
+    /// ROSI's profiling laser (Hokuyo class): 240 deg field of view, 0.36 deg resolution,
+    /// 0.02 .. 5.6 m.
+    pub fn rosi() -> Self {
+        Self {
+            fov: 240f64.to_radians(),
+            resolution: 0.36f64.to_radians(),
+            min_range: 0.02,
+            max_range: 5.6,
+        }
+    }
+
+    /// Number of beams.
+    pub fn beams(&self) -> usize {
+        (self.fov / self.resolution).round() as usize + 1
+    }
+
+    /// Angle `psi` of beam `i` in the laser frame, rad (counter-clockwise, 0 = laser x).
+    pub fn beam_angle(&self, i: usize) -> f64 {
+        -0.5 * self.fov + i as f64 * self.resolution
+    }
+}
+
+/// A profile point in base_link: `x` forward, `z` up, m.
+pub type ProfilePoint = Point2<f64>;
+
+/// The laser's returns in base_link's x-z plane (eq. 4.1, 4.2), in beam order, and the count
+/// of non-finite ranges dropped. Ranges outside `[min_range, max_range)` are no return.
+pub fn profile_points(
+    ranges: &[f64],
+    spec: &LaserSpec,
+    mount: &Pose,
+) -> (Vec<ProfilePoint>, usize) {
+    let mut non_finite = 0;
+    let points = ranges
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &r)| {
+            if !r.is_finite() {
+                non_finite += 1;
+                return None;
+            }
+            (r >= spec.min_range && r < spec.max_range).then(|| {
+                let psi = spec.beam_angle(i);
+                let p = mount.transform_point(&Vector3::new(r * psi.cos(), r * psi.sin(), 0.0));
+                Point2::new(p.x, p.z)
+            })
+        })
+        .collect();
+    (points, non_finite)
+}
+
+/// The kind of obstacle ahead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObstacleKind {
+    /// The terrain rises and stays up (a step).
+    StepUp,
+    /// The terrain drops (a step down or a ledge).
+    StepDown,
+    /// The terrain rises and comes back down within `bump_max_width` (a rail, a bar).
+    Bump,
+}
+
+/// The obstacle ahead, measured on the floor the robot stands on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Obstacle {
+    /// What it is.
+    pub kind: ObstacleKind,
+    /// Distance along the floor from below the base_link origin to the obstacle's near edge, m.
+    pub distance: f64,
+    /// Height of its top above the floor, m (negative for a step down).
+    pub height: f64,
+    /// Extent along the floor of a bump, m (`None` for steps).
+    pub width: Option<f64>,
+}
+
+/// Parameters of [`find_obstacle`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileConfig {
+    /// Line extraction.
+    pub ransac: RansacConfig,
+    /// Only points with base_link x above this are used, m (ahead of the laser).
+    pub min_x: f64,
+    /// Largest angle of a "horizontal" line from the floor, rad.
+    pub horizontal_tolerance: f64,
+    /// Points farther than this from the floor line belong to an obstacle, m.
+    pub obstacle_threshold: f64,
+    /// Obstacle points within this of the nearest one along the floor form its near face, m.
+    pub face_tolerance: f64,
+    /// A rise that comes back to the floor within this is a bump, m.
+    pub bump_max_width: f64,
+    /// Consecutive beams beyond the threshold that make an obstacle (or the floor again).
+    pub min_run: usize,
+    /// Standard deviation of a range reading, m.
+    pub range_sigma: f64,
+    /// A point must be this many range-noise deviations (across the floor) off the floor.
+    pub noise_factor: f64,
+    /// The top of an obstacle: its points within this of the highest, m.
+    pub top_tolerance: f64,
+    /// The top (or lower floor) is measured within this beyond the near edge, m.
+    pub top_window: f64,
+    /// After a rise, returns lower than this above the floor mean the floor is back, m.
+    pub floor_return: f64,
+    /// The floor line must start within this of the nearest return ahead, m.
+    pub floor_reach: f64,
+}
+
+impl Default for ProfileConfig {
+    fn default() -> Self {
+        Self {
+            ransac: RansacConfig::default(),
+            min_x: 0.4,
+            horizontal_tolerance: 10f64.to_radians(),
+            obstacle_threshold: 0.015,
+            face_tolerance: 0.02,
+            bump_max_width: 0.4,
+            min_run: 3,
+            range_sigma: 0.01,
+            noise_factor: 3.0,
+            top_tolerance: 0.01,
+            top_window: 0.3,
+            floor_return: 0.04,
+            floor_reach: 0.3,
+        }
+    }
+}
+
+/// Why no profile estimate could be made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum ProfileError {
+    /// Too few points ahead of the robot.
+    #[error("only {0} profile points ahead")]
+    TooFewPoints(usize),
+    /// No horizontal line was found nearest the robot: the floor is not visible.
+    #[error("no floor line found ahead")]
+    NoFloor,
+}
+
+/// Finds the first obstacle ahead in the profile points (base_link x-z, m) seen from the laser
+/// at `laser` (base_link x-z, m): `Ok(None)` when the floor ahead is flat as far as the laser
+/// sees. A point belongs to an obstacle when it is farther from the floor line than
+/// `obstacle_threshold` and than `noise_factor` times its range noise across the floor.
+pub fn find_obstacle(
+    points: &[ProfilePoint],
+    laser: ProfilePoint,
+    config: &ProfileConfig,
+) -> Result<Option<Obstacle>, ProfileError> {
+    let ahead: Vec<ProfilePoint> = points
+        .iter()
+        .copied()
+        .filter(|p| p.x > config.min_x)
+        .collect();
+    if ahead.len() < 2 * config.ransac.min_inliers.max(2) {
+        return Err(ProfileError::TooFewPoints(ahead.len()));
+    }
+    let lines = extract_lines(&ahead, &config.ransac);
+    let cos_tol = config.horizontal_tolerance.cos();
+    let horizontal = |l: &Line2| l.normal.y.abs() >= cos_tol;
+    let nearest = |l: &Line2| {
+        l.inliers
+            .iter()
+            .map(|&i| ahead[i].x)
+            .fold(f64::INFINITY, f64::min)
+    };
+    // The floor: the best supported horizontal line that reaches near the robot.
+    let closest = ahead.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+    let floor = lines
+        .iter()
+        .filter(|l| horizontal(l) && nearest(l) <= closest + config.floor_reach)
+        .max_by_key(|l| l.inliers.len())
+        .ok_or(ProfileError::NoFloor)?;
+    // Refit the floor, weighting each inlier by its range noise across the floor: grazing
+    // returns fix the floor's slope far better than the steep ones below the laser.
+    let mut floor_pts: Vec<ProfilePoint> = floor.inliers.iter().map(|&i| ahead[i]).collect();
+    let reach = floor_pts
+        .iter()
+        .map(|p| p.x)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (mut up, mut offset) = if floor.normal.y >= 0.0 {
+        (floor.normal, floor.offset)
+    } else {
+        (-floor.normal, -floor.offset)
+    };
+    // Iteratively reweighted refit: the inliers are the points within `noise_factor` noise
+    // deviations, each weighted by its range noise across the floor (grazing returns fix the
+    // slope far better than the steep ones below the laser).
+    for _ in 0..3 {
+        let Some(fit) = weighted_floor(floor_pts.iter().copied(), laser, config.range_sigma) else {
+            break;
+        };
+        (up, offset) = fit;
+        floor_pts = ahead
+            .iter()
+            .copied()
+            .filter(|p| p.x <= reach)
+            .filter(|p| {
+                let noise = config.range_sigma * (p - laser).normalize().dot(&up).abs();
+                let gate = (config.noise_factor * noise).max(config.ransac.inlier_distance);
+                (up.dot(&p.coords) - offset).abs() <= gate
+            })
+            .collect();
+    }
+    // Floor frame: u along the floor (forward), h above it.
+    let fwd = nalgebra::Vector2::new(up.y, -up.x);
+    let h = |p: &ProfilePoint| up.dot(&p.coords) - offset;
+    let u = |p: &ProfilePoint| fwd.dot(&p.coords);
+    let floor_start = nearest(floor);
+    // Height of a point above the floor in units of its threshold.
+    let level = |p: &ProfilePoint| {
+        let ray = (p - laser).normalize();
+        let noise = config.noise_factor * config.range_sigma * ray.dot(&up).abs();
+        h(p) / config.obstacle_threshold.max(noise)
+    };
+    let run = config.min_run.max(1);
+    // Points from the floor's start on, in beam order (increasing distance ahead).
+    let order: Vec<&ProfilePoint> = ahead.iter().filter(|p| p.x >= floor_start).collect();
+    let first_run = |from: usize, test: &dyn Fn(f64) -> bool| -> Option<usize> {
+        (from..order.len().saturating_sub(run - 1))
+            .find(|&i| order[i..i + run].iter().all(|p| test(level(p))))
+    };
+    if let Some(start) = first_run(0, &|v| v > 1.0) {
+        // The floor is back after the peak: a run of returns near the floor level again.
+        let rest: Vec<f64> = order[start..].iter().map(|p| h(p)).collect();
+        let peak = start
+            + local_medians(&rest)
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or(0, |(i, _)| i);
+        let back = (peak..order.len().saturating_sub(run - 1)).find(|&i| {
+            order[i..i + run]
+                .iter()
+                .all(|p| level(p) <= 1.0 || h(p) < config.floor_return)
+        });
+        let above: Vec<&ProfilePoint> = order[start..back.unwrap_or(order.len())]
+            .iter()
+            .copied()
+            .filter(|p| level(p) > 1.0)
+            .collect();
+        let u0 = above.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min);
+        let face: Vec<f64> = above
+            .iter()
+            .map(|p| u(p))
+            .filter(|&v| v <= u0 + config.face_tolerance)
+            .collect();
+        let distance = face.iter().sum::<f64>() / face.len() as f64;
+        let far = above.iter().map(|p| u(p)).fold(f64::NEG_INFINITY, f64::max);
+        // The top: the median height of the points near the highest.
+        // The top near the edge, where the floor line is best known.
+        let near: Vec<f64> = above
+            .iter()
+            .filter(|p| u(p) <= distance + config.top_window)
+            .map(|p| h(p))
+            .collect();
+        let highest = second_extreme(&near, |a, b| b.total_cmp(a));
+        let height = median(
+            near.iter()
+                .copied()
+                .filter(|&v| v >= highest - config.top_tolerance),
+        );
+        let width = far - distance;
+        let kind = if back.is_some() && width <= config.bump_max_width {
+            ObstacleKind::Bump
+        } else {
+            ObstacleKind::StepUp
+        };
+        return Ok(Some(Obstacle {
+            kind,
+            distance,
+            height,
+            width: (kind == ObstacleKind::Bump).then_some(width),
+        }));
+    }
+    let Some(drop) = first_run(0, &|v| v < -1.0) else {
+        return Ok(None);
+    };
+    let below: Vec<&ProfilePoint> = order[drop..]
+        .iter()
+        .copied()
+        .filter(|p| level(p) < -1.0)
+        .collect();
+    // The last return on the upper floor before the drop.
+    let mut floor_u: Vec<f64> = order[..drop].iter().map(|p| u(p)).collect();
+    floor_u.sort_by(f64::total_cmp);
+    let Some(&edge) = floor_u.last() else {
+        return Ok(None);
+    };
+    // The edge lies between the last floor return and the next beam's: add half the spacing.
+    let k = floor_u.len().saturating_sub(4);
+    let spacing = if floor_u.len() > k + 1 {
+        (edge - floor_u[k]) / (floor_u.len() - 1 - k) as f64
+    } else {
+        0.0
+    };
+    // The lower floor: the median height of the points below, near the lowest.
+    let first_below = below.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min);
+    let near: Vec<f64> = below
+        .iter()
+        .filter(|p| u(p) <= first_below + config.top_window)
+        .map(|p| h(p))
+        .collect();
+    let lowest = second_extreme(&near, f64::total_cmp);
+    let height = median(
+        near.iter()
+            .copied()
+            .filter(|&v| v <= lowest + config.top_tolerance),
+    );
+    Ok(Some(Obstacle {
+        kind: ObstacleKind::StepDown,
+        distance: edge + 0.5 * spacing,
+        height,
+        width: None,
+    }))
+}
+
+/// Weighted least-squares line `z = a + b x` through floor points seen from `laser`, each
+/// weighted by the inverse variance of its range noise across the line; returns the upward
+/// unit normal and offset, or `None` when degenerate.
+fn weighted_floor(
+    points: impl Iterator<Item = ProfilePoint>,
+    laser: ProfilePoint,
+    range_sigma: f64,
+) -> Option<(nalgebra::Vector2<f64>, f64)> {
+    let (mut sw, mut sx, mut sz, mut sxx, mut sxz) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for p in points {
+        let ray = (p - laser).normalize();
+        let sigma = (range_sigma * ray.y).abs().max(1e-4);
+        let w = 1.0 / (sigma * sigma);
+        sw += w;
+        sx += w * p.x;
+        sz += w * p.y;
+        sxx += w * p.x * p.x;
+        sxz += w * p.x * p.y;
+    }
+    let det = sw * sxx - sx * sx;
+    if det.is_nan() || det.abs() <= 1e-12 * sw * sw {
+        return None;
+    }
+    let b = (sw * sxz - sx * sz) / det;
+    let a = (sz - b * sx) / sw;
+    // z - b x = a  <=>  n . p = offset with n = (-b, 1) / norm.
+    let norm = (1.0 + b * b).sqrt();
+    Some((nalgebra::Vector2::new(-b, 1.0) / norm, a / norm))
+}
+
+/// Medians of three consecutive values (the values themselves when fewer than three): a
+/// single noisy return cannot set an extreme.
+fn local_medians(values: &[f64]) -> impl Iterator<Item = f64> + '_ {
+    let short = (values.len() < 3).then_some(values.iter().copied());
+    let windows = values.windows(3).map(|w| median(w.iter().copied()));
+    short.into_iter().flatten().chain(windows)
+}
+
+/// The second value in the order `cmp` (the first for a single value): a single noisy return
+/// cannot set an extreme.
+fn second_extreme(values: &[f64], cmp: impl Fn(&f64, &f64) -> std::cmp::Ordering) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(cmp);
+    v.get(1).or(v.first()).copied().unwrap_or(0.0)
+}
+
+/// Median of the values (0 for none).
+fn median(values: impl Iterator<Item = f64>) -> f64 {
+    let mut v: Vec<f64> = values.collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}

@@ -1,0 +1,125 @@
+//! The relations metric of Kuemmerle et al. (2009) as stated in `radish/README.md`: for each
+//! ground-truth relation `(t1, t2, delta_gt)`, `delta_est = inverse(pose(t1)) * pose(t2)`; the
+//! errors are `|trans(delta_est) - trans(delta_gt)|` (m) and the absolute rotation angle of
+//! `rot(delta_gt)^T rot(delta_est)` (rad).
+
+use std::io::BufRead;
+use std::path::Path;
+
+use rosi_kinematics::Pose;
+
+use crate::error::OdomError;
+use crate::metrics::ErrorStats;
+use crate::trajectory::Trajectory;
+
+/// One ground-truth relation: the pose at `t2` expressed in the pose at `t1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Relation {
+    /// First time, s.
+    pub t1: f64,
+    /// Second time, s.
+    pub t2: f64,
+    /// Relative pose, m and rotation.
+    pub delta: Pose,
+}
+
+/// Parses a relations file: lines `t1 t2 x y z roll pitch yaw`; blank and `#` lines skipped.
+pub fn parse_relations(reader: impl BufRead) -> Result<Vec<Relation>, OdomError> {
+    let mut out = Vec::new();
+    for (index, line) in reader.lines().enumerate() {
+        let line = line.map_err(|e| OdomError::io("<relations>", e))?;
+        let text = line.trim();
+        if text.is_empty() || text.starts_with('#') {
+            continue;
+        }
+        let v: Vec<f64> = text
+            .split_ascii_whitespace()
+            .map(|f| f.parse::<f64>().ok().filter(|x| x.is_finite()))
+            .collect::<Option<_>>()
+            .filter(|v: &Vec<f64>| v.len() == 8)
+            .ok_or_else(|| OdomError::Parse {
+                line: index + 1,
+                reason: format!("expected 8 numbers `t1 t2 x y z roll pitch yaw`, got '{text}'"),
+            })?;
+        out.push(Relation {
+            t1: v[0],
+            t2: v[1],
+            delta: Pose::from_xyz_rpy([v[2], v[3], v[4]], [v[5], v[6], v[7]]),
+        });
+    }
+    Ok(out)
+}
+
+/// Reads a relations file.
+pub fn read_relations(path: &Path) -> Result<Vec<Relation>, OdomError> {
+    let file = std::fs::File::open(path).map_err(|e| OdomError::io(path, e))?;
+    parse_relations(std::io::BufReader::new(file))
+}
+
+/// The relations metric over a trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelationsReport {
+    /// Translational error, m.
+    pub translation: ErrorStats,
+    /// Rotational error, rad.
+    pub rotation: ErrorStats,
+    /// Relations whose times fall outside the trajectory (not counted).
+    pub skipped: usize,
+}
+
+/// Evaluates `trajectory` on the relations with `t2 - t1 <= max_dt` (s; `f64::INFINITY` for
+/// all). Poses at the relation times are interpolated.
+pub fn evaluate_relations(
+    trajectory: &Trajectory,
+    relations: &[Relation],
+    max_dt: f64,
+) -> RelationsReport {
+    let mut trans = Vec::new();
+    let mut rot = Vec::new();
+    let mut skipped = 0;
+    for r in relations.iter().filter(|r| (r.t2 - r.t1).abs() <= max_dt) {
+        let (Some(a), Some(b)) = (trajectory.at(r.t1), trajectory.at(r.t2)) else {
+            skipped += 1;
+            continue;
+        };
+        let est = a.inverse().compose(&b);
+        trans.push((est.translation - r.delta.translation).norm());
+        rot.push(r.delta.rotation.angle_to(&est.rotation));
+    }
+    RelationsReport {
+        translation: ErrorStats::from_errors(&trans),
+        rotation: ErrorStats::from_errors(&rot),
+        skipped,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_and_scores_relations() {
+        let text = "0 1 1.0 0 0 0 0 0.1\n1 3 1.0 0 0 0 0 0\n";
+        let rel = parse_relations(text.as_bytes()).expect("parse");
+        assert_eq!(rel.len(), 2);
+        let mut t = Trajectory::new();
+        t.push(0.0, Pose::identity());
+        t.push(1.0, Pose::from_xyz_rpy([1.0, 0.0, 0.0], [0.0, 0.0, 0.1]));
+        t.push(
+            3.0,
+            Pose::from_xyz_rpy(
+                [1.0 + 1.1 * 0.1f64.cos(), 1.1 * 0.1f64.sin(), 0.0],
+                [0.0, 0.0, 0.1],
+            ),
+        );
+        let all = evaluate_relations(&t, &rel, f64::INFINITY);
+        assert_eq!(all.translation.count, 2);
+        assert!((all.translation.mean - 0.05).abs() < 1e-9, "{all:?}");
+        assert!(all.rotation.max < 1e-9);
+        let short = evaluate_relations(&t, &rel, 1.5);
+        assert_eq!(short.translation.count, 1);
+        assert!(short.translation.max < 1e-9);
+        let err = parse_relations("0 1 2\n".as_bytes());
+        assert!(matches!(err, Err(OdomError::Parse { line: 1, .. })));
+    }
+}

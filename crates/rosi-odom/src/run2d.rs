@@ -1,0 +1,219 @@
+//! Offline 2D odometry on a Carmen log: the library side of `rosi-cli odom --input <clf> --out DIR`.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::clf::{ClfLog, read_clf};
+use crate::error::OdomError;
+use crate::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig};
+use crate::relations::{RelationsReport, evaluate_relations, read_relations};
+use crate::se2;
+use crate::trajectory::Trajectory;
+use crate::tum::write_tum;
+
+/// Relations shorter than this are the "short" set of the summary, s.
+pub const SHORT_RELATION_S: f64 = 5.0;
+
+/// The trajectories of a log: scan matching and the log's wheel odometry, both at the scan
+/// times and both starting at the identity (poses of the robot in its first pose).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LogOdometry {
+    /// Scan-matching trajectory (scans with an estimate only).
+    pub scan_matching: Trajectory,
+    /// Wheel odometry at the scan times.
+    pub wheel_odometry: Trajectory,
+    /// Scans in the log.
+    pub scans: usize,
+    /// Scans that gave no estimate.
+    pub no_estimate: usize,
+    /// Non-finite ranges dropped.
+    pub dropped_non_finite: usize,
+}
+
+/// Runs 2D odometry over every scan of `log` (no I/O). Ranges equal to the log's maximum are
+/// treated as "no return".
+pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry {
+    let mut config = config.clone();
+    config.max_range = config.max_range.min(log.max_range());
+    let mut odom = Odometry2d::new(config);
+    let mut out = LogOdometry {
+        scans: log.scans.len(),
+        ..LogOdometry::default()
+    };
+    let Some(first) = log.scans.first() else {
+        return out;
+    };
+    let origin = se2::inverse(&first.odom);
+    for scan in &log.scans {
+        out.wheel_odometry
+            .push(scan.time, se2::to_pose(&se2::compose(&origin, &scan.odom)));
+        match odom.process(
+            scan.time,
+            &scan.ranges,
+            scan.angle_min,
+            scan.angle_increment,
+            Some(scan.odom),
+        ) {
+            Ok(e) => {
+                out.dropped_non_finite += e.dropped_non_finite;
+                out.scan_matching.push(scan.time, se2::to_pose(&e.pose));
+            }
+            Err(_) => out.no_estimate += 1,
+        }
+    }
+    out
+}
+
+/// Options of [`run_clf_odometry`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ClfOdometryOptions {
+    /// Odometry parameters.
+    pub config: Odometry2dConfig,
+    /// Ground-truth relations; `None` uses `<log stem>.relations` beside the log if it exists.
+    pub relations: Option<PathBuf>,
+}
+
+/// The relations metric over the short relations and over all of them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelationsSummary {
+    /// Relations less than [`SHORT_RELATION_S`] apart.
+    pub short: RelationsReport,
+    /// All relations.
+    pub all: RelationsReport,
+}
+
+/// What [`run_clf_odometry`] did and measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClfOdometryReport {
+    /// The log read.
+    pub input: PathBuf,
+    /// The motion prior used.
+    pub prior: MotionPrior2,
+    /// Scans in the log.
+    pub scans: usize,
+    /// Scans that gave no estimate.
+    pub no_estimate: usize,
+    /// Non-finite ranges dropped.
+    pub dropped_non_finite: usize,
+    /// Path length of the scan-matching trajectory, m.
+    pub path_length: f64,
+    /// The written scan-matching trajectory (TUM).
+    pub trajectory: PathBuf,
+    /// The written wheel-odometry trajectory (TUM).
+    pub wheel_trajectory: PathBuf,
+    /// The relations file used, if any.
+    pub relations: Option<PathBuf>,
+    /// Relations metric of scan matching.
+    pub scan_matching: Option<RelationsSummary>,
+    /// Relations metric of the wheel odometry.
+    pub wheel_odometry: Option<RelationsSummary>,
+}
+
+fn default_relations(input: &Path) -> Option<PathBuf> {
+    let name = input.file_name()?.to_str()?;
+    let stem = name
+        .strip_suffix(".bz2")
+        .unwrap_or(name)
+        .strip_suffix(".clf")
+        .unwrap_or(name);
+    let path = input.with_file_name(format!("{stem}.relations"));
+    path.exists().then_some(path)
+}
+
+fn summarise(
+    trajectory: &Trajectory,
+    relations: &[crate::relations::Relation],
+) -> RelationsSummary {
+    RelationsSummary {
+        short: evaluate_relations(trajectory, relations, SHORT_RELATION_S),
+        all: evaluate_relations(trajectory, relations, f64::INFINITY),
+    }
+}
+
+/// Runs 2D odometry on the Carmen log `input` and writes into `out_dir` (created if needed):
+/// `trajectory.tum` (scan matching), `wheel_odometry.tum` and `metrics.txt` (this report).
+pub fn run_clf_odometry(
+    input: &Path,
+    out_dir: &Path,
+    options: &ClfOdometryOptions,
+) -> Result<ClfOdometryReport, OdomError> {
+    let log = read_clf(input)?;
+    if log.scans.is_empty() {
+        return Err(OdomError::NoScans);
+    }
+    let relations_path = options
+        .relations
+        .clone()
+        .or_else(|| default_relations(input));
+    let relations = relations_path.as_deref().map(read_relations).transpose()?;
+    let result = odometry_from_log(&log, &options.config);
+    std::fs::create_dir_all(out_dir).map_err(|e| OdomError::io(out_dir, e))?;
+    let write = |name: &str, t: &Trajectory| -> Result<PathBuf, OdomError> {
+        let path = out_dir.join(name);
+        let file = std::fs::File::create(&path).map_err(|e| OdomError::io(&path, e))?;
+        write_tum(std::io::BufWriter::new(file), t).map_err(|e| OdomError::io(&path, e))?;
+        Ok(path)
+    };
+    let report = ClfOdometryReport {
+        input: input.to_path_buf(),
+        prior: options.config.prior,
+        scans: result.scans,
+        no_estimate: result.no_estimate,
+        dropped_non_finite: result.dropped_non_finite,
+        path_length: result.scan_matching.path_length(),
+        trajectory: write("trajectory.tum", &result.scan_matching)?,
+        wheel_trajectory: write("wheel_odometry.tum", &result.wheel_odometry)?,
+        scan_matching: relations
+            .as_ref()
+            .map(|r| summarise(&result.scan_matching, r)),
+        wheel_odometry: relations
+            .as_ref()
+            .map(|r| summarise(&result.wheel_odometry, r)),
+        relations: relations_path,
+    };
+    let metrics = out_dir.join("metrics.txt");
+    std::fs::write(&metrics, report.to_string()).map_err(|e| OdomError::io(&metrics, e))?;
+    Ok(report)
+}
+
+fn write_summary(f: &mut fmt::Formatter<'_>, name: &str, s: &RelationsSummary) -> fmt::Result {
+    for (set, r) in [("< 5 s", &s.short), ("all", &s.all)] {
+        writeln!(
+            f,
+            "{name:<15} {set:<6} n={:<5} trans {:.4} +- {:.4} m   rot {:.3} +- {:.3} deg",
+            r.translation.count,
+            r.translation.mean,
+            r.translation.std,
+            r.rotation.mean.to_degrees(),
+            r.rotation.std.to_degrees()
+        )?;
+    }
+    Ok(())
+}
+
+impl fmt::Display for ClfOdometryReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "log            {}", self.input.display())?;
+        writeln!(f, "motion prior   {:?}", self.prior)?;
+        writeln!(
+            f,
+            "scans          {} ({} without estimate, {} non-finite ranges dropped)",
+            self.scans, self.no_estimate, self.dropped_non_finite
+        )?;
+        writeln!(f, "path length    {:.2} m", self.path_length)?;
+        writeln!(f, "trajectory     {}", self.trajectory.display())?;
+        writeln!(f, "wheel odometry {}", self.wheel_trajectory.display())?;
+        match (&self.relations, &self.scan_matching, &self.wheel_odometry) {
+            (Some(path), Some(sm), Some(wo)) => {
+                writeln!(
+                    f,
+                    "relations      {} (Kuemmerle et al. 2009 metric)",
+                    path.display()
+                )?;
+                write_summary(f, "scan matching", sm)?;
+                write_summary(f, "wheel odometry", wo)
+            }
+            _ => writeln!(f, "relations      none"),
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! Planar rigid-motion helpers on [`Pose2`] (x, y in m; yaw in rad).
+
+use nalgebra::{Point2, Rotation3, Vector2, Vector3};
+use rosi_kinematics::{Pose, Pose2, wrap_angle};
+
+/// `a * b`: the pose `b`, given in the frame of `a`, expressed in the parent of `a`.
+pub fn compose(a: &Pose2, b: &Pose2) -> Pose2 {
+    let (s, c) = a.yaw.sin_cos();
+    Pose2::new(
+        a.x + c * b.x - s * b.y,
+        a.y + s * b.x + c * b.y,
+        wrap_angle(a.yaw + b.yaw),
+    )
+}
+
+/// The inverse pose.
+pub fn inverse(a: &Pose2) -> Pose2 {
+    let (s, c) = a.yaw.sin_cos();
+    Pose2::new(-c * a.x - s * a.y, s * a.x - c * a.y, wrap_angle(-a.yaw))
+}
+
+/// `inverse(a) * b`: the pose `b` expressed in the frame of `a`.
+pub fn between(a: &Pose2, b: &Pose2) -> Pose2 {
+    compose(&inverse(a), b)
+}
+
+/// Coordinates in the parent frame of a point given in the frame of `a`.
+pub fn transform(a: &Pose2, p: &Point2<f64>) -> Point2<f64> {
+    let (s, c) = a.yaw.sin_cos();
+    Point2::new(a.x + c * p.x - s * p.y, a.y + s * p.x + c * p.y)
+}
+
+/// Rotates a free vector by the heading of `a`.
+pub fn rotate(a: &Pose2, v: &Vector2<f64>) -> Vector2<f64> {
+    let (s, c) = a.yaw.sin_cos();
+    Vector2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// The planar pose as a 3D pose (z = 0, roll = pitch = 0).
+pub fn to_pose(a: &Pose2) -> Pose {
+    Pose::new(
+        Vector3::new(a.x, a.y, 0.0),
+        Rotation3::from_axis_angle(&Vector3::z_axis(), a.yaw),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compose_and_inverse_agree_with_3d_poses() {
+        let a = Pose2::new(1.0, -2.0, 0.7);
+        let b = Pose2::new(-0.3, 0.5, -2.9);
+        let ab = to_pose(&compose(&a, &b));
+        let ab3 = to_pose(&a).compose(&to_pose(&b));
+        assert!((ab.translation - ab3.translation).norm() < 1e-12);
+        assert!(ab.rotation.angle_to(&ab3.rotation) < 1e-12);
+        let id = compose(&a, &inverse(&a));
+        assert!(id.x.abs() < 1e-12 && id.y.abs() < 1e-12 && id.yaw.abs() < 1e-12);
+        let p = transform(&a, &Point2::new(0.2, 0.3));
+        let p3 = to_pose(&a).transform_point(&Vector3::new(0.2, 0.3, 0.0));
+        assert!((p.x - p3.x).abs() < 1e-12 && (p.y - p3.y).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,155 @@
+//! 3D odometry on synthetic VLP-16 revolutions in a hall with pillars, for a slow ground robot:
+//! 0.05 m/s and 0.3 m/s straight runs (0.5 and 3 cm between revolutions), with per-point time.
+
+use nalgebra::{Point3, Vector3};
+use rosi_kinematics::Pose;
+use rosi_odom::odom3d::{LidarPoint, NoEstimate3, Odometry3d, Odometry3dConfig};
+use rosi_odom::synthetic::{Hall, Vlp16};
+
+/// Sensor height above the floor: ROSI's base_link (wheels on the floor) plus the VLP-16 mount.
+fn sensor_height() -> f64 {
+    let g = rosi_kinematics::RobotGeometry::rosi();
+    g.wheel_radius - g.modules[0].wheel_center.z + g.sensors.lidar.translation.z
+}
+
+/// Runs `scans` revolutions at `speed` (m/s) along a hall and returns (estimated, true)
+/// distances from the first revolution, m.
+fn run(speed: f64, scans: usize) -> (f64, f64) {
+    let hall = Hall::new(40.0, 10.0, 4.0, 0.4, 5.0);
+    let lidar = Vlp16::default();
+    let start = Point3::new(1.0, 0.3, sensor_height());
+    let mut odom = Odometry3d::new(Odometry3dConfig::default());
+    let mut last = None;
+    for k in 0..scans {
+        let stamp = k as f64 * lidar.period;
+        let pose_at = |t: f64| {
+            Pose::new(
+                start.coords + Vector3::new(speed * (stamp + t), 0.0, 0.0),
+                nalgebra::Rotation3::identity(),
+            )
+        };
+        let points = lidar.scan(&hall, pose_at, k as u64);
+        let e = odom.process(stamp, &points, None).expect("estimate");
+        assert_eq!(e.stats.non_finite, 0);
+        last = Some(e);
+    }
+    let e = last.expect("scans");
+    let truth = speed * (scans - 1) as f64 * lidar.period;
+    println!(
+        "{speed} m/s: estimated {:.4} m, true {truth:.4} m, error {:+.2} %, lateral {:+.4} m, twist {:.4} m/s",
+        e.pose.translation.norm(),
+        100.0 * (e.pose.translation.norm() - truth) / truth,
+        e.pose.translation.y,
+        e.twist.linear.x
+    );
+    (e.pose.translation.norm(), truth)
+}
+
+#[test]
+fn slow_run_distance_within_2_percent() {
+    let (est, truth) = run(0.05, 40);
+    assert!((est - truth).abs() < 0.02 * truth, "{est} vs {truth}");
+}
+
+#[test]
+fn faster_run_distance_within_2_percent() {
+    let (est, truth) = run(0.3, 40);
+    assert!((est - truth).abs() < 0.02 * truth, "{est} vs {truth}");
+}
+
+#[test]
+fn bad_points_are_dropped_and_empty_scans_give_no_estimate() {
+    let hall = Hall::new(40.0, 10.0, 4.0, 0.4, 5.0);
+    let lidar = Vlp16::default();
+    let height = sensor_height();
+    let at = |_t: f64| {
+        Pose::new(
+            Vector3::new(1.0, 0.0, height),
+            nalgebra::Rotation3::identity(),
+        )
+    };
+    let mut points = lidar.scan(&hall, at, 1);
+    let n = points.len();
+    let nan = LidarPoint {
+        position: Point3::new(f32::NAN, 0.0, 0.0),
+        time: 0.0,
+        ring: 0,
+    };
+    let inf = LidarPoint {
+        position: Point3::new(1.0, f32::INFINITY, 0.0),
+        time: 0.0,
+        ring: 0,
+    };
+    points.extend([nan, inf, nan]);
+    let mut odom = Odometry3d::new(Odometry3dConfig::default());
+    let e = odom.process(0.0, &points, None).expect("first scan");
+    assert_eq!((e.stats.input, e.stats.non_finite), (n + 3, 3));
+    let r = odom.process(0.1, &[nan; 500], None);
+    assert!(
+        matches!(
+            r,
+            Err(NoEstimate3::TooFewPoints {
+                valid: 0,
+                non_finite: 500
+            })
+        ),
+        "{r:?}"
+    );
+    assert!(matches!(
+        odom.process(0.1, &[], None),
+        Err(NoEstimate3::TooFewPoints { valid: 0, .. })
+    ));
+    // A lone wall constrains nothing along it: no estimate, not a jump.
+    let wall: Vec<LidarPoint> = (0..2000)
+        .map(|i| LidarPoint {
+            position: Point3::new(3.0, -5.0 + 0.005 * i as f32, 0.0),
+            time: 0.0,
+            ring: 0,
+        })
+        .collect();
+    let mut odom = Odometry3d::new(Odometry3dConfig::default());
+    odom.process(0.0, &wall, None)
+        .expect("first scan starts the map");
+    assert!(odom.process(0.1, &wall, None).is_err());
+    assert_eq!(odom.pose(), Some(Pose::identity()));
+}
+
+/// Turning at 0.5 rad/s while creeping forward at 0.05 m/s, with the IMU's rotation between
+/// revolutions given to the prior: the heading is tracked within 0.01 rad over 0.95 rad;
+/// the position within 3 cm (measured: 1.5 cm of 9.5 cm travelled, a known weakness while
+/// turning: the constant body twist of the deskew and prior is only first order).
+#[test]
+fn turning_with_the_imu_rotation_prior() {
+    let hall = Hall::new(40.0, 10.0, 4.0, 0.4, 5.0);
+    let lidar = Vlp16::default();
+    let (speed, rate) = (0.05, 0.5);
+    let height = sensor_height();
+    let pose_at = |t: f64| {
+        let yaw = rate * t;
+        let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+        Pose::new(Vector3::new(1.0 + speed * t, 0.3, height), r)
+    };
+    let mut odom = Odometry3d::new(Odometry3dConfig::default());
+    let scans = 20;
+    let mut last = None;
+    for k in 0..scans {
+        let stamp = k as f64 * lidar.period;
+        let points = lidar.scan(&hall, |t| pose_at(stamp + t), 100 + k as u64);
+        let imu = (k > 0)
+            .then(|| nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), rate * lidar.period));
+        last = Some(odom.process(stamp, &points, imu).expect("estimate"));
+    }
+    let e = last.expect("scans");
+    // Poses refer to mid-revolution; the first pose is the odometry frame.
+    let t0 = 0.5 * lidar.period;
+    let truth = pose_at(t0).inverse().compose(&pose_at(e.time));
+    let yaw_err = e.pose.rotation.angle_to(&truth.rotation);
+    let pos_err = (e.pose.translation - truth.translation).norm();
+    println!(
+        "turning: yaw error {:.4} rad, position error {pos_err:.4} m of {:.4} m",
+        yaw_err,
+        truth.translation.norm()
+    );
+    assert!(yaw_err < 0.01, "{yaw_err}");
+    assert!(pos_err < 0.03, "{pos_err}");
+}

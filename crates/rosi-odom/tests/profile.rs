@@ -1,0 +1,160 @@
+//! The obstacle profile on scans synthesised analytically: ROSI's laser rays intersected with a
+//! known terrain profile (floor with a step up, a step down or a rail), with seeded Gaussian
+//! range noise.
+
+use nalgebra::{Point2, Vector2};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rosi_kinematics::RobotGeometry;
+use rosi_odom::profile::{LaserSpec, ObstacleKind, ProfileConfig, find_obstacle, profile_points};
+
+/// Range noise of the synthetic laser, m (Hokuyo class: about 1 cm).
+const RANGE_SIGMA: f64 = 0.01;
+
+/// Height of the floor in base_link with the flippers up (wheels on the floor), m.
+fn floor_z(g: &RobotGeometry) -> f64 {
+    g.modules[0].wheel_center.z - g.wheel_radius
+}
+
+/// The laser's position in base_link's x-z plane, m.
+fn laser_xz(g: &RobotGeometry) -> Point2<f64> {
+    Point2::new(g.sensors.laser.translation.x, g.sensors.laser.translation.z)
+}
+
+/// Ranges of every beam against the terrain polyline (base_link x, z), with noise.
+fn scan(terrain: &[Point2<f64>], seed: u64) -> Vec<f64> {
+    let g = RobotGeometry::rosi();
+    let spec = LaserSpec::rosi();
+    let mount = g.sensors.laser;
+    let origin = Point2::new(mount.translation.x, mount.translation.z);
+    let noise = Normal::new(0.0, RANGE_SIGMA).expect("normal");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..spec.beams())
+        .map(|i| {
+            let psi = spec.beam_angle(i);
+            let d3 = mount.transform_vector(&nalgebra::Vector3::new(psi.cos(), psi.sin(), 0.0));
+            let dir = Vector2::new(d3.x, d3.z);
+            let hit = terrain
+                .windows(2)
+                .filter_map(|s| ray_segment(origin, dir, s[0], s[1]))
+                .fold(f64::INFINITY, f64::min);
+            let r = hit + noise.sample(&mut rng);
+            if hit.is_finite() && r < spec.max_range {
+                r
+            } else {
+                spec.max_range
+            }
+        })
+        .collect()
+}
+
+/// Distance along the unit ray `o + t d` to segment `a b`, if it hits it.
+fn ray_segment(o: Point2<f64>, d: Vector2<f64>, a: Point2<f64>, b: Point2<f64>) -> Option<f64> {
+    let e = b - a;
+    let den = d.x * (-e.y) - d.y * (-e.x);
+    if den.abs() < 1e-12 {
+        return None;
+    }
+    let w = a - o;
+    let t = (w.x * (-e.y) - w.y * (-e.x)) / den;
+    let s = (d.x * w.y - d.y * w.x) / den;
+    (t > 1e-9 && (0.0..=1.0).contains(&s)).then_some(t)
+}
+
+fn check(terrain: Vec<Point2<f64>>, kind: ObstacleKind, distance: f64, height: f64) {
+    let g = RobotGeometry::rosi();
+    for seed in 0..10 {
+        let ranges = scan(&terrain, seed);
+        let (points, non_finite) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
+        assert_eq!(non_finite, 0);
+        let o = find_obstacle(&points, laser_xz(&g), &ProfileConfig::default())
+            .expect("profile")
+            .expect("an obstacle");
+        println!(
+            "{kind:?} seed {seed}: distance {:.4} (err {:+.4}) height {:.4} (err {:+.4}) {:?}",
+            o.distance,
+            o.distance - distance,
+            o.height,
+            o.height - height,
+            o.kind
+        );
+        assert_eq!(o.kind, kind, "{o:?}");
+        assert!((o.height - height).abs() < 0.01, "{o:?}");
+        assert!((o.distance - distance).abs() < 0.02, "{o:?}");
+    }
+}
+
+#[test]
+fn step_up_height_and_distance() {
+    let z = floor_z(&RobotGeometry::rosi());
+    for d in [0.9, 1.3] {
+        let terrain = vec![
+            Point2::new(-1.0, z),
+            Point2::new(d, z),
+            Point2::new(d, z + 0.14),
+            Point2::new(10.0, z + 0.14),
+        ];
+        check(terrain, ObstacleKind::StepUp, d, 0.14);
+    }
+}
+
+#[test]
+fn step_down_depth_and_distance() {
+    let z = floor_z(&RobotGeometry::rosi());
+    let d = 1.0;
+    let terrain = vec![
+        Point2::new(-1.0, z),
+        Point2::new(d, z),
+        Point2::new(d, z - 0.14),
+        Point2::new(10.0, z - 0.14),
+    ];
+    check(terrain, ObstacleKind::StepDown, d, -0.14);
+}
+
+/// The thesis' rail: 0.18 m high, base 0.15 m wide (0.03 m thick), web 0.02 m, head
+/// 0.075 m wide (0.045 m thick), centred at `c`.
+fn rail(z: f64, c: f64) -> Vec<Point2<f64>> {
+    let (base, web, head) = (0.075, 0.01, 0.0375);
+    let (tb, th, hgt) = (0.03, 0.045, 0.18);
+    vec![
+        Point2::new(-1.0, z),
+        Point2::new(c - base, z),
+        Point2::new(c - base, z + tb),
+        Point2::new(c - web, z + tb),
+        Point2::new(c - web, z + hgt - th),
+        Point2::new(c - head, z + hgt - th),
+        Point2::new(c - head, z + hgt),
+        Point2::new(c + head, z + hgt),
+        Point2::new(c + head, z + hgt - th),
+        Point2::new(c + web, z + hgt - th),
+        Point2::new(c + web, z + tb),
+        Point2::new(c + base, z + tb),
+        Point2::new(c + base, z),
+        Point2::new(10.0, z),
+    ]
+}
+
+#[test]
+fn rail_height_and_distance() {
+    let z = floor_z(&RobotGeometry::rosi());
+    for c in [1.0, 1.4] {
+        check(rail(z, c), ObstacleKind::Bump, c - 0.075, 0.18);
+    }
+}
+
+#[test]
+fn flat_floor_has_no_obstacle_and_bad_ranges_are_counted() {
+    let g = RobotGeometry::rosi();
+    let z = floor_z(&g);
+    let mut ranges = scan(&[Point2::new(-1.0, z), Point2::new(10.0, z)], 3);
+    ranges[10] = f64::NAN;
+    ranges[11] = f64::INFINITY;
+    let (points, non_finite) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
+    assert_eq!(non_finite, 2);
+    assert_eq!(
+        find_obstacle(&points, laser_xz(&g), &ProfileConfig::default()),
+        Ok(None)
+    );
+    assert!(find_obstacle(&points[..3], laser_xz(&g), &ProfileConfig::default()).is_err());
+}
