@@ -1,7 +1,10 @@
 //! `rosi-cli`: the command line of the ROSI framework.
 //!
-//! Subcommands so far: `model` loads and validates a robot model and prints its geometry.
-//! `sim`, `run` and `replay` join as their issues land.
+//! Subcommands so far: `model` loads and validates a robot model and prints its geometry;
+//! `sim` runs the simulator and the controller in closed loop over the bus ([`rosi_cli::sim`]).
+//! `run` and `replay` join as their issues land.
+
+mod cli_sim;
 
 use clap::{Parser, Subcommand};
 use rosi_kinematics::{ModuleId, RobotGeometry};
@@ -23,18 +26,23 @@ enum Command {
         #[arg(long)]
         urdf: Option<PathBuf>,
     },
+    /// Run a scenario in closed loop: the simulator and the controller over the bus in
+    /// lock-step; exit status 1 when the run fails its success criteria.
+    Sim(cli_sim::SimArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Model { urdf } => model(urdf),
+        Command::Model { urdf } => model(urdf).map(|()| true),
+        Command::Sim(args) => cli_sim::sim(&args).map_err(Into::into),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
         Err(e) => {
             eprintln!("rosi-cli: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(2)
         }
     }
 }

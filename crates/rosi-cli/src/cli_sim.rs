@@ -1,0 +1,242 @@
+//! The `sim` subcommand: arguments, output and exit status.
+
+use clap::{Args, ValueEnum};
+use rosi_cli::sim::{ControllerKind, RunConfig, RunError, plots, run, sweep, trace};
+use rosi_pfc::{Config, ConfigError};
+use rosi_sim::ScenarioKind;
+use std::path::PathBuf;
+
+/// The scenarios on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScenarioArg {
+    /// Flat ground: drive 2 m.
+    Flat,
+    /// The 0.14 m step.
+    Step,
+    /// The 0.18 m AS68 rail.
+    Rail,
+    /// The inspection hall: to the inspection point over the rail and back.
+    Inspection,
+}
+
+impl From<ScenarioArg> for ScenarioKind {
+    fn from(s: ScenarioArg) -> Self {
+        match s {
+            ScenarioArg::Flat => ScenarioKind::Flat,
+            ScenarioArg::Step => ScenarioKind::Step,
+            ScenarioArg::Rail => ScenarioKind::Rail,
+            ScenarioArg::Inspection => ScenarioKind::Inspection,
+        }
+    }
+}
+
+/// The controllers on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ControllerArg {
+    /// Predictive Functional Control.
+    Pfc,
+    /// The constrained predictive controller (clarabel).
+    Qp,
+}
+
+impl From<ControllerArg> for ControllerKind {
+    fn from(c: ControllerArg) -> Self {
+        match c {
+            ControllerArg::Pfc => ControllerKind::Pfc,
+            ControllerArg::Qp => ControllerKind::Qp,
+        }
+    }
+}
+
+/// Arguments of `rosi-cli sim`.
+#[derive(Debug, Args)]
+pub struct SimArgs {
+    /// The world to drive in.
+    #[arg(long, value_enum, default_value = "rail")]
+    scenario: ScenarioArg,
+    /// Noise seed of the simulator.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Forward speed, m/s (default: the thesis' 0.11 on the step, 0.13 otherwise).
+    #[arg(long)]
+    speed: Option<f64>,
+    /// The flipper control law.
+    #[arg(long, value_enum, default_value = "pfc")]
+    controller: ControllerArg,
+    /// A controller configuration (TOML with [pfc], [qp], [sequence]; see rosi-pfc).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Obstacle height, m (default: the scenario's).
+    #[arg(long)]
+    height: Option<f64>,
+    /// Write the plots (lift.png, control.png, error.png, trajectory.png) and the recorded
+    /// control periods (trace.csv) into this directory.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Apply the seeded variation of --seed (height, speed, friction, IMU noise and bias),
+    /// as case --seed of a sweep.
+    #[arg(long)]
+    vary: bool,
+    /// Run this many seeded variations (seeds --seed, --seed + 1, ...) on every core and
+    /// report their statistics.
+    #[arg(long)]
+    sweep: Option<usize>,
+    /// Print the report as one JSON object instead of the summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Why `sim` could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SimCommandError {
+    /// The configuration file could not be used.
+    #[error("{path}: {source}")]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: ConfigError,
+    },
+    /// The output directory could not be written.
+    #[error("{path}: {source}")]
+    Output {
+        /// The file or directory.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A plot could not be written.
+    #[error(transparent)]
+    Plot(#[from] plots::PlotError),
+    /// The run failed to carry out.
+    #[error(transparent)]
+    Run(#[from] RunError),
+}
+
+/// Runs `rosi-cli sim`; returns whether the run succeeded.
+pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
+    let config = args
+        .config
+        .as_ref()
+        .map(|path| {
+            Config::from_file(path).map_err(|source| SimCommandError::Config {
+                path: path.clone(),
+                source,
+            })
+        })
+        .transpose()?;
+    let run_config = RunConfig {
+        seed: args.seed,
+        speed: args.speed,
+        config,
+        height: args.height,
+        ..RunConfig::new(args.scenario.into(), args.controller.into())
+    };
+    let wall = std::time::Instant::now();
+    if let Some(n) = args.sweep {
+        let threads = std::thread::available_parallelism().map_or(1, usize::from);
+        let bar = std::sync::Mutex::new(Progress::new(!args.json, n as f64, "runs"));
+        let report = sweep::sweep(&run_config, n, threads, &|done| {
+            if let Ok(mut bar) = bar.lock() {
+                bar.set(done as f64);
+            }
+        });
+        if let Ok(mut bar) = bar.lock() {
+            bar.finish();
+        }
+        let report = report?;
+        if args.json {
+            println!("{}", serde_json::to_string(&report).unwrap_or_default());
+        } else {
+            print!("{}", report.summary());
+            println!(
+                "  wall time {:.2} s on {threads} threads",
+                wall.elapsed().as_secs_f64()
+            );
+        }
+        return Ok(report.successes == report.runs);
+    }
+    let run_config = if args.vary {
+        sweep::Variation::of_seed(args.seed).apply(&run_config)
+    } else {
+        run_config
+    };
+    let limit = run_config.time_limit_s();
+    let mut bar = Progress::new(!args.json, limit, "s simulated");
+    let outcome = run(&run_config, &mut |t| bar.set(t));
+    bar.finish();
+    let outcome = outcome?;
+    let report = &outcome.report;
+    if let Some(dir) = &args.out {
+        let output = |path: &std::path::Path| {
+            let path = path.to_path_buf();
+            move |source| SimCommandError::Output { path, source }
+        };
+        std::fs::create_dir_all(dir).map_err(output(dir))?;
+        let csv = dir.join("trace.csv");
+        trace::write_csv(&csv, &outcome.samples).map_err(output(&csv))?;
+        plots::write_plots(
+            dir,
+            &outcome.samples,
+            &outcome.scenario,
+            &rosi_kinematics::RobotGeometry::rosi(),
+        )?;
+    }
+    if args.json {
+        println!("{}", report.to_json());
+    } else {
+        print!("{}", report.summary());
+        println!("  wall time {:.2} s", wall.elapsed().as_secs_f64());
+    }
+    Ok(report.success)
+}
+
+/// Wall time after which a progress bar appears.
+const PROGRESS_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// A progress bar on stderr that appears only once a run has taken [`PROGRESS_AFTER`] of wall
+/// time (and never when disabled, e.g. with `--json`).
+struct Progress {
+    enabled: bool,
+    total: f64,
+    unit: &'static str,
+    start: std::time::Instant,
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Progress {
+    fn new(enabled: bool, total: f64, unit: &'static str) -> Self {
+        Self {
+            enabled,
+            total,
+            unit,
+            start: std::time::Instant::now(),
+            bar: None,
+        }
+    }
+
+    /// Shows progress `done` out of the total.
+    fn set(&mut self, done: f64) {
+        if !self.enabled || (self.bar.is_none() && self.start.elapsed() < PROGRESS_AFTER) {
+            return;
+        }
+        let (total, unit) = (self.total, self.unit);
+        let bar = self.bar.get_or_insert_with(|| {
+            let bar = indicatif::ProgressBar::new(total.ceil() as u64);
+            let style = indicatif::ProgressStyle::with_template(&format!(
+                "{{elapsed_precise}} [{{bar:40}}] {{pos}}/{{len}} {unit}"
+            ))
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            bar.set_style(style);
+            bar
+        });
+        bar.set_position(done as u64);
+    }
+
+    /// Removes the bar.
+    fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,3 @@
+//! The library behind the `rosi-cli` binary.
+
+pub mod sim;

@@ -1,0 +1,314 @@
+//! The controller node: the obstacle negotiation sequence with PFC or the constrained
+//! controller of `rosi-pfc` on the flippers, and the drive of the mission on the tracks.
+//!
+//! [`ControllerCore`] is the plain part (one [`ControllerCore::update`] per control period,
+//! no I/O); [`run_node`] wraps it as a lock-step participant on the bus.
+
+use crate::sim::mission::Mission;
+use rosi_bus::{
+    Bus, BusError, ClockParticipant, ControllerStatus, FlipperCommand, GroundTruth, Header, Imu,
+    JointState, NegotiationState, PoseMsg, TractionCommand,
+};
+use rosi_kinematics::{FlipperAngles, Pose, Pose2, RobotGeometry, SkidSteer};
+use rosi_pfc::{
+    Command, Config, ConfigError, FlipperAction, Layout, Pfc, ProcessModel, QpController, Sequence,
+    SequenceInput, Setpoint, State, StepError, Transition,
+};
+use std::time::Duration;
+
+/// The lock-step participant name of the controller node.
+pub const CONTROLLER_NODE: &str = "controller";
+
+/// Which flipper control law runs under the sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// Predictive Functional Control (thesis 4.4).
+    Pfc,
+    /// The constrained predictive controller on clarabel.
+    Qp,
+}
+
+impl ControllerKind {
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Pfc => "pfc",
+            ControllerKind::Qp => "qp",
+        }
+    }
+}
+
+/// The control law, either kind.
+#[derive(Debug)]
+enum Law {
+    Pfc(Box<Pfc>),
+    Qp(Box<QpController>),
+}
+
+impl Law {
+    fn step(
+        &mut self,
+        m: &rosi_pfc::Measurement,
+        sp: &Setpoint,
+    ) -> Result<(Command, bool), StepError> {
+        match self {
+            Law::Pfc(pfc) => pfc.step(m, sp).map(|c| (c, false)),
+            Law::Qp(qp) => qp.step(m, sp).map(|c| (c.command, !c.outcome.solved())),
+        }
+    }
+}
+
+/// What the controller read from the bus this period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlInput {
+    /// Time of the clock tick, ns.
+    pub now_ns: u64,
+    /// The latest joint encoder reading (`seq == 0`: none received yet).
+    pub joints: JointState,
+    /// The latest IMU reading (`seq == 0`: none received yet).
+    pub imu: Imu,
+    /// The latest ground-truth pose (navigation uses it until odometry feeds back).
+    pub pose: Option<Pose2>,
+}
+
+/// What the controller commands this period.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput {
+    /// Flipper speeds, rad/s, module order.
+    pub flipper_speeds: [f64; 4],
+    /// Wheel speeds, rad/s, module order.
+    pub wheel_speeds: [f64; 4],
+    /// The sequence state.
+    pub state: State,
+    /// Lift reference of the state, m (NaN while the flippers hold).
+    pub reference: f64,
+    /// Measured lift, m (NaN if it could not be measured).
+    pub output: f64,
+    /// Lift of the controller's independent model, m (NaN while the flippers hold).
+    pub predicted: f64,
+}
+
+/// Everything the controller logs over a run, returned when its node ends.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ControllerLog {
+    /// The sequence's transitions, oldest first.
+    pub transitions: Vec<Transition>,
+    /// Control periods in which the flippers were held because the law refused the data.
+    pub step_errors: u64,
+    /// Periods in which the constrained controller fell back to the PFC move.
+    pub qp_fallbacks: u64,
+}
+
+/// The controller without its bus: sequence, flipper control law and mission drive.
+#[derive(Debug)]
+pub struct ControllerCore {
+    model: ProcessModel,
+    law: Law,
+    sequence: Sequence,
+    drive: SkidSteer,
+    mission: Mission,
+    max_wheel_speed: f64,
+    log: ControllerLog,
+}
+
+impl ControllerCore {
+    /// A controller of `kind` with the parameters of `config` for the robot `geometry`,
+    /// driving `mission`.
+    pub fn new(
+        kind: ControllerKind,
+        config: &Config,
+        geometry: &RobotGeometry,
+        mission: Mission,
+    ) -> Result<Self, ConfigError> {
+        let model = ProcessModel::rosi(Layout::Single);
+        let limits = *model.kinematics().limits();
+        let law = match kind {
+            ControllerKind::Pfc => Law::Pfc(Box::new(Pfc::new(config.pfc.clone(), model.clone())?)),
+            ControllerKind::Qp => Law::Qp(Box::new(QpController::new(
+                config.pfc.clone(),
+                config.qp.clone(),
+                model.clone(),
+            )?)),
+        };
+        Ok(Self {
+            law,
+            sequence: Sequence::new(config.sequence.clone(), limits)?,
+            drive: SkidSteer::from_geometry(geometry),
+            max_wheel_speed: geometry
+                .modules
+                .iter()
+                .map(|m| m.wheel_velocity_limit)
+                .fold(f64::INFINITY, f64::min),
+            model,
+            mission,
+            log: ControllerLog::default(),
+        })
+    }
+
+    /// One control period.
+    pub fn update(&mut self, input: &ControlInput) -> ControlOutput {
+        let angles = FlipperAngles::from(input.joints.flippers.position);
+        let pitch = Pose::from(&PoseMsg {
+            position: [0.0; 3],
+            orientation: input.imu.orientation,
+        })
+        .rpy()
+        .y;
+        if input.joints.header.seq == 0 || input.imu.header.seq == 0 {
+            // Nothing received yet (the first period): wait, still.
+            return ControlOutput {
+                flipper_speeds: [0.0; 4],
+                wheel_speeds: [0.0; 4],
+                state: self.sequence.state(),
+                reference: f64::NAN,
+                output: f64::NAN,
+                predicted: f64::NAN,
+            };
+        }
+        let decision = self.sequence.update(
+            input.now_ns,
+            &SequenceInput {
+                stamp_ns: input.joints.header.stamp_ns.min(input.imu.header.stamp_ns),
+                pitch,
+                angles,
+                valid: true,
+            },
+        );
+        let measurement = self.model.measure(&angles);
+        let output = measurement.as_ref().map_or(f64::NAN, |m| m.lift);
+        let (speeds, reference, predicted) = match decision.flippers {
+            FlipperAction::Track(p) => {
+                let step =
+                    measurement.and_then(|m| self.law.step(&m, &Setpoint::lift(p.lift, p.alpha)));
+                match step {
+                    Ok((command, fallback)) => {
+                        self.log.qp_fallbacks += u64::from(fallback);
+                        let speeds: [f64; 4] = command.speeds.into();
+                        (speeds, p.lift, output - command.model_error[0])
+                    }
+                    Err(_) => {
+                        self.log.step_errors += 1;
+                        ([0.0; 4], p.lift, f64::NAN)
+                    }
+                }
+            }
+            FlipperAction::Hold => ([0.0; 4], f64::NAN, f64::NAN),
+        };
+        let (v, omega) = if decision.traction_allowed {
+            self.mission.command(input.pose.as_ref(), decision.state)
+        } else {
+            (0.0, 0.0)
+        };
+        let limit = self.max_wheel_speed;
+        let wheel_speeds = self
+            .drive
+            .wheel_speeds(v, omega)
+            .per_module()
+            .map(|w| w.clamp(-limit, limit));
+        ControlOutput {
+            flipper_speeds: speeds,
+            wheel_speeds,
+            state: decision.state,
+            reference,
+            output,
+            predicted,
+        }
+    }
+
+    /// The log so far, with the sequence's transitions.
+    pub fn log(&self) -> ControllerLog {
+        ControllerLog {
+            transitions: self.sequence.transitions().to_vec(),
+            ..self.log.clone()
+        }
+    }
+}
+
+/// The bus code of a sequence state (Fault, which the bus does not name, is sent as Idle:
+/// no negotiation under way).
+pub fn negotiation_state(state: State) -> NegotiationState {
+    match state {
+        State::A => NegotiationState::A,
+        State::B => NegotiationState::B,
+        State::C => NegotiationState::C,
+        State::D => NegotiationState::D,
+        State::Fault => NegotiationState::Idle,
+    }
+}
+
+/// Runs `core` as the lock-step participant [`CONTROLLER_NODE`] on `bus` until the clock owner
+/// goes away; returns the controller's log.
+pub fn run_node(
+    bus: &Bus,
+    mut core: ControllerCore,
+    timeout: Duration,
+) -> Result<ControllerLog, BusError> {
+    let mut joints_in = bus.subscriber::<JointState>()?;
+    let mut imu_in = bus.subscriber::<Imu>()?;
+    let mut truth_in = bus.subscriber::<GroundTruth>()?;
+    let mut flippers_out = bus.publisher::<FlipperCommand>()?;
+    let mut traction_out = bus.publisher::<TractionCommand>()?;
+    let mut status_out = bus.publisher::<ControllerStatus>()?;
+    let mut clock = ClockParticipant::join(bus, CONTROLLER_NODE, timeout)?;
+    let mut input = ControlInput {
+        now_ns: 0,
+        joints: JointState::default(),
+        imu: Imu::default(),
+        pose: None,
+    };
+    let mut seq = 0;
+    loop {
+        let tick = match clock.next_tick() {
+            Ok(tick) => tick,
+            Err(BusError::Gone { .. }) => return Ok(core.log()),
+            Err(e) => return Err(e),
+        };
+        input.now_ns = tick.header.stamp_ns;
+        if let Some(m) = joints_in.receive_latest()? {
+            input.joints = *m;
+        }
+        if let Some(m) = imu_in.receive_latest()? {
+            input.imu = *m;
+        }
+        if let Some(m) = truth_in.receive_latest()? {
+            input.pose = Some(planar(&Pose::from(&m.pose)));
+        }
+        let out = core.update(&input);
+        seq += 1;
+        let header = Header {
+            stamp_ns: input.now_ns,
+            seq,
+        };
+        flippers_out.publish(&FlipperCommand {
+            header,
+            speed: out.flipper_speeds,
+        })?;
+        traction_out.publish(&TractionCommand {
+            header,
+            speed: out.wheel_speeds,
+        })?;
+        let mut status = ControllerStatus {
+            header,
+            reference: out.reference,
+            output: out.output,
+            predicted: out.predicted,
+            error: out.reference - out.output,
+            command: out.flipper_speeds,
+            ..ControllerStatus::default()
+        };
+        status.set_state(negotiation_state(out.state));
+        status_out.publish(&status)?;
+        clock.ack(&tick)?;
+    }
+}
+
+/// The planar pose (x, y, yaw) of `pose`.
+pub fn planar(pose: &Pose) -> Pose2 {
+    let t = pose.translation;
+    Pose2 {
+        x: t.x,
+        y: t.y,
+        yaw: pose.rpy().z,
+    }
+}

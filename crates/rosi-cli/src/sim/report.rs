@@ -1,0 +1,527 @@
+//! The success criteria of a run, evaluated at every physics step, and the report.
+//!
+//! An obstacle run (`step`, `rail`) succeeds when the chassis centre reaches 1 m beyond the
+//! obstacle (the far side of the rail; the edge of the step it climbs), the chassis box never
+//! touches the obstacle, |roll| stays below 20 deg and |pitch| below 45 deg, all within 60 s of
+//! simulated time. A `flat` run must drive 2 m. The inspection task must come within 0.2 m of
+//! the inspection point and then back within 0.3 m of the start, within 600 s, with the same
+//! attitude and contact conditions.
+
+use crate::sim::controller::ControllerLog;
+use rosi_pfc::{Cause, FaultCause, State, Transition};
+use serde::Serialize;
+
+/// Largest admissible |roll|, degrees.
+pub const MAX_ROLL_DEG: f64 = 20.0;
+/// Largest admissible |pitch|, degrees.
+pub const MAX_PITCH_DEG: f64 = 45.0;
+/// Time limit of an obstacle or flat run, s of simulated time.
+pub const TIME_LIMIT_S: f64 = 60.0;
+/// Time limit of the inspection task, s of simulated time.
+pub const INSPECTION_TIME_LIMIT_S: f64 = 600.0;
+/// How far beyond the obstacle the chassis centre must get, m.
+pub const BEYOND_OBSTACLE_M: f64 = 1.0;
+/// How far a flat run drives, m.
+pub const FLAT_DISTANCE_M: f64 = 2.0;
+/// Tolerance on reaching the inspection point, m.
+pub const INSPECTION_TOLERANCE_M: f64 = 0.2;
+/// Tolerance on returning to the start, m.
+pub const HOME_TOLERANCE_M: f64 = 0.3;
+
+/// What a run must achieve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Goal {
+    /// Get the chassis centre past `finish_x` (m, world x), driving in +x.
+    Cross {
+        /// x the chassis centre must reach, m.
+        finish_x: f64,
+    },
+    /// Reach `point` then come back to `home` (x, y in m).
+    Inspect {
+        /// The inspection point.
+        point: (f64, f64),
+        /// The start.
+        home: (f64, f64),
+    },
+}
+
+impl Goal {
+    fn time_limit_s(&self) -> f64 {
+        match self {
+            Goal::Cross { .. } => TIME_LIMIT_S,
+            Goal::Inspect { .. } => INSPECTION_TIME_LIMIT_S,
+        }
+    }
+}
+
+/// The robot as the evaluator sees it after a physics step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// Simulated time, s.
+    pub t: f64,
+    /// Chassis centre (base_link) position, world, m.
+    pub position: [f64; 3],
+    /// Roll and pitch of base_link, rad.
+    pub roll: f64,
+    /// Pitch of base_link, rad (REP 103, positive nose down).
+    pub pitch: f64,
+    /// Distance between the chassis box and the nearest obstacle, m (infinite without one).
+    pub clearance: f64,
+    /// Whether the chassis box is in contact with an obstacle.
+    pub touching: bool,
+}
+
+/// Accumulates the success criteria over a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluator {
+    goal: Goal,
+    max_roll: f64,
+    max_pitch: f64,
+    max_u: f64,
+    min_clearance: f64,
+    first_contact: Option<f64>,
+    attitude_exceeded: Option<f64>,
+    reached: Option<f64>,
+    cleared: Option<f64>,
+    closest_to_point: f64,
+    halted: bool,
+    last: Option<Observation>,
+}
+
+impl Evaluator {
+    /// An evaluator of `goal`.
+    pub fn new(goal: Goal) -> Self {
+        Self {
+            goal,
+            max_roll: 0.0,
+            max_pitch: 0.0,
+            max_u: 0.0,
+            min_clearance: f64::INFINITY,
+            first_contact: None,
+            attitude_exceeded: None,
+            reached: None,
+            cleared: None,
+            closest_to_point: f64::INFINITY,
+            halted: false,
+            last: None,
+        }
+    }
+
+    /// Takes the state after a physics step.
+    pub fn observe(&mut self, o: &Observation) {
+        self.max_roll = self.max_roll.max(o.roll.abs());
+        self.max_pitch = self.max_pitch.max(o.pitch.abs());
+        self.min_clearance = self.min_clearance.min(o.clearance);
+        if (o.touching || o.clearance <= 0.0) && self.first_contact.is_none() {
+            self.first_contact = Some(o.t);
+        }
+        if (o.roll.abs() >= MAX_ROLL_DEG.to_radians()
+            || o.pitch.abs() >= MAX_PITCH_DEG.to_radians())
+            && self.attitude_exceeded.is_none()
+        {
+            self.attitude_exceeded = Some(o.t);
+        }
+        let [x, y, _] = o.position;
+        match self.goal {
+            Goal::Cross { finish_x } => {
+                if x >= finish_x && self.cleared.is_none() {
+                    self.cleared = Some(o.t);
+                }
+            }
+            Goal::Inspect { point, home } => {
+                let to_point = (x - point.0).hypot(y - point.1);
+                self.closest_to_point = self.closest_to_point.min(to_point);
+                if to_point <= INSPECTION_TOLERANCE_M && self.reached.is_none() {
+                    self.reached = Some(o.t);
+                }
+                if self.reached.is_some()
+                    && self.cleared.is_none()
+                    && (x - home.0).hypot(y - home.1) <= HOME_TOLERANCE_M
+                {
+                    self.cleared = Some(o.t);
+                }
+            }
+        }
+        self.last = Some(*o);
+    }
+
+    /// Takes the flipper command of a control period, rad/s.
+    pub fn observe_command(&mut self, speeds: &[f64; 4]) {
+        self.max_u = speeds.iter().fold(self.max_u, |m, u| m.max(u.abs()));
+    }
+
+    /// Takes note that the controller halted for good (its sequence latched Fault, which
+    /// holds the flippers and stops the tracks until a reset no one sends in simulation).
+    pub fn observe_halt(&mut self) {
+        self.halted = true;
+    }
+
+    /// Whether the run is over: the goal reached, the attitude limits exceeded, the controller
+    /// halted, or out of time.
+    pub fn done(&self) -> bool {
+        let t = self.last.map_or(0.0, |o| o.t);
+        self.cleared.is_some()
+            || self.attitude_exceeded.is_some()
+            || self.halted
+            || t >= self.goal.time_limit_s()
+    }
+
+    /// The reasons the run failed (empty on success), given the controller's `log`.
+    fn failures(&self, log: &ControllerLog) -> Vec<String> {
+        let mut reasons = Vec::new();
+        let last = self.last;
+        if let Some(t) = self.first_contact {
+            reasons.push(format!("the chassis touched the obstacle at {t:.2} s"));
+        }
+        if let Some(t) = self.attitude_exceeded {
+            reasons.push(format!(
+                "attitude limit exceeded at {t:.2} s (max |roll| {:.1} deg, max |pitch| {:.1} deg; limits {MAX_ROLL_DEG} / {MAX_PITCH_DEG} deg)",
+                self.max_roll.to_degrees(),
+                self.max_pitch.to_degrees()
+            ));
+        }
+        if self.cleared.is_none() {
+            let x = last.map_or(0.0, |o| o.position[0]);
+            let t = last.map_or(0.0, |o| o.t);
+            reasons.push(match self.goal {
+                Goal::Cross { finish_x } => format!(
+                    "the chassis centre did not reach x = {finish_x:.2} m (1 m beyond the obstacle): it ended at x = {x:.2} m after {t:.1} s"
+                ),
+                Goal::Inspect { .. } if self.reached.is_none() => format!(
+                    "did not reach the inspection point (closest {:.2} m) in {t:.1} s",
+                    self.closest_to_point
+                ),
+                Goal::Inspect { .. } => {
+                    format!("did not return to the start in {t:.1} s")
+                }
+            });
+        }
+        if let Some(fault) = log.transitions.iter().find(|t| t.to == State::Fault) {
+            reasons.push(format!(
+                "the sequence faulted at {:.2} s: {}",
+                secs(fault.at_ns),
+                cause_text(&fault.cause)
+            ));
+        }
+        reasons
+    }
+
+    /// The report of the run, with the controller's `log` and the run's `setup`.
+    pub fn report(&self, setup: Setup, log: &ControllerLog) -> Report {
+        let failures = self.failures(log);
+        let last = self.last;
+        Report {
+            setup,
+            success: failures.is_empty(),
+            failures,
+            time_to_clear_s: self.cleared,
+            sim_time_s: last.map_or(0.0, |o| o.t),
+            timeline: log.transitions.iter().map(TimelineEntry::from).collect(),
+            max_abs_pitch_deg: self.max_pitch.to_degrees(),
+            max_abs_roll_deg: self.max_roll.to_degrees(),
+            max_abs_u_rad_s: self.max_u,
+            min_clearance_m: self.min_clearance.is_finite().then_some(self.min_clearance),
+            first_contact_s: self.first_contact,
+            final_position_m: last.map_or([0.0; 3], |o| o.position),
+            inspection: match self.goal {
+                Goal::Inspect { .. } => Some(InspectionResult {
+                    closest_to_point_m: self.closest_to_point,
+                    reached_point_s: self.reached,
+                    returned_s: self.cleared,
+                }),
+                Goal::Cross { .. } => None,
+            },
+            qp_fallbacks: log.qp_fallbacks,
+            step_errors: log.step_errors,
+        }
+    }
+}
+
+fn secs(ns: u64) -> f64 {
+    ns as f64 * 1e-9
+}
+
+/// A person's wording of a transition cause.
+fn cause_text(cause: &Cause) -> String {
+    match cause {
+        Cause::NoseUp { pitch } => format!("nose up, pitch {:.1} deg", pitch.to_degrees()),
+        Cause::NoseDown { pitch } => format!("nose down, pitch {:.1} deg", pitch.to_degrees()),
+        Cause::Level { pitch } => format!("level, pitch {:.1} deg", pitch.to_degrees()),
+        Cause::Reset => "reset".to_owned(),
+        Cause::Fault(f) => match f {
+            FaultCause::NonFinitePitch => "non-finite pitch".to_owned(),
+            FaultCause::NonFiniteAngle { module } => {
+                format!("non-finite angle of module {}", module.number())
+            }
+            FaultCause::InvalidData => "no valid sensor data".to_owned(),
+            FaultCause::Stale { age_ns, limit_ns } => format!(
+                "stale data ({:.3} s old, limit {:.3} s)",
+                secs(*age_ns),
+                secs(*limit_ns)
+            ),
+            FaultCause::FlipperOutOfLimits { module, angle } => format!(
+                "flipper {} out of its limits at {:.1} deg",
+                module.number(),
+                angle.to_degrees()
+            ),
+        },
+    }
+}
+
+/// The parameters of a run, as reported.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Setup {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name (`pfc`, `qp`).
+    pub controller: String,
+    /// Noise seed.
+    pub seed: u64,
+    /// Forward (negotiation) speed, m/s.
+    pub speed_m_s: f64,
+    /// Obstacle height, m (0 on flat ground).
+    pub obstacle_height_m: f64,
+    /// x of the obstacle (near face of the step, centre line of the rail), m.
+    pub obstacle_x_m: f64,
+    /// Ground friction coefficient.
+    pub friction: f64,
+    /// Standard deviation of the IMU orientation noise, degrees.
+    pub imu_noise_deg: f64,
+    /// IMU mounting error (a constant attitude bias), roll and pitch, degrees.
+    pub imu_bias_deg: [f64; 2],
+}
+
+/// One transition of the sequence.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimelineEntry {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// Previous state.
+    pub from: String,
+    /// New state.
+    pub to: String,
+    /// Why.
+    pub cause: String,
+}
+
+impl From<&Transition> for TimelineEntry {
+    fn from(t: &Transition) -> Self {
+        Self {
+            t_s: secs(t.at_ns),
+            from: format!("{:?}", t.from),
+            to: format!("{:?}", t.to),
+            cause: cause_text(&t.cause),
+        }
+    }
+}
+
+/// The inspection task's figures.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InspectionResult {
+    /// Closest approach of the chassis centre to the inspection point, m.
+    pub closest_to_point_m: f64,
+    /// When the robot came within tolerance of the inspection point, s.
+    pub reached_point_s: Option<f64>,
+    /// When it was back within tolerance of the start, s.
+    pub returned_s: Option<f64>,
+}
+
+/// The report of one run: the same figures for a person ([`Report::summary`]) and as JSON.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// The run's parameters.
+    #[serde(flatten)]
+    pub setup: Setup,
+    /// Whether every criterion held.
+    pub success: bool,
+    /// Why not, one sentence per failed criterion.
+    pub failures: Vec<String>,
+    /// Simulated time at which the goal was reached, s.
+    pub time_to_clear_s: Option<f64>,
+    /// Simulated duration of the run, s.
+    pub sim_time_s: f64,
+    /// The sequence's state changes.
+    pub timeline: Vec<TimelineEntry>,
+    /// Largest |pitch| of the chassis, degrees.
+    pub max_abs_pitch_deg: f64,
+    /// Largest |roll| of the chassis, degrees.
+    pub max_abs_roll_deg: f64,
+    /// Largest |flipper speed command|, rad/s.
+    pub max_abs_u_rad_s: f64,
+    /// Smallest distance between the chassis box and an obstacle, m (none without obstacles).
+    pub min_clearance_m: Option<f64>,
+    /// First contact of the chassis with an obstacle, s.
+    pub first_contact_s: Option<f64>,
+    /// Final position of the chassis centre, m.
+    pub final_position_m: [f64; 3],
+    /// The inspection task's figures.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inspection: Option<InspectionResult>,
+    /// Control periods in which the constrained controller fell back to PFC.
+    pub qp_fallbacks: u64,
+    /// Control periods in which the control law refused the measurement (flippers held).
+    pub step_errors: u64,
+}
+
+impl Report {
+    /// The report as one line of JSON.
+    pub fn to_json(&self) -> String {
+        // A report holds only strings, numbers and options: serialising it cannot fail.
+        serde_json::to_string(self).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
+    }
+
+    /// The report for a person, several lines.
+    pub fn summary(&self) -> String {
+        let s = &self.setup;
+        let mut out = format!(
+            "{} with {}: {}\n",
+            s.scenario,
+            s.controller,
+            if self.success { "SUCCESS" } else { "FAILURE" }
+        );
+        out += &format!(
+            "  seed {}, speed {:.3} m/s, obstacle {:.3} m at x = {:.2} m, friction {:.2}\n",
+            s.seed, s.speed_m_s, s.obstacle_height_m, s.obstacle_x_m, s.friction
+        );
+        for f in &self.failures {
+            out += &format!("  failed: {f}\n");
+        }
+        match self.time_to_clear_s {
+            Some(t) => out += &format!("  time to clear: {t:.2} s\n"),
+            None => out += &format!("  not cleared after {:.2} s\n", self.sim_time_s),
+        }
+        out += "  states:";
+        out += " A at 0.00 s";
+        for e in &self.timeline {
+            out += &format!(", {} at {:.2} s ({})", e.to, e.t_s, e.cause);
+        }
+        out += "\n";
+        out += &format!(
+            "  max |pitch| {:.1} deg, max |roll| {:.1} deg, max |u| {:.3} rad/s\n",
+            self.max_abs_pitch_deg, self.max_abs_roll_deg, self.max_abs_u_rad_s
+        );
+        match self.min_clearance_m {
+            Some(c) => out += &format!("  minimum chassis-obstacle clearance {c:.3} m\n"),
+            None => out += "  no obstacle\n",
+        }
+        if let Some(i) = &self.inspection {
+            out += &format!(
+                "  inspection point: closest {:.3} m{}\n",
+                i.closest_to_point_m,
+                i.reached_point_s
+                    .map_or(String::new(), |t| format!(", reached at {t:.1} s"))
+            );
+        }
+        if self.qp_fallbacks > 0 {
+            out += &format!("  QP fell back to PFC {} times\n", self.qp_fallbacks);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(t: f64, x: f64) -> Observation {
+        Observation {
+            t,
+            position: [x, 0.0, 0.3],
+            roll: 0.0,
+            pitch: 0.0,
+            clearance: 0.5,
+            touching: false,
+        }
+    }
+
+    fn setup() -> Setup {
+        Setup {
+            scenario: "rail".to_owned(),
+            controller: "pfc".to_owned(),
+            seed: 0,
+            speed_m_s: 0.13,
+            obstacle_height_m: 0.18,
+            obstacle_x_m: 1.2,
+            friction: 0.9,
+            imu_noise_deg: 0.0,
+            imu_bias_deg: [0.0; 2],
+        }
+    }
+
+    #[test]
+    fn crossing_the_finish_line_untouched_and_level_succeeds() {
+        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        e.observe(&at(1.0, 1.0));
+        assert!(!e.done());
+        e.observe(&at(2.0, 2.01));
+        assert!(e.done());
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(r.success, "{r:?}");
+        assert_eq!(r.time_to_clear_s, Some(2.0));
+        assert_eq!(r.min_clearance_m, Some(0.5));
+    }
+
+    #[test]
+    fn a_touch_of_the_chassis_fails_even_when_the_line_is_crossed() {
+        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        e.observe(&Observation {
+            touching: true,
+            clearance: 0.0,
+            ..at(1.5, 1.0)
+        });
+        e.observe(&at(2.0, 2.5));
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(!r.success);
+        assert_eq!(r.first_contact_s, Some(1.5));
+        assert!(r.failures[0].contains("touched"), "{:?}", r.failures);
+    }
+
+    #[test]
+    fn a_roll_beyond_the_limit_ends_and_fails_the_run() {
+        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        e.observe(&Observation {
+            roll: 21f64.to_radians(),
+            ..at(3.0, 1.0)
+        });
+        assert!(e.done());
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(!r.success);
+        assert!(r.failures.iter().any(|f| f.contains("attitude")), "{r:?}");
+    }
+
+    #[test]
+    fn a_halted_controller_ends_the_run() {
+        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        e.observe(&at(5.0, 1.0));
+        assert!(!e.done());
+        e.observe_halt();
+        assert!(e.done());
+        assert!(!e.report(setup(), &ControllerLog::default()).success);
+    }
+
+    #[test]
+    fn running_out_of_time_fails_with_the_final_position() {
+        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        e.observe(&at(TIME_LIMIT_S, 1.4));
+        assert!(e.done());
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(!r.success);
+        assert!(r.failures[0].contains("x = 1.40 m"), "{:?}", r.failures);
+    }
+
+    #[test]
+    fn the_inspection_needs_the_point_before_the_return() {
+        let mut e = Evaluator::new(Goal::Inspect {
+            point: (5.0, 0.0),
+            home: (0.0, 0.0),
+        });
+        e.observe(&at(1.0, 0.1));
+        assert!(!e.done(), "home before the point does not count");
+        e.observe(&at(50.0, 4.9));
+        e.observe(&at(100.0, 0.2));
+        assert!(e.done());
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(r.success, "{r:?}");
+        assert_eq!(r.inspection.and_then(|i| i.reached_point_s), Some(50.0));
+    }
+}

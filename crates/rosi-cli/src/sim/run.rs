@@ -1,0 +1,260 @@
+//! One simulated run: the scenario, the two nodes on a bus of their own, the report.
+
+use crate::sim::controller::{self, ControllerCore, ControllerKind, ControllerLog};
+use crate::sim::mission::{Mission, Route};
+use crate::sim::nodes::{self, NodeError, Sample};
+use crate::sim::report::{
+    BEYOND_OBSTACLE_M, Evaluator, FLAT_DISTANCE_M, Goal, INSPECTION_TIME_LIMIT_S, Report, Setup,
+    TIME_LIMIT_S,
+};
+use rosi_bus::{Bus, BusError, unique_prefix};
+use rosi_kinematics::{Pose, RobotGeometry, rotation_from_rpy};
+use rosi_pfc::{Config, ConfigError, SequenceConfig};
+use rosi_sim::{RAIL_BASE_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError};
+use std::time::Duration;
+
+/// How long a node waits for its peer before the run fails.
+const BUS_TIMEOUT: Duration = Duration::from_secs(10);
+/// The thesis' speed on the step, m/s.
+pub const STEP_SPEED: f64 = 0.11;
+/// The thesis' speed on the rail, m/s.
+pub const RAIL_SPEED: f64 = 0.13;
+/// Wheeled-mode cruise speed of the inspection route away from the rail, m/s.
+pub const CRUISE_SPEED: f64 = 0.4;
+/// Half-width of the slow zone around the inspection rail, m.
+const SLOW_ZONE_M: f64 = 1.5;
+
+/// Everything a run is made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// The scenario.
+    pub scenario: ScenarioKind,
+    /// Noise seed of the simulator.
+    pub seed: u64,
+    /// Forward speed, m/s (the negotiation speed in the inspection task); `None`: the thesis'
+    /// speed of the scenario.
+    pub speed: Option<f64>,
+    /// The flipper control law.
+    pub controller: ControllerKind,
+    /// Controller parameters; `None`: defaults with the thesis' sequence table of the scenario.
+    pub config: Option<Config>,
+    /// Obstacle height, m; `None`: the scenario's default.
+    pub height: Option<f64>,
+    /// Ground friction; `None`: the scenario's default.
+    pub friction: Option<f64>,
+    /// Standard deviation of the IMU orientation noise, rad; `None`: the sensor's default.
+    pub imu_noise: Option<f64>,
+    /// IMU mounting error (roll, pitch), rad: a constant attitude bias.
+    pub imu_bias: [f64; 2],
+}
+
+impl RunConfig {
+    /// The defaults for `scenario` with `controller`.
+    pub fn new(scenario: ScenarioKind, controller: ControllerKind) -> Self {
+        Self {
+            scenario,
+            seed: 0,
+            speed: None,
+            controller,
+            config: None,
+            height: None,
+            friction: None,
+            imu_noise: None,
+            imu_bias: [0.0; 2],
+        }
+    }
+
+    /// The forward speed of the run, m/s.
+    pub fn speed(&self) -> f64 {
+        self.speed.unwrap_or(match self.scenario {
+            ScenarioKind::Step => STEP_SPEED,
+            _ => RAIL_SPEED,
+        })
+    }
+
+    /// The simulated time limit of the run, s.
+    pub fn time_limit_s(&self) -> f64 {
+        match self.scenario {
+            ScenarioKind::Inspection => INSPECTION_TIME_LIMIT_S,
+            _ => TIME_LIMIT_S,
+        }
+    }
+
+    /// The controller configuration of the run.
+    pub fn controller_config(&self) -> Config {
+        self.config.clone().unwrap_or_else(|| Config {
+            pfc: Default::default(),
+            qp: Default::default(),
+            sequence: match self.scenario {
+                ScenarioKind::Step | ScenarioKind::Flat => SequenceConfig::thesis_step(),
+                ScenarioKind::Rail | ScenarioKind::Inspection => SequenceConfig::thesis_rail(),
+            },
+        })
+    }
+}
+
+/// Why a run could not be carried out (a failed run is not an error: see [`Report`]).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The simulator refused its configuration.
+    #[error("simulator: {0}")]
+    Sim(#[from] SimError),
+    /// The controller refused its configuration.
+    #[error("controller configuration: {0}")]
+    Config(#[from] ConfigError),
+    /// The route could not be built.
+    #[error("route: {0}")]
+    Route(#[from] rosi_kinematics::ControlError),
+    /// The control period is not a whole number of physics steps.
+    #[error("the control period {period} s is not a whole number of physics steps of {dt} s")]
+    Period {
+        /// Control period, s.
+        period: f64,
+        /// Physics step, s.
+        dt: f64,
+    },
+    /// The sim node failed.
+    #[error("sim node: {0}")]
+    SimNode(#[from] NodeError),
+    /// The controller node failed.
+    #[error("controller node: {0}")]
+    Controller(BusError),
+    /// The controller thread panicked.
+    #[error("the controller node panicked")]
+    ControllerPanic,
+}
+
+/// A finished run: the report and the recorded control periods.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The report.
+    pub report: Report,
+    /// One sample per control period.
+    pub samples: Vec<Sample>,
+    /// The scenario as simulated.
+    pub scenario: Scenario,
+}
+
+/// Carries out the run `config`; `progress` gets the simulated time after each control period
+/// and the time limit.
+pub fn run(config: &RunConfig, progress: &mut dyn FnMut(f64)) -> Result<RunOutcome, RunError> {
+    let geometry = RobotGeometry::rosi();
+    let mut scenario = Scenario::new(config.scenario);
+    if let Some(h) = config.height {
+        scenario = scenario.with_height(h);
+    }
+    if let Some(f) = config.friction {
+        scenario = scenario.with_friction(f);
+    }
+    let mut sensors = SensorConfig::for_geometry(&geometry).without_ray_sensors();
+    if let Some(noise) = config.imu_noise {
+        sensors.imu.orientation_noise = noise;
+    }
+    let [roll, pitch] = config.imu_bias;
+    let mount = sensors.imu.mount;
+    sensors.imu.mount = Pose::new(
+        mount.translation,
+        mount.rotation * rotation_from_rpy(roll, pitch, 0.0),
+    );
+    let sim_config = SimConfig::new(scenario)
+        .with_seed(config.seed)
+        .with_sensors(sensors.clone());
+    let start = sim_config.start;
+    let mut sim = Sim::with_geometry(sim_config, geometry.clone())?;
+    let speed = config.speed();
+    let (goal, mission) = match scenario.kind {
+        ScenarioKind::Flat => (
+            Goal::Cross {
+                finish_x: start.x + FLAT_DISTANCE_M,
+            },
+            Mission::Straight { speed },
+        ),
+        ScenarioKind::Step => (
+            Goal::Cross {
+                finish_x: scenario.obstacle_distance + BEYOND_OBSTACLE_M,
+            },
+            Mission::Straight { speed },
+        ),
+        ScenarioKind::Rail => (
+            Goal::Cross {
+                finish_x: scenario.obstacle_distance + RAIL_BASE_WIDTH / 2.0 + BEYOND_OBSTACLE_M,
+            },
+            Mission::Straight { speed },
+        ),
+        ScenarioKind::Inspection => {
+            let point = sim.inspection_point().map_or((0.0, 0.0), |p| (p.x, p.y));
+            (
+                Goal::Inspect {
+                    point,
+                    home: (start.x, start.y),
+                },
+                Mission::Route(Route::out_and_back(
+                    start,
+                    point,
+                    scenario.obstacle_distance,
+                    SLOW_ZONE_M,
+                    CRUISE_SPEED.max(speed),
+                    speed,
+                )?),
+            )
+        }
+    };
+    let controller_config = config.controller_config();
+    let period = controller_config.pfc.sample_time;
+    let steps = (period / sim.dt()).round();
+    if steps < 1.0 || (steps * sim.dt() - period).abs() > 1e-9 {
+        return Err(RunError::Period {
+            period,
+            dt: sim.dt(),
+        });
+    }
+    let core = ControllerCore::new(config.controller, &controller_config, &geometry, mission)?;
+    let prefix = unique_prefix("sim");
+    let controller_prefix = prefix.clone();
+    let handle = std::thread::spawn(move || -> Result<ControllerLog, BusError> {
+        let bus = Bus::open(&controller_prefix, controller::CONTROLLER_NODE)?;
+        controller::run_node(&bus, core, BUS_TIMEOUT)
+    });
+    let mut evaluator = Evaluator::new(goal);
+    // The sim node's bus outlives the controller's, so the last one out removes the services.
+    let (sim_result, sim_bus) = match Bus::open(&prefix, "sim") {
+        Ok(bus) => (
+            nodes::run_sim_node(
+                &bus,
+                &mut sim,
+                steps as u32,
+                &mut evaluator,
+                BUS_TIMEOUT,
+                progress,
+            ),
+            Some(bus),
+        ),
+        Err(e) => (Err(NodeError::from(e)), None),
+    };
+    let controller_result = handle.join().map_err(|_| RunError::ControllerPanic)?;
+    // A dead controller makes the sim node fail too: report the root cause.
+    drop(sim_bus);
+    let log = controller_result.map_err(RunError::Controller)?;
+    let samples = sim_result?;
+    let imu = sensors.imu;
+    let setup = Setup {
+        scenario: scenario.kind.name().to_owned(),
+        controller: config.controller.name().to_owned(),
+        seed: config.seed,
+        speed_m_s: speed,
+        obstacle_height_m: if scenario.kind == ScenarioKind::Flat {
+            0.0
+        } else {
+            scenario.obstacle_height
+        },
+        obstacle_x_m: scenario.obstacle_distance,
+        friction: scenario.friction,
+        imu_noise_deg: imu.orientation_noise.to_degrees(),
+        imu_bias_deg: [roll.to_degrees(), pitch.to_degrees()],
+    };
+    Ok(RunOutcome {
+        report: evaluator.report(setup, &log),
+        samples,
+        scenario,
+    })
+}

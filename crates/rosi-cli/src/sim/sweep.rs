@@ -1,0 +1,275 @@
+//! `--sweep N`: seeded variations of a scenario run on every core, and their statistics.
+//!
+//! Case `i` of a sweep from seed `s` uses seed `s + i`; its [`Variation`] is a pure function of
+//! that seed, so `rosi-cli sim --seed S --vary` re-runs any one case exactly.
+
+use crate::sim::report::Report;
+use crate::sim::run::{RunConfig, RunError, run};
+use serde::Serialize;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The ranges of a variation (issue 6).
+const HEIGHT_M: (f64, f64) = (0.10, 0.20);
+const SPEED_M_S: (f64, f64) = (0.08, 0.15);
+const FRICTION: (f64, f64) = (0.6, 1.0);
+/// Largest IMU orientation noise and mounting bias, degrees.
+const IMU_MAX_DEG: f64 = 1.0;
+/// How many worst cases a sweep lists.
+const WORST_CASES: usize = 5;
+
+/// SplitMix64: a small, well-mixed generator, enough to draw a few parameters from a seed.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    fn uniform(&mut self, (lo, hi): (f64, f64)) -> f64 {
+        let unit = (self.next() >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * unit
+    }
+}
+
+/// The varied parameters of one case.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Variation {
+    /// Obstacle height, m.
+    pub height: f64,
+    /// Forward speed, m/s.
+    pub speed: f64,
+    /// Ground friction.
+    pub friction: f64,
+    /// IMU orientation noise (standard deviation), rad.
+    pub imu_noise: f64,
+    /// IMU mounting bias, roll and pitch, rad.
+    pub imu_bias: [f64; 2],
+}
+
+impl Variation {
+    /// The variation of `seed`.
+    pub fn of_seed(seed: u64) -> Self {
+        let mut rng = SplitMix(seed ^ 0x005E_ED0F_5EE9);
+        let imu = (-IMU_MAX_DEG.to_radians(), IMU_MAX_DEG.to_radians());
+        Self {
+            height: rng.uniform(HEIGHT_M),
+            speed: rng.uniform(SPEED_M_S),
+            friction: rng.uniform(FRICTION),
+            imu_noise: rng.uniform((0.0, IMU_MAX_DEG.to_radians())),
+            imu_bias: [rng.uniform(imu), rng.uniform(imu)],
+        }
+    }
+
+    /// `base` with this variation (and `base.seed`).
+    pub fn apply(&self, base: &RunConfig) -> RunConfig {
+        RunConfig {
+            height: Some(self.height),
+            speed: Some(self.speed),
+            friction: Some(self.friction),
+            imu_noise: Some(self.imu_noise),
+            imu_bias: self.imu_bias,
+            ..base.clone()
+        }
+    }
+}
+
+/// A worst case of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Case {
+    /// The seed that re-runs it (`--seed S --vary`).
+    pub seed: u64,
+    /// Whether it succeeded.
+    pub success: bool,
+    /// Time to clear, s.
+    pub time_to_clear_s: Option<f64>,
+    /// Why it failed.
+    pub failures: Vec<String>,
+    /// Its parameters.
+    pub variation: Variation,
+}
+
+/// The statistics of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepReport {
+    /// Cases run.
+    pub runs: usize,
+    /// Successful cases.
+    pub successes: usize,
+    /// `successes / runs`.
+    pub success_rate: f64,
+    /// Median time to clear over the successful cases, s.
+    pub median_time_to_clear_s: Option<f64>,
+    /// 90th percentile of the time to clear over the successful cases, s.
+    pub p90_time_to_clear_s: Option<f64>,
+    /// The failed cases, then the slowest, at most five.
+    pub worst: Vec<Case>,
+}
+
+impl SweepReport {
+    /// The report for a person.
+    pub fn summary(&self) -> String {
+        let t = |v: Option<f64>| v.map_or("-".to_owned(), |s| format!("{s:.2} s"));
+        let mut out = format!(
+            "sweep of {} runs: {} succeeded ({:.1} %), median time to clear {}, p90 {}\n",
+            self.runs,
+            self.successes,
+            100.0 * self.success_rate,
+            t(self.median_time_to_clear_s),
+            t(self.p90_time_to_clear_s)
+        );
+        for c in &self.worst {
+            let v = &c.variation;
+            out += &format!(
+                "  seed {} ({}): height {:.3} m, speed {:.3} m/s, friction {:.2}, IMU noise {:.2} deg, bias {:.2}/{:.2} deg; {}\n",
+                c.seed,
+                if c.success { "ok" } else { "FAILED" },
+                v.height,
+                v.speed,
+                v.friction,
+                v.imu_noise.to_degrees(),
+                v.imu_bias[0].to_degrees(),
+                v.imu_bias[1].to_degrees(),
+                if c.failures.is_empty() {
+                    format!("cleared in {}", t(c.time_to_clear_s))
+                } else {
+                    c.failures.join("; ")
+                }
+            );
+        }
+        out
+    }
+}
+
+/// The `q` quantile (nearest rank) of sorted `values`.
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let rank = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    Some(sorted[rank - 1])
+}
+
+/// Runs `n` variations of `base` (seeds `base.seed ..`) on `threads` threads; `progress` gets
+/// the number of finished runs.
+pub fn sweep(
+    base: &RunConfig,
+    n: usize,
+    threads: usize,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<SweepReport, RunError> {
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<(u64, Variation, Report)>> = Mutex::new(Vec::with_capacity(n));
+    let first_error: Mutex<Option<RunError>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, n.max(1)) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    if i >= n {
+                        return;
+                    }
+                    let seed = base.seed + i as u64;
+                    let variation = Variation::of_seed(seed);
+                    let config = RunConfig {
+                        seed,
+                        ..variation.apply(base)
+                    };
+                    match run(&config, &mut |_| {}) {
+                        Ok(outcome) => {
+                            if let Ok(mut r) = results.lock() {
+                                r.push((seed, variation, outcome.report));
+                            }
+                        }
+                        Err(e) => {
+                            if let Ok(mut slot) = first_error.lock() {
+                                slot.get_or_insert(e);
+                            }
+                            next.store(n, Ordering::Relaxed);
+                            return;
+                        }
+                    }
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                }
+            });
+        }
+    });
+    if let Some(e) = first_error.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let mut results = results.into_inner().unwrap_or_default();
+    results.sort_by_key(|r| r.0);
+    let mut times: Vec<f64> = results
+        .iter()
+        .filter(|r| r.2.success)
+        .filter_map(|r| r.2.time_to_clear_s)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    let successes = results.iter().filter(|r| r.2.success).count();
+    // Failures first, then the slowest successes.
+    let mut worst: Vec<&(u64, Variation, Report)> = results.iter().collect();
+    worst.sort_by(|a, b| {
+        a.2.success.cmp(&b.2.success).then(
+            b.2.time_to_clear_s
+                .unwrap_or(f64::INFINITY)
+                .total_cmp(&a.2.time_to_clear_s.unwrap_or(f64::INFINITY)),
+        )
+    });
+    Ok(SweepReport {
+        runs: results.len(),
+        successes,
+        success_rate: successes as f64 / results.len().max(1) as f64,
+        median_time_to_clear_s: quantile(&times, 0.5),
+        p90_time_to_clear_s: quantile(&times, 0.9),
+        worst: worst
+            .into_iter()
+            .take(WORST_CASES)
+            .map(|(seed, variation, report)| Case {
+                seed: *seed,
+                success: report.success,
+                time_to_clear_s: report.time_to_clear_s,
+                failures: report.failures.clone(),
+                variation: *variation,
+            })
+            .collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variations_are_a_function_of_the_seed_and_stay_in_their_ranges() {
+        assert_eq!(Variation::of_seed(42), Variation::of_seed(42));
+        assert_ne!(Variation::of_seed(42), Variation::of_seed(43));
+        for seed in 0..200 {
+            let v = Variation::of_seed(seed);
+            assert!((0.10..0.20).contains(&v.height), "{v:?}");
+            assert!((0.08..0.15).contains(&v.speed), "{v:?}");
+            assert!((0.6..1.0).contains(&v.friction), "{v:?}");
+            assert!(
+                v.imu_noise >= 0.0 && v.imu_noise < 1f64.to_radians(),
+                "{v:?}"
+            );
+            assert!(
+                v.imu_bias.iter().all(|b| b.abs() < 1f64.to_radians()),
+                "{v:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn quantiles_use_the_nearest_rank() {
+        let v: Vec<f64> = (1..=10).map(f64::from).collect();
+        assert_eq!(quantile(&v, 0.5), Some(5.0));
+        assert_eq!(quantile(&v, 0.9), Some(9.0));
+        assert_eq!(quantile(&[], 0.5), None);
+    }
+}

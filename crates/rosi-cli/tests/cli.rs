@@ -1,0 +1,68 @@
+//! The `rosi-cli sim` command line: JSON on stdout, exit status by success.
+
+use std::process::Command;
+
+fn rosi_cli(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rosi-cli"))
+        .args(args)
+        .output()
+        .expect("rosi-cli runs")
+}
+
+#[test]
+fn a_failed_run_prints_its_reasons_and_exits_with_status_1() {
+    let out = rosi_cli(&["sim", "--scenario", "rail", "--height", "0.30", "--json"]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let stdout = String::from_utf8(out.stdout).expect("UTF-8");
+    assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
+    assert!(
+        stdout.starts_with('{') && stdout.contains("\"success\":false"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("\"failures\":[\""), "{stdout}");
+}
+
+#[test]
+fn a_successful_run_exits_with_status_0() {
+    let out = rosi_cli(&["sim", "--scenario", "flat", "--json"]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("\"success\":true"));
+}
+
+#[test]
+fn a_bad_argument_is_one_clear_message_and_status_2() {
+    let out = rosi_cli(&["sim", "--scenario", "rail", "--height=-1"]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with("rosi-cli: ") && stderr.contains("obstacle height"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+}
+
+#[test]
+fn out_writes_the_plots_and_the_trace() {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-out-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let dir_arg = dir.to_str().expect("a UTF-8 temp dir");
+    let out = rosi_cli(&["sim", "--scenario", "flat", "--json", "--out", dir_arg]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(2) && stderr.contains("no TrueType font") {
+        eprintln!("skipped: no font for the plot labels on this machine ({stderr})");
+        return;
+    }
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    for name in ["lift.png", "control.png", "error.png", "trajectory.png"] {
+        let bytes = std::fs::read(dir.join(name)).expect("the plot exists");
+        assert!(bytes.starts_with(b"\x89PNG"), "{name} is a PNG");
+    }
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).expect("the trace exists");
+    // Flat ground at 0.13 m/s for 2 m: about 15 s of 0.05 s periods.
+    assert!(
+        trace.lines().count() > 250,
+        "{} rows",
+        trace.lines().count()
+    );
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}

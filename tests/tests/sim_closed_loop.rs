@@ -1,0 +1,89 @@
+//! End-to-end: `rosi-cli sim` runs (the sim node and the controller node over rosi-bus in
+//! lock-step) meet the success criteria of issue 6, read back from the JSON report.
+
+// Tests fail by panicking.
+#![allow(clippy::panic)]
+
+use rosi_cli::sim::{ControllerKind, RunConfig, run};
+use rosi_sim::ScenarioKind;
+use serde_json::Value;
+
+/// Runs `scenario` with `controller` and returns the JSON report, parsed, and as text.
+fn report(scenario: ScenarioKind, controller: ControllerKind, seed: u64) -> (Value, String) {
+    let config = RunConfig {
+        seed,
+        ..RunConfig::new(scenario, controller)
+    };
+    let outcome = run(&config, &mut |_| {}).expect("the run is carried out");
+    let json = outcome.report.to_json();
+    (
+        serde_json::from_str(&json).expect("the report is JSON"),
+        json,
+    )
+}
+
+fn number(report: &Value, field: &str) -> f64 {
+    report[field]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{field} is a number in {report}"))
+}
+
+/// The obstacle criteria: 1 m beyond the obstacle within 60 s, no chassis contact, |roll| < 20
+/// deg, |pitch| < 45 deg.
+fn assert_crossed(report: &Value) {
+    assert_eq!(report["success"], Value::Bool(true), "{report}");
+    assert_eq!(report["failures"], Value::Array(vec![]), "{report}");
+    assert!(number(report, "time_to_clear_s") <= 60.0, "{report}");
+    assert!(number(report, "min_clearance_m") > 0.0, "{report}");
+    assert!(report["first_contact_s"].is_null(), "{report}");
+    assert!(number(report, "max_abs_roll_deg") < 20.0, "{report}");
+    assert!(number(report, "max_abs_pitch_deg") < 45.0, "{report}");
+    // The sequence went through B, C and D: it really negotiated the obstacle.
+    let states: Vec<&str> = report["timeline"]
+        .as_array()
+        .expect("a timeline")
+        .iter()
+        .filter_map(|e| e["to"].as_str())
+        .collect();
+    for state in ["B", "C", "D"] {
+        assert!(states.contains(&state), "no state {state} in {report}");
+    }
+}
+
+#[test]
+fn step_is_climbed_with_pfc_and_the_same_seed_gives_the_same_report() {
+    let (first, first_text) = report(ScenarioKind::Step, ControllerKind::Pfc, 7);
+    assert_crossed(&first);
+    let x = number(&first, "obstacle_x_m");
+    let end = first["final_position_m"][0].as_f64().expect("final x");
+    assert!(end >= x + 1.0, "{first}");
+    let (_, second_text) = report(ScenarioKind::Step, ControllerKind::Pfc, 7);
+    assert_eq!(first_text, second_text);
+}
+
+#[test]
+fn step_is_climbed_with_qp() {
+    assert_crossed(&report(ScenarioKind::Step, ControllerKind::Qp, 3).0);
+}
+
+#[test]
+fn a_rail_of_0_30_m_with_the_stock_tables_is_reported_as_a_failure_with_reasons() {
+    let config = RunConfig {
+        height: Some(0.30),
+        ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
+    };
+    let outcome = run(&config, &mut |_| {}).expect("the run is carried out");
+    let report: Value =
+        serde_json::from_str(&outcome.report.to_json()).expect("the report is JSON");
+    assert_eq!(report["success"], Value::Bool(false), "{report}");
+    assert!(number(&report, "obstacle_height_m") == 0.30, "{report}");
+    let failures = report["failures"].as_array().expect("failures");
+    assert!(!failures.is_empty(), "{report}");
+    assert!(
+        failures
+            .iter()
+            .filter_map(Value::as_str)
+            .any(|f| f.contains("did not reach") || f.contains("touched")),
+        "{report}"
+    );
+}
