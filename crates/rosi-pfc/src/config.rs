@@ -326,10 +326,18 @@ pub struct SequenceConfig {
     /// Default 0.
     #[serde(default)]
     pub flipper_down_angle_deg: f64,
+    /// How far past a joint limit a measured flipper angle may read before the sequence
+    /// faults, degrees. A flipper resting on its limit is normal; its encoder (and a simulated
+    /// joint) reads a little either side of it. Default 1.0.
+    #[serde(default = "default_limit_tolerance")]
+    pub limit_tolerance_deg: f64,
     /// Per-state alpha and lift reference.
     pub states: StateTable,
 }
 
+fn default_limit_tolerance() -> f64 {
+    1.0
+}
 fn default_period() -> f64 {
     0.05
 }
@@ -404,6 +412,7 @@ impl SequenceConfig {
             ));
         }
         non_negative(&f("debounce"), self.debounce)?;
+        non_negative(&f("limit_tolerance_deg"), self.limit_tolerance_deg)?;
         if !(self.flipper_down_angle_deg.is_finite() && self.flipper_down_angle_deg.abs() < 90.0) {
             return Err(ConfigError::invalid(
                 f("flipper_down_angle_deg"),

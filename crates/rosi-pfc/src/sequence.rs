@@ -251,9 +251,11 @@ impl Sequence {
         if age_ns > limit_ns {
             return Some(FaultCause::Stale { age_ns, limit_ns });
         }
+        let tolerance = self.config.limit_tolerance_deg.to_radians();
         for m in ModuleId::ALL {
             let angle = input.angles[m.index()];
-            if !self.limits[m.index()].contains(angle) {
+            let limits = &self.limits[m.index()];
+            if angle < limits.lower - tolerance || angle > limits.upper + tolerance {
                 return Some(FaultCause::FlipperOutOfLimits { module: m, angle });
             }
         }

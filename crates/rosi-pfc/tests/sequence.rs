@@ -207,11 +207,29 @@ fn nan_stale_invalid_and_out_of_range_data_fault() {
     assert!(
         matches!(c, FaultCause::Stale { age_ns, limit_ns } if age_ns == ns(0.16) && limit_ns == ns(0.15))
     );
-    // Module 2 just beyond its upper joint limit.
-    let (_, c) = faulted(|i, _| {
-        i.angles[1] = ProcessModel::rosi(Layout::Single).kinematics().limits()[1].upper + 0.01
-    });
+    // Module 2 beyond its upper joint limit by more than the 1 degree tolerance.
+    let upper = ProcessModel::rosi(Layout::Single).kinematics().limits()[1].upper;
+    let (_, c) = faulted(|i, _| i.angles[1] = upper + 1.1f64.to_radians());
     assert!(matches!(c, FaultCause::FlipperOutOfLimits { module, .. } if module.number() == 2));
+}
+
+#[test]
+fn a_flipper_resting_on_its_limit_is_not_a_fault() {
+    let model = ProcessModel::rosi(Layout::Single);
+    let limits = *model.kinematics().limits();
+    let mut seq = Sequence::new(SequenceConfig::thesis_step(), limits).unwrap();
+    // Readings scattered within the tolerance either side of the upper limit.
+    for k in 0..40u64 {
+        let now = k * ns(DT);
+        let wobble: f64 = if k % 2 == 0 { 0.9 } else { -0.5 };
+        let input = SequenceInput {
+            stamp_ns: now,
+            pitch: 0.0,
+            angles: FlipperAngles::repeat(limits[0].upper + wobble.to_radians()),
+            valid: true,
+        };
+        assert_ne!(seq.update(now, &input).state, State::Fault, "at tick {k}");
+    }
 }
 
 #[test]

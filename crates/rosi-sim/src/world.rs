@@ -65,6 +65,8 @@ pub struct Sim {
     time_ns: u64,
     wheel_speeds: [f64; 4],
     wheel_angles: [f64; 4],
+    /// Commanded flipper speeds, rad/s, before the servos' soft limits.
+    flipper_speeds: [f64; 4],
     state: RobotState,
     encoders: Encoders,
     imu: ImuSensor,
@@ -156,6 +158,7 @@ impl Sim {
             time_ns: 0,
             wheel_speeds: [0.0; 4],
             wheel_angles: [0.0; 4],
+            flipper_speeds: [0.0; 4],
             state: RobotState {
                 time_ns: 0,
                 base,
@@ -212,12 +215,29 @@ impl Sim {
         for (module, &s) in self.geometry.modules.iter().zip(&speeds) {
             check_speed("flipper speed (rad/s)", s, module.flipper_limits.velocity)?;
         }
-        self.robot.set_flipper_speeds(&mut self.world, &speeds);
+        self.flipper_speeds = speeds;
         Ok(())
+    }
+
+    /// The servos' soft limits: each flipper runs at its commanded speed, cut down so that it
+    /// does not pass its joint limit within the next step, and driven back onto the limit when
+    /// a load has pushed it past (as a position-limited servo does). Without this the joint
+    /// limit constraint alone lets a loaded or fast arm overshoot by a few milliradians.
+    fn apply_flipper_speeds(&mut self) {
+        let dt = self.dt();
+        let speeds = std::array::from_fn(|i| {
+            let limits = self.geometry.modules[i].flipper_limits;
+            let angle = self.state.flipper_angles[i];
+            self.flipper_speeds[i]
+                .min((limits.upper - angle) / dt)
+                .max((limits.lower - angle) / dt)
+        });
+        self.robot.set_flipper_speeds(&mut self.world, &speeds);
     }
 
     /// Advances one physics step and takes the readings that are due.
     pub fn step(&mut self) -> Readings {
+        self.apply_flipper_speeds();
         self.world.step_with_events(&self.tracks, &());
         self.time_ns += self.dt_ns;
         let dt = self.dt();

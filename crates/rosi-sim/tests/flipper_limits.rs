@@ -2,8 +2,9 @@
 
 use rosi_sim::{Scenario, ScenarioKind, SensorConfig, Sim, SimConfig};
 
-/// Tolerance on the limits, rad (the joint solver's residual).
-const TOLERANCE: f64 = 0.01;
+/// Tolerance on the limits, rad: the multibody joint's residual under the robot's weight
+/// (about 1.2e-3 rad seen at the upper limit, 4e-5 rad at the lower one).
+const TOLERANCE: f64 = 2e-3;
 
 #[test]
 fn flippers_driven_into_both_limits_stop_there() {
