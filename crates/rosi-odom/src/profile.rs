@@ -9,6 +9,7 @@
 use nalgebra::{Point2, Vector3};
 use rosi_kinematics::Pose;
 
+use crate::odom2d::scan_to_points;
 use crate::ransac::{Line2, RansacConfig, extract_lines};
 
 /// Field of view, resolution and range limits of a 2D laser.
@@ -57,20 +58,18 @@ pub fn profile_points(
     spec: &LaserSpec,
     mount: &Pose,
 ) -> (Vec<ProfilePoint>, usize) {
-    let mut non_finite = 0;
-    let points = ranges
+    let (in_laser, non_finite) = scan_to_points(
+        ranges,
+        spec.beam_angle(0),
+        spec.resolution,
+        spec.min_range,
+        spec.max_range,
+    );
+    let points = in_laser
         .iter()
-        .enumerate()
-        .filter_map(|(i, &r)| {
-            if !r.is_finite() {
-                non_finite += 1;
-                return None;
-            }
-            (r >= spec.min_range && r < spec.max_range).then(|| {
-                let psi = spec.beam_angle(i);
-                let p = mount.transform_point(&Vector3::new(r * psi.cos(), r * psi.sin(), 0.0));
-                Point2::new(p.x, p.z)
-            })
+        .map(|q| {
+            let p = mount.transform_point(&Vector3::new(q.x, q.y, 0.0));
+            Point2::new(p.x, p.z)
         })
         .collect();
     (points, non_finite)
