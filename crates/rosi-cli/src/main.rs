@@ -1,8 +1,9 @@
 //! `rosi-cli`: the command line of the ROSI framework.
 //!
 //! Subcommands so far: `model` loads and validates a robot model and prints its geometry;
-//! `sim` runs the simulator and the controller in closed loop over the bus ([`rosi_cli::sim`]).
-//! `run` and `replay` join as their issues land.
+//! `sim` runs the simulator and the controller in closed loop over the bus ([`rosi_cli::sim`]);
+//! `odom` runs 2D scan-matching odometry on a Carmen laser log. `run` and `replay` join as their
+//! issues land.
 
 mod cli_sim;
 
@@ -29,6 +30,19 @@ enum Command {
     /// Run a scenario in closed loop: the simulator and the controller over the bus in
     /// lock-step; exit status 1 when the run fails its success criteria.
     Sim(cli_sim::SimArgs),
+    /// Run 2D scan-matching odometry on a Carmen log (.clf or .clf.bz2) and write the TUM
+    /// trajectories (scan matching and wheel odometry) and the relations metric into a folder.
+    Odom {
+        /// The Carmen log.
+        #[arg(long)]
+        input: PathBuf,
+        /// Output folder (created if needed).
+        #[arg(long)]
+        out: PathBuf,
+        /// Ground-truth relations (default: `<log stem>.relations` beside the log, if present).
+        #[arg(long)]
+        relations: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -36,6 +50,11 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model { urdf } => model(urdf).map(|()| true),
         Command::Sim(args) => cli_sim::sim(&args).map_err(Into::into),
+        Command::Odom {
+            input,
+            out,
+            relations,
+        } => odom(input, out, relations).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -45,6 +64,20 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+fn odom(
+    input: PathBuf,
+    out: PathBuf,
+    relations: Option<PathBuf>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let options = rosi_odom::run2d::ClfOdometryOptions {
+        relations,
+        ..Default::default()
+    };
+    let report = rosi_odom::run2d::run_clf_odometry(&input, &out, &options)?;
+    print!("{report}");
+    Ok(())
 }
 
 fn model(urdf: Option<PathBuf>) -> Result<(), Box<dyn std::error::Error>> {

@@ -66,3 +66,30 @@ fn out_writes_the_plots_and_the_trace() {
     );
     std::fs::remove_dir_all(&dir).expect("clean up");
 }
+
+#[test]
+fn odom_names_the_malformed_line_of_a_log() {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-odom-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let log = dir.join("bad.clf");
+    std::fs::write(
+        &log,
+        "# a Carmen log\nODOM 0 0 0 0 0 0 1.0 host 1.0\nFLASER 3 1.0 2.0\n",
+    )
+    .expect("write log");
+    let out = rosi_cli(&[
+        "odom",
+        "--input",
+        log.to_str().expect("UTF-8 path"),
+        "--out",
+        dir.join("out").to_str().expect("UTF-8 path"),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with("rosi-cli: ") && stderr.contains("line 3"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
