@@ -23,6 +23,14 @@ pub fn vee(m: &Matrix3<f64>) -> Vector3<f64> {
     ) / 2.0
 }
 
+/// The angle of a rotation, rad, in [0, pi]: `atan2(|vee(R)|, (tr R - 1) / 2)`, the sine from
+/// the skew part and the cosine from the trace. Accurate everywhere, unlike the `acos` of the
+/// trace, which loses half the digits near 0 (an error of about 1e-8 rad at the identity).
+pub fn rotation_angle(r: &Rotation3<f64>) -> f64 {
+    let m = r.matrix();
+    vee(m).norm().atan2((m.trace() - 1.0) / 2.0)
+}
+
 /// The rotation `R = Rz(yaw) Ry(pitch) Rx(roll)` of the roll-pitch-yaw (ZYX) convention, radians.
 pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Rotation3<f64> {
     Rotation3::from_euler_angles(roll, pitch, yaw)

@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 use rosi_kinematics::{
-    Pose, Twist, rotation_from_rpy, rpy_from_rotation, skew, transform_twist, vee,
+    Pose, Twist, rotation_angle, rotation_from_rpy, rpy_from_rotation, skew, transform_twist, vee,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -71,6 +71,16 @@ proptest! {
         let t = transform_twist(&body, &Twist::new(v, w), &point, &Twist::new(vr, wr));
         prop_assert!((t.linear - v_num).norm() < 1e-6 * (1.0 + v_num.norm()), "{} vs {}", t.linear, v_num);
         prop_assert!((t.angular - w_num).norm() < 1e-6 * (1.0 + w_num.norm()));
+    }
+
+    #[test]
+    fn rotation_angle_is_accurate_from_zero_to_pi(axis in vec3(), angle in 0.0f64..std::f64::consts::PI, tiny in -12i32..-1) {
+        prop_assume!(axis.norm() > 1e-3);
+        let k = axis.normalize();
+        for a in [angle, 10f64.powi(tiny), std::f64::consts::PI - 10f64.powi(tiny)] {
+            let r = Rotation3::new(k * a);
+            prop_assert!((rotation_angle(&r) - a).abs() < 1e-12 * (1.0 + a), "{a}: {}", rotation_angle(&r));
+        }
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! (relative pose error over a distance travelled), as the `evo` tool defines them.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use rosi_kinematics::Pose;
+use rosi_kinematics::{Pose, rotation_angle};
 
 use crate::trajectory::Trajectory;
 
@@ -137,7 +137,7 @@ pub fn rpe(estimate: &Trajectory, truth: &Trajectory, delta: f64) -> RpeReport {
         let dg = gi.inverse().compose(gj);
         let err = dg.inverse().compose(&de);
         trans.push(err.translation.norm());
-        rot.push(err.rotation.angle());
+        rot.push(rotation_angle(&err.rotation));
     }
     RpeReport {
         delta,

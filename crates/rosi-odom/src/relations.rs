@@ -6,7 +6,7 @@
 use std::io::BufRead;
 use std::path::Path;
 
-use rosi_kinematics::Pose;
+use rosi_kinematics::{Pose, rotation_angle};
 
 use crate::error::OdomError;
 use crate::metrics::ErrorStats;
@@ -84,7 +84,7 @@ pub fn evaluate_relations(
         };
         let est = a.inverse().compose(&b);
         trans.push((est.translation - r.delta.translation).norm());
-        rot.push(r.delta.rotation.angle_to(&est.rotation));
+        rot.push(rotation_angle(&(r.delta.rotation.inverse() * est.rotation)));
     }
     RelationsReport {
         translation: ErrorStats::from_errors(&trans),
