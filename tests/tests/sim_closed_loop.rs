@@ -87,3 +87,36 @@ fn a_rail_of_0_30_m_with_the_stock_tables_is_reported_as_a_failure_with_reasons(
         "{report}"
     );
 }
+
+#[test]
+fn rail_is_crossed_at_the_thesis_speed_with_both_controllers() {
+    for controller in [ControllerKind::Pfc, ControllerKind::Qp] {
+        let (r, _) = report(ScenarioKind::Rail, controller, 1);
+        assert_crossed(&r);
+        assert_eq!(number(&r, "speed_m_s"), 0.13, "{r}");
+    }
+}
+
+#[test]
+fn the_inspection_task_reaches_the_point_and_returns_with_both_controllers() {
+    for controller in [ControllerKind::Pfc, ControllerKind::Qp] {
+        let (r, _) = report(ScenarioKind::Inspection, controller, 2);
+        assert_eq!(r["success"], Value::Bool(true), "{r}");
+        assert!(r["first_contact_s"].is_null(), "{r}");
+        assert!(number(&r, "max_abs_roll_deg") < 20.0, "{r}");
+        let i = &r["inspection"];
+        assert!(number(i, "closest_to_point_m") <= 0.2, "{r}");
+        assert!(
+            number(i, "returned_s") > number(i, "reached_point_s"),
+            "{r}"
+        );
+        // The rail is crossed twice: out and back.
+        let b_entries = r["timeline"]
+            .as_array()
+            .expect("a timeline")
+            .iter()
+            .filter(|e| e["to"] == "B")
+            .count();
+        assert_eq!(b_entries, 2, "{r}");
+    }
+}

@@ -277,6 +277,28 @@ pub struct StateParams {
     pub alpha: f64,
     /// Lift reference, m (crate docs, "The controlled output").
     pub lift: f64,
+    /// A forward speed limit for this state until the body is lifted (`None`, the thesis'
+    /// tables: no limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub creep: Option<Creep>,
+}
+
+/// A forward speed limit that holds from the entry into a state until the measured lift first
+/// comes within `within` of the state's reference.
+///
+/// The rail preset's B uses it: at the thesis' 0.24 rad/s flipper saturation the lift rises at
+/// most `d cos(theta) 0.24` = 0.108 m/s (0.08 m/s on average from A's to B's reference), so at
+/// 0.13 m/s the chassis reaches a 0.18 m rail before the body is high enough above it (the
+/// thesis' maximum-height condition). Creeping keeps the flippers' contact with the rail while
+/// the body rises, and the sequence of pitch events (nose up on the edge, level on the
+/// flippers, nose down past it) stays that of the thesis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Creep {
+    /// Forward speed limit, m/s (positive).
+    pub speed: f64,
+    /// Lift distance from the reference at which the limit ends, m (positive).
+    pub within: f64,
 }
 
 /// The per-state parameters of states A to D.
@@ -331,6 +353,14 @@ pub struct SequenceConfig {
     /// joint) reads a little either side of it. Default 1.0.
     #[serde(default = "default_limit_tolerance")]
     pub limit_tolerance_deg: f64,
+    /// Distance the robot must have driven since the nose rose at the edge (A to B) before C
+    /// may go to D, m; `None` (the thesis): no such condition. Crossing a bump such as a rail
+    /// raises two nose-down events: the front flippers dropping past it, then the rear
+    /// flippers climbing it. Only the second means the body is past; lowering at the first
+    /// sets the chassis on the rail. The distance comes from the wheel encoders
+    /// ([`SequenceInput::travelled`](crate::SequenceInput::travelled)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub descend_after_m: Option<f64>,
     /// Per-state alpha and lift reference.
     pub states: StateTable,
 }
@@ -413,6 +443,9 @@ impl SequenceConfig {
         }
         non_negative(&f("debounce"), self.debounce)?;
         non_negative(&f("limit_tolerance_deg"), self.limit_tolerance_deg)?;
+        if let Some(d) = self.descend_after_m {
+            positive(&f("descend_after_m"), d)?;
+        }
         if !(self.flipper_down_angle_deg.is_finite() && self.flipper_down_angle_deg.abs() < 90.0) {
             return Err(ConfigError::invalid(
                 f("flipper_down_angle_deg"),
@@ -423,6 +456,10 @@ impl SequenceConfig {
         for (name, p) in [("A", s.a), ("B", s.b), ("C", s.c), ("D", s.d)] {
             alpha(&f(&format!("states.{name}.alpha")), p.alpha)?;
             positive(&f(&format!("states.{name}.lift")), p.lift)?;
+            if let Some(c) = p.creep {
+                positive(&f(&format!("states.{name}.creep.speed")), c.speed)?;
+                positive(&f(&format!("states.{name}.creep.within")), c.within)?;
+            }
         }
         Ok(())
     }

@@ -53,7 +53,8 @@
 //! let (now_ns, pitch_from_imu) = (50_000_000u64, 0.0);
 //! let angles = FlipperAngles::repeat(-1.2); // from the joint encoders
 //! let decision = sequence.update(now_ns, &SequenceInput {
-//!     stamp_ns: now_ns, pitch: pitch_from_imu, angles, valid: true });
+//!     stamp_ns: now_ns, pitch: pitch_from_imu, angles, valid: true, lift: f64::NAN,
+//!     travelled: 0.0 });
 //! let speeds = match decision.flippers {
 //!     FlipperAction::Track(p) => {
 //!         let measurement = model.measure(&angles).unwrap();
@@ -93,7 +94,7 @@ pub mod qp;
 pub mod reference;
 pub mod sequence;
 
-pub use config::{Config, PfcConfig, QpConfig, SequenceConfig, StateParams, StateTable};
+pub use config::{Config, Creep, PfcConfig, QpConfig, SequenceConfig, StateParams, StateTable};
 pub use error::{ConfigError, StepError};
 pub use limits::{LimitFlags, Limiter};
 pub use model::{Joints, Layout, Linearization, Measurement, ProcessModel};

@@ -20,6 +20,10 @@
 //! Any state goes to Fault, at once, on a non-finite input, invalid data, data older than
 //! `stale_periods` control periods, or a flipper outside its joint limits. Fault holds the
 //! flippers and stops traction until [`Sequence::reset`].
+//!
+//! Beyond the thesis, a state with a [`Creep`](crate::Creep) (the rail preset's B) limits the forward speed
+//! until the measured lift first comes within `creep.within` of the state's reference, so the
+//! body is high enough when the chassis reaches the obstacle.
 
 use crate::config::{SequenceConfig, StateParams};
 use crate::error::ConfigError;
@@ -51,6 +55,12 @@ pub struct SequenceInput {
     pub angles: FlipperAngles,
     /// Whether the sources flagged the data valid.
     pub valid: bool,
+    /// Measured lift, m (crate docs, "The controlled output"; NaN if unknown). Read only by
+    /// states with a [`Creep`](crate::Creep), which lasts while the lift is unknown.
+    pub lift: f64,
+    /// Distance driven forward, m, from the wheel encoders (any origin: only differences are
+    /// used). Read only with `descend_after_m`.
+    pub travelled: f64,
 }
 
 /// Why the sequence entered Fault.
@@ -134,8 +144,10 @@ pub struct Decision {
     pub state: State,
     /// The flipper action of this state.
     pub flippers: FlipperAction,
-    /// Whether the tracks may drive.
+    /// Whether the tracks may drive (not in Fault).
     pub traction_allowed: bool,
+    /// Forward speed limit, m/s, while a state's [`Creep`](crate::Creep) lasts (`None`: no limit).
+    pub speed_limit: Option<f64>,
 }
 
 /// The sequence state machine. Call [`Sequence::update`] every control period.
@@ -146,6 +158,11 @@ pub struct Sequence {
     state: State,
     /// A candidate transition and the time its condition started to hold.
     pending: Option<(State, u64)>,
+    /// Whether the lift has come within the creep's `within` of the reference since the state
+    /// began.
+    lifted: bool,
+    /// `travelled` when the nose rose at the edge (A to B).
+    edge_at: Option<f64>,
     transitions: Vec<Transition>,
 }
 
@@ -159,6 +176,8 @@ impl Sequence {
             limits,
             state: State::A,
             pending: None,
+            lifted: false,
+            edge_at: None,
             transitions: Vec::new(),
         })
     }
@@ -193,18 +212,28 @@ impl Sequence {
 
     /// The decision of the current state.
     pub fn decision(&self) -> Decision {
-        let s = &self.config.states;
-        let flippers = match self.state {
-            State::A => FlipperAction::Track(s.a),
-            State::B => FlipperAction::Track(s.b),
-            State::C => FlipperAction::Track(s.c),
-            State::D => FlipperAction::Track(s.d),
-            State::Fault => FlipperAction::Hold,
+        let flippers = match self.params() {
+            Some(p) => FlipperAction::Track(p),
+            None => FlipperAction::Hold,
         };
+        let creep = self.params().and_then(|p| p.creep);
         Decision {
             state: self.state,
             flippers,
             traction_allowed: self.state != State::Fault,
+            speed_limit: creep.filter(|_| !self.lifted).map(|c| c.speed),
+        }
+    }
+
+    /// The parameters of the current state (`None` in Fault).
+    fn params(&self) -> Option<StateParams> {
+        let s = &self.config.states;
+        match self.state {
+            State::A => Some(s.a),
+            State::B => Some(s.b),
+            State::C => Some(s.c),
+            State::D => Some(s.d),
+            State::Fault => None,
         }
     }
 
@@ -218,6 +247,11 @@ impl Sequence {
             return self.decision();
         }
         match self.candidate(input) {
+            Some((State::D, _))
+                if self.state == State::C && !self.far_enough_past_edge(input.travelled) =>
+            {
+                self.pending = None;
+            }
             Some((next, cause)) => {
                 let since = match self.pending {
                     Some((s, t)) if s == next => t,
@@ -226,12 +260,31 @@ impl Sequence {
                 self.pending = Some((next, since));
                 let debounce_ns = (self.config.debounce * 1e9) as u64;
                 if now_ns.saturating_sub(since) >= debounce_ns {
+                    if next == State::B {
+                        self.edge_at = Some(input.travelled);
+                    }
                     self.change(now_ns, next, cause);
                 }
             }
             None => self.pending = None,
         }
+        if let Some(p) = self.params()
+            && p.creep
+                .is_some_and(|c| (p.lift - input.lift).abs() <= c.within)
+        {
+            self.lifted = true;
+        }
         self.decision()
+    }
+
+    /// Whether C may go to D: the robot has driven `descend_after_m` since the edge (always
+    /// true without that setting; never with a non-finite distance).
+    fn far_enough_past_edge(&self, travelled: f64) -> bool {
+        match (self.config.descend_after_m, self.edge_at) {
+            (None, _) => true,
+            (Some(d), Some(edge)) => travelled - edge >= d,
+            (Some(_), None) => false,
+        }
     }
 
     fn fault(&self, now_ns: u64, input: &SequenceInput) -> Option<FaultCause> {
@@ -296,5 +349,6 @@ impl Sequence {
         });
         self.state = to;
         self.pending = None;
+        self.lifted = false;
     }
 }

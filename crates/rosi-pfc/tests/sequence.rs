@@ -46,6 +46,9 @@ fn climb(config: SequenceConfig, sigma_deg: f64, seconds: f64) -> (Sequence, Vec
             pitch: climb_pitch(t) + sigma_deg.to_radians() * noise.normal(),
             angles: plant.angles,
             valid: true,
+            lift: f64::NAN,
+            // Driving at the thesis' 0.13 m/s.
+            travelled: 0.13 * t,
         };
         let decision = seq.update(ns(t), &input);
         states.push(decision.state);
@@ -109,6 +112,8 @@ fn level_noise(config: SequenceConfig, start_angles: f64, seconds: f64) -> usize
             pitch: 1f64.to_radians() * noise.normal(),
             angles: FlipperAngles::repeat(start_angles),
             valid: true,
+            lift: f64::NAN,
+            travelled: 0.0,
         };
         seq.update(now, &input);
     }
@@ -141,6 +146,8 @@ fn hysteresis_keeps_b_until_clearly_level() {
                 pitch: pitch_deg.to_radians(),
                 angles: FlipperAngles::repeat(angle),
                 valid: true,
+                lift: f64::NAN,
+                travelled: 0.0,
             };
             seq.update(ns(t), &input);
         }
@@ -167,6 +174,8 @@ fn faulted(mutate: impl Fn(&mut SequenceInput, &mut u64)) -> (Sequence, FaultCau
         pitch: 0.0,
         angles: FlipperAngles::repeat(-0.4),
         valid: true,
+        lift: f64::NAN,
+        travelled: 0.0,
     };
     for k in 0..10u64 {
         let now = k * ns(DT);
@@ -227,6 +236,8 @@ fn a_flipper_resting_on_its_limit_is_not_a_fault() {
             pitch: 0.0,
             angles: FlipperAngles::repeat(limits[0].upper + wobble.to_radians()),
             valid: true,
+            lift: f64::NAN,
+            travelled: 0.0,
         };
         assert_ne!(seq.update(now, &input).state, State::Fault, "at tick {k}");
     }
@@ -243,6 +254,80 @@ fn data_exactly_three_periods_old_is_not_stale() {
         pitch: 0.0,
         angles: FlipperAngles::repeat(-0.4),
         valid: true,
+        lift: f64::NAN,
+        travelled: 0.0,
     };
     assert_eq!(seq.update(now, &input).state, State::A);
+}
+
+/// Feeds the rail preset `pitch_deg` with flippers down (`angle` rad), lift `lift` and distance
+/// `travelled` for `seconds`, starting at `*t`.
+fn feed_rail(seq: &mut Sequence, t: &mut f64, pitch_deg: f64, lift: f64, travelled: f64) {
+    let mut last = None;
+    for _ in 0..10 {
+        *t += DT;
+        last = Some(seq.update(
+            ns(*t),
+            &SequenceInput {
+                stamp_ns: ns(*t),
+                pitch: pitch_deg.to_radians(),
+                angles: FlipperAngles::repeat(if seq.state() == State::A { -0.3 } else { 1.0 }),
+                valid: true,
+                lift,
+                travelled,
+            },
+        ));
+    }
+    assert!(last.is_some());
+}
+
+#[test]
+fn the_rail_preset_creeps_until_lifted_and_descends_only_past_the_edge() {
+    let model = ProcessModel::rosi(Layout::Single);
+    let config = SequenceConfig::thesis_rail();
+    let creep = config.states.b.creep.expect("the rail preset creeps in B");
+    let past = config.descend_after_m.expect("the rail preset gates D");
+    let mut seq = Sequence::new(config.clone(), *model.kinematics().limits()).unwrap();
+    let mut t = 0.0;
+    // Approach: no speed limit.
+    feed_rail(&mut seq, &mut t, 0.0, 0.3, 0.0);
+    assert_eq!(seq.decision().speed_limit, None);
+    // Nose up at the edge (travelled 1.0 m): B creeps while the lift is low.
+    feed_rail(&mut seq, &mut t, -6.0, 0.35, 1.0);
+    assert_eq!(seq.state(), State::B);
+    assert_eq!(seq.decision().speed_limit, Some(creep.speed));
+    // Lifted within `within` of the reference: the limit ends and stays ended.
+    let lifted = config.states.b.lift - creep.within * 0.5;
+    feed_rail(&mut seq, &mut t, -6.0, lifted, 1.1);
+    assert_eq!(seq.decision().speed_limit, None);
+    feed_rail(&mut seq, &mut t, -6.0, 0.5, 1.2);
+    assert_eq!(seq.decision().speed_limit, None);
+    // Level on the flippers: C.
+    feed_rail(&mut seq, &mut t, 0.0, lifted, 1.3);
+    assert_eq!(seq.state(), State::C);
+    // The front drops past the rail before the body has gone `past`: no descent.
+    feed_rail(&mut seq, &mut t, 6.0, lifted, 1.0 + past * 0.8);
+    assert_eq!(seq.state(), State::C);
+    // The rear climbs the rail after `past`: D.
+    feed_rail(&mut seq, &mut t, 6.0, lifted, 1.0 + past + 0.05);
+    assert_eq!(seq.state(), State::D);
+    // The thesis' tables have neither rule.
+    let step = SequenceConfig::thesis_step();
+    assert!(step.descend_after_m.is_none());
+    assert!(step.states.b.creep.is_none());
+}
+
+#[test]
+fn bad_creep_and_descent_settings_are_rejected_naming_the_field() {
+    let mut c = SequenceConfig::thesis_rail();
+    c.descend_after_m = Some(-1.0);
+    let e = c.validate("sequence").unwrap_err().to_string();
+    assert!(e.contains("sequence.descend_after_m"), "{e}");
+    let mut c = SequenceConfig::thesis_rail();
+    c.states.c.creep = Some(rosi_pfc::Creep {
+        speed: 0.0,
+        within: 0.1,
+    });
+    let e = c.validate("sequence").unwrap_err().to_string();
+    assert!(e.contains("sequence.states.C.creep.speed"), "{e}");
 }

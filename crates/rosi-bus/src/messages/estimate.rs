@@ -39,14 +39,16 @@ pub enum NegotiationState {
     Idle = 0,
     /// A: approach, flippers just above the obstacle edge.
     A = 1,
-    /// B: front flippers press down to lift the body onto the obstacle.
+    /// B: nose lifted by the edge; the flippers press down to lift the body.
     B = 2,
-    /// C: rear flippers press down to lift the body over the edge.
+    /// C: level on the flippers; the body stays lifted while it drives over.
     C = 3,
-    /// D: descending, flippers lifted.
+    /// D: nose down past the edge; the flippers rise and the body comes down.
     D = 4,
     /// The obstacle is passed.
     Done = 5,
+    /// Bad input latched the sequence: flippers hold, traction stops, until a reset.
+    Fault = 6,
 }
 
 impl NegotiationState {
@@ -67,6 +69,7 @@ impl TryFrom<u8> for NegotiationState {
             3 => Self::C,
             4 => Self::D,
             5 => Self::Done,
+            6 => Self::Fault,
             _ => return Err(UnknownState(code)),
         })
     }

@@ -9,7 +9,7 @@ use rosi_bus::{
     Bus, BusError, ClockParticipant, ControllerStatus, FlipperCommand, GroundTruth, Header, Imu,
     JointState, NegotiationState, PoseMsg, TractionCommand,
 };
-use rosi_kinematics::{FlipperAngles, Pose, Pose2, RobotGeometry, SkidSteer};
+use rosi_kinematics::{FlipperAngles, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer};
 use rosi_pfc::{
     Command, Config, ConfigError, FlipperAction, Layout, Pfc, ProcessModel, QpController, Sequence,
     SequenceInput, Setpoint, State, StepError, Transition,
@@ -166,6 +166,8 @@ impl ControllerCore {
                 predicted: f64::NAN,
             };
         }
+        let measurement = self.model.measure(&angles);
+        let output = measurement.as_ref().map_or(f64::NAN, |m| m.lift);
         let decision = self.sequence.update(
             input.now_ns,
             &SequenceInput {
@@ -173,10 +175,10 @@ impl ControllerCore {
                 pitch,
                 angles,
                 valid: true,
+                lift: output,
+                travelled: self.travelled(&input.joints),
             },
         );
-        let measurement = self.model.measure(&angles);
-        let output = measurement.as_ref().map_or(f64::NAN, |m| m.lift);
         let (speeds, reference, predicted) = match decision.flippers {
             FlipperAction::Track(p) => {
                 let step =
@@ -196,7 +198,13 @@ impl ControllerCore {
             FlipperAction::Hold => ([0.0; 4], f64::NAN, f64::NAN),
         };
         let (v, omega) = if decision.traction_allowed {
-            self.mission.command(input.pose.as_ref(), decision.state)
+            let (v, omega) = self.mission.command(input.pose.as_ref(), decision.state);
+            // A creeping state caps the forward speed; the turn rate scales with it, so the
+            // path's curvature is kept.
+            match decision.speed_limit {
+                Some(limit) if v.abs() > limit => (v.signum() * limit, omega * limit / v.abs()),
+                _ => (v, omega),
+            }
         } else {
             (0.0, 0.0)
         };
@@ -216,6 +224,17 @@ impl ControllerCore {
         }
     }
 
+    /// Distance driven forward, m, from the wheel encoders: the skid-steer forward speed's
+    /// integral, `lambda r_eff` times the mean wheel angle (slip makes it overestimate).
+    fn travelled(&self, joints: &JointState) -> f64 {
+        let [fr, rr, fl, rl] = joints.wheels.position;
+        let angles = SideSpeeds {
+            right: (fr + rr) / 2.0,
+            left: (fl + rl) / 2.0,
+        };
+        self.drive.body_velocity(angles).0
+    }
+
     /// The log so far, with the sequence's transitions.
     pub fn log(&self) -> ControllerLog {
         ControllerLog {
@@ -225,15 +244,14 @@ impl ControllerCore {
     }
 }
 
-/// The bus code of a sequence state (Fault, which the bus does not name, is sent as Idle:
-/// no negotiation under way).
+/// The bus code of a sequence state.
 pub fn negotiation_state(state: State) -> NegotiationState {
     match state {
         State::A => NegotiationState::A,
         State::B => NegotiationState::B,
         State::C => NegotiationState::C,
         State::D => NegotiationState::D,
-        State::Fault => NegotiationState::Idle,
+        State::Fault => NegotiationState::Fault,
     }
 }
 

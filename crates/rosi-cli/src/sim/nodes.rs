@@ -78,8 +78,8 @@ pub fn run_sim_node(
         let position: [f64; 3] = pose.translation.into();
         if let Some(s) = status_in.receive_latest()? {
             evaluator.observe_command(&s.command);
-            // The controller sends Idle only when its sequence latched Fault.
-            if s.state() == Ok(NegotiationState::Idle) {
+            // The sequence latched Fault: the controller halted the robot.
+            if s.state() == Ok(NegotiationState::Fault) {
                 evaluator.observe_halt();
             }
             samples.push(Sample {

@@ -70,6 +70,7 @@ fn state_colour(state: NegotiationState) -> RGBColor {
         NegotiationState::C => RGBColor(120, 200, 120),
         NegotiationState::D => RGBColor(190, 130, 210),
         NegotiationState::Idle | NegotiationState::Done => RGBColor(200, 200, 200),
+        NegotiationState::Fault => RGBColor(230, 90, 90),
     }
 }
 
