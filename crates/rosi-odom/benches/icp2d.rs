@@ -1,5 +1,6 @@
-//! 2D scan matching per scan on the real `aces` log (scan-to-local-map point-to-line ICP with
-//! the constant-velocity prior, keyframe map updates included). Skips without the data.
+//! 2D scan matching per scan on the first 1000 scans of the real `aces` log (scan-to-local-map
+//! point-to-line ICP with the default wheel-odometry prior, keyframe map updates included).
+//! Skips without the data.
 
 use std::path::PathBuf;
 

@@ -260,6 +260,50 @@ pub fn match_scan(
     Ok(result)
 }
 
+/// Step between the headings tried by [`match_scan_with_heading_search`], rad (2 degrees):
+/// well inside the heading capture range of [`match_scan`], whose first correspondence window
+/// (1 m by default) subtends about 11 degrees at a typical indoor range of 5 m.
+pub const HEADING_SEARCH_STEP: f64 = 2.0 * std::f64::consts::PI / 180.0;
+
+/// [`match_scan`], and where it fails, a coarse search over the heading: it is retried from
+/// headings every [`HEADING_SEARCH_STEP`] within `half_range` (rad) of the prior's, with no
+/// heading prior (the prior's heading is the one in doubt), and the result with the most
+/// correspondences (then the smallest residual) is kept. The first error is returned if every
+/// start fails.
+pub fn match_scan_with_heading_search(
+    map: &LineMap2,
+    scan: &[Point2<f64>],
+    prior: &PosePrior2,
+    half_range: f64,
+    config: &Icp2dConfig,
+) -> Result<Match2, MatchError2> {
+    let first = match match_scan(map, scan, prior, config) {
+        Ok(m) => return Ok(m),
+        Err(e) => e,
+    };
+    let steps = (half_range.clamp(0.0, std::f64::consts::PI) / HEADING_SEARCH_STEP).ceil() as i32;
+    (-steps..=steps)
+        .filter(|&k| k != 0)
+        .filter_map(|k| {
+            let start = PosePrior2 {
+                pose: Pose2::new(
+                    prior.pose.x,
+                    prior.pose.y,
+                    wrap_angle(prior.pose.yaw + f64::from(k) * HEADING_SEARCH_STEP),
+                ),
+                sigma_rotation: f64::INFINITY,
+                ..*prior
+            };
+            match_scan(map, scan, &start, config).ok()
+        })
+        .max_by(|a, b| {
+            a.correspondences
+                .cmp(&b.correspondences)
+                .then(b.rms.total_cmp(&a.rms))
+        })
+        .ok_or(first)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -303,6 +347,42 @@ mod tests {
         assert!((m.pose.x - truth.x).abs() < 2e-3, "{m:?}");
         assert!((m.pose.y - truth.y).abs() < 2e-3, "{m:?}");
         assert!((m.pose.yaw - truth.yaw).abs() < 1e-3, "{m:?}");
+    }
+
+    #[test]
+    fn heading_search_recovers_a_bad_heading_prior() {
+        let map = LineMap2::new(room(), 5, 0.2).expect("map");
+        let truth = Pose2::new(0.05, 0.02, 0.6);
+        let inv = se2::inverse(&truth);
+        let scan: Vec<Point2<f64>> = room()
+            .iter()
+            .step_by(7)
+            .map(|p| se2::transform(&inv, p))
+            .collect();
+        let prior = PosePrior2 {
+            pose: Pose2::default(),
+            sigma_translation: 0.02,
+            sigma_rotation: 0.02,
+            sigma_point: 0.015,
+        };
+        // A 34-degree heading error: from the prior, ICP lands in a local minimum that leaves
+        // most of the ~150 scan points without a correspondence.
+        let config = Icp2dConfig {
+            max_correspondence_distance: 0.3,
+            min_correspondences: 100,
+            ..Icp2dConfig::default()
+        };
+        let direct = match_scan(&map, &scan, &prior, &config);
+        assert!(
+            matches!(direct, Err(MatchError2::TooFewCorrespondences { .. })),
+            "{direct:?}"
+        );
+        let m = match_scan_with_heading_search(&map, &scan, &prior, 0.7, &config).expect("match");
+        assert!((m.pose.yaw - truth.yaw).abs() < 1e-3, "{m:?}");
+        assert!(
+            (m.pose.x - truth.x).abs() < 2e-3 && (m.pose.y - truth.y).abs() < 2e-3,
+            "{m:?}"
+        );
     }
 
     #[test]

@@ -1,5 +1,8 @@
 //! Planar scan-matching odometry: each scan is matched (point-to-line ICP) against a local map
-//! made of the last few keyframe scans, from a motion prior.
+//! made of the last few keyframe scans, from a motion prior. Where the match from the prior
+//! fails, it is retried over a range of headings (the wheel odometry's heading is the part of
+//! the prior that goes wrong in fast turns); the local map is restarted only after several
+//! failures in a row.
 //!
 //! Frames: the output pose is the pose of the laser (scan) frame in the odometry frame, which
 //! is the pose of the first scan. Units m, rad, s.
@@ -9,7 +12,9 @@ use std::collections::VecDeque;
 use nalgebra::Point2;
 use rosi_kinematics::{Pose2, wrap_angle};
 
-use crate::icp2d::{Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, match_scan};
+use crate::icp2d::{
+    Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, match_scan_with_heading_search,
+};
 use crate::se2;
 
 /// Where the initial guess of each match comes from.
@@ -39,11 +44,17 @@ pub struct Odometry2dConfig {
     pub min_range: f64,
     /// Ranges at or above this are dropped (no return), m.
     pub max_range: f64,
-    /// A new keyframe is taken after this much travel since the last one, m.
+    /// A new keyframe is taken after this much travel since the last one, m. Each keyframe is
+    /// a link whose matching error stays in the trajectory, so fewer links drift less; 1 m
+    /// (2-4 s at the 0.25-0.5 m/s of an indoor robot) still leaves an indoor scene of 2-10 m
+    /// ranges mostly overlapping its predecessor.
     pub keyframe_distance: f64,
-    /// ... or after this much turning, rad.
+    /// ... or after this much turning, rad: 0.2 rad (11 degrees) keeps about 94 % of a
+    /// 180-degree field of view overlapping.
     pub keyframe_angle: f64,
-    /// Keyframes kept in the local map.
+    /// Keyframes kept in the local map: 4 at [`Self::keyframe_distance`] apart span about 3 m
+    /// of travel, so a wall is seen from several viewpoints (denser and less noisy than one
+    /// scan at 1 degree beam spacing) while the map's own drift stays that of a few links.
     pub keyframes: usize,
     /// Map points closer than this to an already kept map point are dropped, m.
     pub map_resolution: f64,
@@ -63,9 +74,9 @@ impl Default for Odometry2dConfig {
             range_sigma: 0.015,
             min_range: 0.05,
             max_range: 40.0,
-            keyframe_distance: 0.3,
+            keyframe_distance: 1.0,
             keyframe_angle: 0.2,
-            keyframes: 5,
+            keyframes: 4,
             map_resolution: 0.03,
             normal_neighbours: 6,
             normal_radius: 0.4,
@@ -93,6 +104,18 @@ pub enum NoEstimate2 {
     /// The matcher failed.
     #[error("scan matching failed: {0}")]
     Match(#[from] MatchError2),
+}
+
+impl NoEstimate2 {
+    /// The reason without its figures, for counting reasons over a log.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::TooFewPoints { .. } => "too few valid ranges",
+            Self::TimeNotIncreasing { .. } => "time not increasing",
+            Self::Match(MatchError2::TooFewCorrespondences { .. }) => "too few correspondences",
+            Self::Match(MatchError2::Degenerate { .. }) => "degenerate geometry",
+        }
+    }
 }
 
 /// A scan accepted by [`Odometry2d`].
@@ -142,7 +165,14 @@ pub struct Odometry2d {
     last: Option<(f64, Option<Pose2>)>,
     keyframes: VecDeque<(Pose2, Vec<Point2<f64>>)>,
     map: Option<LineMap2>,
+    /// Scans in a row without estimate.
+    failures: usize,
 }
+
+/// Scans in a row without estimate after which the local map is restarted. Three scans are
+/// 0.4-0.75 s at 4-7 Hz, at most 0.75 m at an indoor robot's 1 m/s: well within the span of
+/// the map (about `keyframes * keyframe_distance`), which therefore still overlaps them.
+const MAX_FAILURES: usize = 3;
 
 impl Odometry2d {
     /// A new odometry with no scan yet; the first scan defines the odometry frame.
@@ -154,6 +184,7 @@ impl Odometry2d {
             last: None,
             keyframes: VecDeque::new(),
             map: None,
+            failures: 0,
         }
     }
 
@@ -225,7 +256,17 @@ impl Odometry2d {
             })
         } else {
             match &self.map {
-                Some(map) => match_scan(map, &points, &prior, &c.icp).map_err(NoEstimate2::from),
+                // Where the prior fails, its heading is the likeliest culprit: the odometry
+                // and the laser are stamped by separate processes, so in a fast turn the
+                // odometry's heading increment can be off by about the whole turn of a step.
+                Some(map) => match_scan_with_heading_search(
+                    map,
+                    &points,
+                    &prior,
+                    increment.yaw.abs() + 3.0 * sigma_r,
+                    &c.icp,
+                )
+                .map_err(NoEstimate2::from),
                 None => Err(NoEstimate2::TooFewPoints { valid: 0 }),
             }
         };
@@ -233,10 +274,18 @@ impl Odometry2d {
         self.velocity = Some((se2::between(&self.pose, &new_pose), dt));
         self.pose = new_pose;
         let matched = match result {
-            Ok(m) => m,
+            Ok(m) => {
+                self.failures = 0;
+                m
+            }
             Err(e) => {
-                // Lost: restart the local map from this scan at the predicted pose.
-                if points.len() >= self.config.icp.min_correspondences {
+                // One failed scan keeps the map (it still overlaps the next scans); after
+                // `MAX_FAILURES` in a row the robot is lost: restart the local map from this
+                // scan at the predicted pose.
+                self.failures += 1;
+                if self.failures >= MAX_FAILURES
+                    && points.len() >= self.config.icp.min_correspondences
+                {
                     self.keyframes.clear();
                     self.add_keyframe(points);
                 }
@@ -290,6 +339,81 @@ impl Odometry2d {
             kept,
             self.config.normal_neighbours,
             self.config.normal_radius,
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ANGLE_MIN: f64 = -std::f64::consts::FRAC_PI_2;
+    const INCREMENT: f64 = std::f64::consts::PI / 180.0;
+
+    /// Ranges of 180 beams from the centre of a 6 m x 4 m room, m.
+    fn room_ranges() -> Vec<f64> {
+        (0..180)
+            .map(|i| {
+                let (s, c) = (ANGLE_MIN + i as f64 * INCREMENT).sin_cos();
+                let tx = if c.abs() > 1e-12 {
+                    3.0 / c.abs()
+                } else {
+                    f64::INFINITY
+                };
+                let ty = if s.abs() > 1e-12 {
+                    2.0 / s.abs()
+                } else {
+                    f64::INFINITY
+                };
+                tx.min(ty)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bad_scans_give_no_estimate_with_a_reason_not_a_jump() {
+        let mut odom = Odometry2d::new(Odometry2dConfig::default());
+        let first = odom
+            .process(0.0, &room_ranges(), ANGLE_MIN, INCREMENT, None)
+            .expect("first scan");
+        assert!(first.matched.is_none());
+        // Non-finite ranges are dropped and counted.
+        let mut ranges = room_ranges();
+        ranges[10] = f64::NAN;
+        ranges[20] = f64::INFINITY;
+        let e = odom
+            .process(0.2, &ranges, ANGLE_MIN, INCREMENT, None)
+            .expect("matched");
+        assert_eq!(e.dropped_non_finite, 2);
+        assert!(
+            e.pose.x.hypot(e.pose.y) < 1e-3 && e.pose.yaw.abs() < 1e-3,
+            "{e:?}"
+        );
+        // An empty scan.
+        let r = odom.process(0.4, &[f64::NAN; 180], ANGLE_MIN, INCREMENT, None);
+        assert_eq!(r, Err(NoEstimate2::TooFewPoints { valid: 0 }));
+        assert_eq!(r.map_err(|e| e.kind()), Err("too few valid ranges"));
+        // One straight wall (the rest no return) fixes nothing along it.
+        let wall: Vec<f64> = room_ranges()
+            .iter()
+            .enumerate()
+            .map(|(i, &r)| if (65..115).contains(&i) { r } else { 50.0 })
+            .collect();
+        let r = odom.process(0.6, &wall, ANGLE_MIN, INCREMENT, None);
+        assert!(
+            matches!(r, Err(NoEstimate2::Match(MatchError2::Degenerate { .. }))),
+            "{r:?}"
+        );
+        assert!(
+            odom.pose().x.hypot(odom.pose().y) < 1e-3,
+            "{:?}",
+            odom.pose()
+        );
+        // Time must increase.
+        let r = odom.process(0.6, &room_ranges(), ANGLE_MIN, INCREMENT, None);
+        assert!(
+            matches!(r, Err(NoEstimate2::TimeNotIncreasing { .. })),
+            "{r:?}"
         );
     }
 }

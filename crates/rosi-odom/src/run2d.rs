@@ -1,12 +1,13 @@
 //! Offline 2D odometry on a Carmen log: the library side of `rosi-cli odom --input <clf> --out DIR`.
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
 use crate::clf::{ClfLog, read_clf};
 use crate::error::OdomError;
 use crate::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig};
-use crate::relations::{RelationsReport, evaluate_relations, read_relations};
+use crate::relations::{Relation, RelationsReport, evaluate_relations, read_relations};
 use crate::se2;
 use crate::trajectory::Trajectory;
 use crate::tum::write_tum;
@@ -26,6 +27,8 @@ pub struct LogOdometry {
     pub scans: usize,
     /// Scans that gave no estimate.
     pub no_estimate: usize,
+    /// Scans without estimate per reason ([`crate::odom2d::NoEstimate2::kind`]).
+    pub no_estimate_reasons: BTreeMap<&'static str, usize>,
     /// Non-finite ranges dropped.
     pub dropped_non_finite: usize,
 }
@@ -58,7 +61,10 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
                 out.dropped_non_finite += e.dropped_non_finite;
                 out.scan_matching.push(scan.time, se2::to_pose(&e.pose));
             }
-            Err(_) => out.no_estimate += 1,
+            Err(e) => {
+                out.no_estimate += 1;
+                *out.no_estimate_reasons.entry(e.kind()).or_default() += 1;
+            }
         }
     }
     out
@@ -82,6 +88,34 @@ pub struct RelationsSummary {
     pub all: RelationsReport,
 }
 
+impl RelationsSummary {
+    /// Evaluates `trajectory` on `relations`, the short ones and all.
+    pub fn evaluate(trajectory: &Trajectory, relations: &[Relation]) -> Self {
+        Self {
+            short: evaluate_relations(trajectory, relations, SHORT_RELATION_S),
+            all: evaluate_relations(trajectory, relations, f64::INFINITY),
+        }
+    }
+
+    /// Writes two lines labelled `name` (the short set, then all): count, mean +- standard
+    /// deviation of the translational error (m) and of the rotational error (degrees).
+    pub fn write(&self, f: &mut impl fmt::Write, name: &str) -> fmt::Result {
+        let short = format!("< {SHORT_RELATION_S} s");
+        for (set, r) in [(short.as_str(), &self.short), ("all", &self.all)] {
+            writeln!(
+                f,
+                "{name:<15} {set:<6} n={:<5} trans {:.4} +- {:.4} m   rot {:.3} +- {:.3} deg",
+                r.translation.count,
+                r.translation.mean,
+                r.translation.std,
+                r.rotation.mean.to_degrees(),
+                r.rotation.std.to_degrees()
+            )?;
+        }
+        Ok(())
+    }
+}
+
 /// What [`run_clf_odometry`] did and measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClfOdometryReport {
@@ -93,6 +127,8 @@ pub struct ClfOdometryReport {
     pub scans: usize,
     /// Scans that gave no estimate.
     pub no_estimate: usize,
+    /// Scans without estimate per reason.
+    pub no_estimate_reasons: BTreeMap<&'static str, usize>,
     /// Non-finite ranges dropped.
     pub dropped_non_finite: usize,
     /// Path length of the scan-matching trajectory, m.
@@ -118,16 +154,6 @@ fn default_relations(input: &Path) -> Option<PathBuf> {
         .unwrap_or(name);
     let path = input.with_file_name(format!("{stem}.relations"));
     path.exists().then_some(path)
-}
-
-fn summarise(
-    trajectory: &Trajectory,
-    relations: &[crate::relations::Relation],
-) -> RelationsSummary {
-    RelationsSummary {
-        short: evaluate_relations(trajectory, relations, SHORT_RELATION_S),
-        all: evaluate_relations(trajectory, relations, f64::INFINITY),
-    }
 }
 
 /// Runs 2D odometry on the Carmen log `input` and writes into `out_dir` (created if needed):
@@ -159,36 +185,22 @@ pub fn run_clf_odometry(
         prior: options.config.prior,
         scans: result.scans,
         no_estimate: result.no_estimate,
+        no_estimate_reasons: result.no_estimate_reasons.clone(),
         dropped_non_finite: result.dropped_non_finite,
         path_length: result.scan_matching.path_length(),
         trajectory: write("trajectory.tum", &result.scan_matching)?,
         wheel_trajectory: write("wheel_odometry.tum", &result.wheel_odometry)?,
         scan_matching: relations
             .as_ref()
-            .map(|r| summarise(&result.scan_matching, r)),
+            .map(|r| RelationsSummary::evaluate(&result.scan_matching, r)),
         wheel_odometry: relations
             .as_ref()
-            .map(|r| summarise(&result.wheel_odometry, r)),
+            .map(|r| RelationsSummary::evaluate(&result.wheel_odometry, r)),
         relations: relations_path,
     };
     let metrics = out_dir.join("metrics.txt");
     std::fs::write(&metrics, report.to_string()).map_err(|e| OdomError::io(&metrics, e))?;
     Ok(report)
-}
-
-fn write_summary(f: &mut fmt::Formatter<'_>, name: &str, s: &RelationsSummary) -> fmt::Result {
-    for (set, r) in [("< 5 s", &s.short), ("all", &s.all)] {
-        writeln!(
-            f,
-            "{name:<15} {set:<6} n={:<5} trans {:.4} +- {:.4} m   rot {:.3} +- {:.3} deg",
-            r.translation.count,
-            r.translation.mean,
-            r.translation.std,
-            r.rotation.mean.to_degrees(),
-            r.rotation.std.to_degrees()
-        )?;
-    }
-    Ok(())
 }
 
 impl fmt::Display for ClfOdometryReport {
@@ -197,8 +209,8 @@ impl fmt::Display for ClfOdometryReport {
         writeln!(f, "motion prior   {:?}", self.prior)?;
         writeln!(
             f,
-            "scans          {} ({} without estimate, {} non-finite ranges dropped)",
-            self.scans, self.no_estimate, self.dropped_non_finite
+            "scans          {} ({} without estimate {:?}, {} non-finite ranges dropped)",
+            self.scans, self.no_estimate, self.no_estimate_reasons, self.dropped_non_finite
         )?;
         writeln!(f, "path length    {:.2} m", self.path_length)?;
         writeln!(f, "trajectory     {}", self.trajectory.display())?;
@@ -210,8 +222,8 @@ impl fmt::Display for ClfOdometryReport {
                     "relations      {} (Kuemmerle et al. 2009 metric)",
                     path.display()
                 )?;
-                write_summary(f, "scan matching", sm)?;
-                write_summary(f, "wheel odometry", wo)
+                sm.write(f, "scan matching")?;
+                wo.write(f, "wheel odometry")
             }
             _ => writeln!(f, "relations      none"),
         }

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use rosi_odom::clf::read_clf;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
-use rosi_odom::relations::{evaluate_relations, read_relations};
-use rosi_odom::run2d::{ClfOdometryOptions, SHORT_RELATION_S, odometry_from_log, run_clf_odometry};
+use rosi_odom::relations::read_relations;
+use rosi_odom::run2d::{ClfOdometryOptions, RelationsSummary, odometry_from_log, run_clf_odometry};
 
 fn radish() -> Option<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/radish");
@@ -18,13 +18,20 @@ fn radish() -> Option<PathBuf> {
     }
 }
 
-/// Scan matching with the wheel-odometry prior, no loop closure. The targets (short
-/// relations below 0.03 m and 0.5 deg) are not all met yet: this checks what is, with margin —
-/// below 0.035 m and 0.5 deg on the short relations, and better than the wheel odometry in
-/// both; on all relations better than the wheel odometry in rotation.
+/// Scan matching with the wheel-odometry prior, no loop closure, against the targets
+/// (release and dev profiles give the same numbers).
+///
+/// Met: all relations 0.146 m and 0.67 deg (targets 0.17 m, 1.2 deg; wheel odometry 0.549 m,
+/// 2.33 deg); short relations 0.31 deg (target 0.5 deg; wheel odometry 0.86 deg).
+/// Not met: short relations, translation 0.0338 m against 0.03 m (wheel odometry 0.0373 m),
+/// asserted at the figure reached. 475 of the 1168 short ground-truth relations equal the wheel
+/// odometry's translation to 2 mm (the ground truth kept the odometry's translation there);
+/// scan matching is about 0.02 m off on those and 0.043 m (wheel odometry 0.063 m) on the rest,
+/// so the ground truth's own along-corridor error is a large part of the figure.
+///
 /// `cargo run --release -p rosi-odom --example aces` prints every figure.
 #[test]
-fn aces_scan_matching_beats_wheel_odometry() {
+fn aces_scan_matching_against_the_targets() {
     let Some(dir) = radish() else { return };
     let log = read_clf(&dir.join("aces.clf.bz2")).expect("aces log");
     assert_eq!(log.scans.len(), 7374);
@@ -34,42 +41,34 @@ fn aces_scan_matching_beats_wheel_odometry() {
         ..Odometry2dConfig::default()
     };
     let run = odometry_from_log(&log, &config);
-    let short = evaluate_relations(&run.scan_matching, &relations, SHORT_RELATION_S);
-    let all = evaluate_relations(&run.scan_matching, &relations, f64::INFINITY);
-    let wheel_short = evaluate_relations(&run.wheel_odometry, &relations, SHORT_RELATION_S);
-    let wheel_all = evaluate_relations(&run.wheel_odometry, &relations, f64::INFINITY);
+    let ours = RelationsSummary::evaluate(&run.scan_matching, &relations);
+    let wheel = RelationsSummary::evaluate(&run.wheel_odometry, &relations);
+    let mut text = String::new();
+    ours.write(&mut text, "scan matching").expect("format");
+    wheel.write(&mut text, "wheel odometry").expect("format");
     println!(
-        "scan matching: no estimate {} of {}; short n={} {:.4} m {:.3} deg; all n={} {:.4} m {:.3} deg",
-        run.no_estimate,
-        run.scans,
-        short.translation.count,
-        short.translation.mean,
-        short.rotation.mean.to_degrees(),
-        all.translation.count,
-        all.translation.mean,
-        all.rotation.mean.to_degrees(),
+        "{} of {} scans without estimate {:?}\n{text}",
+        run.no_estimate, run.scans, run.no_estimate_reasons
     );
-    println!(
-        "wheel odometry: short {:.4} m {:.3} deg; all {:.4} m {:.3} deg",
-        wheel_short.translation.mean,
-        wheel_short.rotation.mean.to_degrees(),
-        wheel_all.translation.mean,
-        wheel_all.rotation.mean.to_degrees(),
-    );
+    let (short, all) = (&ours.short, &ours.all);
     assert_eq!((short.skipped, all.skipped), (0, 0));
+    assert_eq!(short.translation.count, 1168);
+    assert_eq!(all.translation.count, 1279);
     assert!(
         run.no_estimate < 20,
         "{} scans without estimate",
         run.no_estimate
     );
-    assert!(short.translation.mean < 0.035, "{short:?}");
-    assert!(short.rotation.mean.to_degrees() < 0.5, "{short:?}");
-    assert!(short.translation.mean < wheel_short.translation.mean);
-    assert!(short.rotation.mean < wheel_short.rotation.mean);
-    assert!(
-        all.rotation.mean < wheel_all.rotation.mean,
-        "{all:?} vs {wheel_all:?}"
-    );
+    // The targets, but the short translation's 0.03 m (see above).
+    assert!(short.rotation.mean.to_degrees() < 0.5, "{text}");
+    assert!(all.translation.mean < 0.17, "{text}");
+    assert!(all.rotation.mean.to_degrees() < 1.2, "{text}");
+    assert!(short.translation.mean < 0.035, "{text}");
+    // Better than the wheel odometry everywhere.
+    for (a, b) in [(short, &wheel.short), (all, &wheel.all)] {
+        assert!(a.translation.mean < b.translation.mean, "{text}");
+        assert!(a.rotation.mean < b.rotation.mean, "{text}");
+    }
 }
 
 #[test]
