@@ -116,13 +116,13 @@ mod tests {
     #[test]
     fn state_codes_round_trip_and_unknown_codes_fail() {
         let mut status = ControllerStatus::default();
-        for code in 0..=5 {
+        for code in 0..=6 {
             let state = NegotiationState::try_from(code).unwrap();
             status.set_state(state);
             assert_eq!(status.state(), Ok(state));
             assert_eq!(status.state_code, code);
         }
-        status.state_code = 6;
-        assert_eq!(status.state(), Err(UnknownState(6)));
+        status.state_code = 7;
+        assert_eq!(status.state(), Err(UnknownState(7)));
     }
 }
