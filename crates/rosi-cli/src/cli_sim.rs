@@ -1,7 +1,9 @@
 //! The `sim` subcommand: arguments, output and exit status.
 
 use clap::{Args, ValueEnum};
-use rosi_cli::sim::{ControllerKind, RunConfig, RunError, plots, run, sweep, trace};
+use rosi_cli::sim::{
+    ControllerKind, RunConfig, RunError, plots, ros2, run::run_recording, sweep, trace,
+};
 use rosi_pfc::{Config, ConfigError};
 use rosi_sim::ScenarioKind;
 use std::path::PathBuf;
@@ -84,6 +86,21 @@ pub struct SimArgs {
     /// Print the report as one JSON object instead of the summary.
     #[arg(long)]
     json: bool,
+    /// Put the simulated robot behind the ROS 2 interface of --profile, paced to real time,
+    /// for a controller over DDS (`rosi-cli run`) instead of the lock-step one.
+    #[arg(long, conflicts_with = "sweep")]
+    ros2: bool,
+    /// Record every bus topic into this MCAP bag (ROS 2 compatible; see `rosi-cli bag info`
+    /// and `rosi-cli replay`).
+    #[arg(long, conflicts_with_all = ["sweep", "ros2"])]
+    record: Option<PathBuf>,
+    /// Run the 3D LiDAR odometry node on the simulated VLP-16 (turned on) and report its
+    /// errors against the ground truth; with --out, write odometry.tum and ground_truth.tum.
+    #[arg(long, conflicts_with_all = ["sweep", "ros2"])]
+    odom: bool,
+    /// The robot profile of --ros2 (default: the shipped ROSI profile).
+    #[arg(long, requires = "ros2")]
+    profile: Option<PathBuf>,
 }
 
 /// Why `sim` could not run.
@@ -130,6 +147,12 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         speed: args.speed,
         config,
         height: args.height,
+        record: args.record.clone(),
+        odometry: args.odom.then(|| {
+            rosi_cli::sim::odometry::OdometrySetup::for_geometry(
+                &rosi_kinematics::RobotGeometry::rosi(),
+            )
+        }),
         ..RunConfig::new(args.scenario.into(), args.controller.into())
     };
     let wall = std::time::Instant::now();
@@ -163,7 +186,16 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
     };
     let limit = run_config.time_limit_s();
     let mut bar = Progress::new(!args.json, limit, "s simulated");
-    let outcome = run(&run_config, &mut |t| bar.set(t));
+    let mut recording = None;
+    let outcome = if args.ros2 {
+        rosi_driver::logging::init_stderr(log::Level::Info);
+        ros2::run(&run_config, args.profile.as_deref(), &mut |t| bar.set(t))
+    } else {
+        run_recording(&run_config, &mut |t| bar.set(t)).map(|(outcome, r)| {
+            recording = r;
+            outcome
+        })
+    };
     bar.finish();
     let outcome = outcome?;
     let report = &outcome.report;
@@ -175,6 +207,11 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         std::fs::create_dir_all(dir).map_err(output(dir))?;
         let csv = dir.join("trace.csv");
         trace::write_csv(&csv, &outcome.samples).map_err(output(&csv))?;
+        if let Some(odometry) = &report.odometry {
+            odometry
+                .write_tum(dir)
+                .map_err(|(path, source)| SimCommandError::Output { path, source })?;
+        }
         plots::write_plots(
             dir,
             &outcome.samples,
@@ -187,6 +224,9 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
     } else {
         print!("{}", report.summary());
         println!("  wall time {:.2} s", wall.elapsed().as_secs_f64());
+        if let Some(recording) = &recording {
+            print!("{recording}");
+        }
     }
     Ok(report.success)
 }

@@ -1,3 +1,6 @@
 //! The library behind the `rosi-cli` binary.
 
+pub mod live;
+pub mod record;
+pub mod replay;
 pub mod sim;

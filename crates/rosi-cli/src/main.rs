@@ -1,10 +1,14 @@
 //! `rosi-cli`: the command line of the ROSI framework.
 //!
-//! Subcommands so far: `model` loads and validates a robot model and prints its geometry;
-//! `sim` runs the simulator and the controller in closed loop over the bus ([`rosi_cli::sim`]);
-//! `odom` runs 2D scan-matching odometry on a Carmen laser log. `run` and `replay` join as their
-//! issues land.
+//! Subcommands: `model` loads and validates a robot model and prints its geometry; `sim` runs
+//! the simulator and the controller in closed loop over the bus ([`rosi_cli::sim`]; with
+//! `--ros2` behind the robot's ROS 2 interface, with `--odom` the 3D odometry node, with
+//! `--record` into an MCAP bag); `run` runs the driver bridge, the controller and the odometry
+//! against a ROS 2 robot ([`rosi_cli::live`]); `replay` re-runs the controller on a bag and
+//! `bag` inspects and recovers bags; `odom` runs 2D scan-matching odometry on a Carmen log.
 
+mod cli_bag;
+mod cli_run;
 mod cli_sim;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +34,14 @@ enum Command {
     /// Run a scenario in closed loop: the simulator and the controller over the bus in
     /// lock-step; exit status 1 when the run fails its success criteria.
     Sim(cli_sim::SimArgs),
+    /// Run the driver bridge and the controller against a ROS 2 robot (the profile's topics),
+    /// free-running, until SIGINT or SIGTERM, which send zero speeds before exiting.
+    Run(cli_run::RunArgs),
+    /// Look into an MCAP bag (`info`), or finish a bag left unfinished by a crash (`recover`).
+    Bag(cli_bag::BagArgs),
+    /// Replay a bag's sensor topics onto the bus and run the controller on them; `--compare`
+    /// reports the differences from the recorded commands.
+    Replay(cli_bag::ReplayArgs),
     /// Run 2D scan-matching odometry on a Carmen log (.clf or .clf.bz2) and write the TUM
     /// trajectories (scan matching and wheel odometry) and the relations metric into a folder.
     Odom {
@@ -50,6 +62,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Model { urdf } => model(urdf).map(|()| true),
         Command::Sim(args) => cli_sim::sim(&args).map_err(Into::into),
+        Command::Run(args) => cli_run::run(&args).map(|()| true).map_err(Into::into),
+        Command::Bag(args) => cli_bag::bag(&args).map_err(Into::into),
+        Command::Replay(args) => cli_bag::replay_command(&args).map_err(Into::into),
         Command::Odom {
             input,
             out,

@@ -111,6 +111,37 @@ pub struct BridgeStats {
     pub limited_commands: AtomicU64,
 }
 
+/// One line `stats: KEY=VALUE ...`: received and dropped messages per subscribed topic, then
+/// the command counters (what a run prints when it ends).
+impl std::fmt::Display for BridgeStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let topics = [
+            ("arms_joints_position", &self.arms_joints_position),
+            ("traction_joints_velocity", &self.traction_joints_velocity),
+            ("imu", &self.imu),
+            ("point_cloud", &self.point_cloud),
+            ("laser_scan", &self.laser_scan),
+        ];
+        write!(f, "stats:")?;
+        for (name, t) in topics {
+            write!(
+                f,
+                " {name}.received={} {name}.dropped={}",
+                t.received.load(Ordering::Relaxed),
+                t.dropped.load(Ordering::Relaxed)
+            )?;
+        }
+        write!(
+            f,
+            " flipper_commands={} traction_commands={} zero_commands={} limited_commands={}",
+            self.flipper_commands.load(Ordering::Relaxed),
+            self.traction_commands.load(Ordering::Relaxed),
+            self.zero_commands.load(Ordering::Relaxed),
+            self.limited_commands.load(Ordering::Relaxed),
+        )
+    }
+}
+
 fn count(counter: &AtomicU64) -> u64 {
     counter.fetch_add(1, Ordering::Relaxed) + 1
 }
@@ -134,7 +165,7 @@ impl std::fmt::Debug for Bridge {
 }
 
 /// The ros2-client QoS of a profile entry (volatile, keep-last).
-fn qos(entry: TopicQos) -> QosProfile {
+pub(crate) fn qos(entry: TopicQos) -> QosProfile {
     let base = QosProfile::subscription_default()
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: entry.depth });
@@ -146,8 +177,8 @@ fn qos(entry: TopicQos) -> QosProfile {
     }
 }
 
-/// A topic of type `T` on `node`.
-fn subscription<T: RosMessage + 'static>(
+/// A subscription to `topic` of type `T` on `node`.
+pub(crate) fn subscription<T: RosMessage + 'static>(
     node: &mut Node,
     topic: &str,
     qos: &QosProfile,
@@ -161,7 +192,8 @@ fn subscription<T: RosMessage + 'static>(
         .map_err(|e| ros_error(topic, e))
 }
 
-fn publisher<T: RosMessage>(
+/// A publisher on `topic` of type `T` on `node`.
+pub(crate) fn publisher<T: RosMessage>(
     node: &mut Node,
     topic: &str,
     qos: &QosProfile,
@@ -175,6 +207,32 @@ fn publisher<T: RosMessage>(
         .map_err(|e| ros_error(topic, e))
 }
 
+/// A ROS 2 node `name` (in the profile's namespace, on its DDS domain) with its spinner
+/// running on a thread of its own (needed for discovery); the spinner ends when the node is
+/// dropped.
+pub(crate) fn ros_node(
+    profile: &Profile,
+    name: &str,
+) -> Result<(Node, JoinHandle<()>), BridgeError> {
+    let context = Context::with_options(ContextOptions::new().domain_id(profile.ros.domain_id))
+        .map_err(|e| ros_error("context", e))?;
+    let node_name =
+        NodeName::new(&profile.ros.namespace, name).map_err(|e| ros_error("node name", e))?;
+    let mut node = context
+        .new_node(node_name, NodeOptions::new().enable_rosout(false))
+        .map_err(|e| ros_error("node", e))?;
+    let spinner = node.spinner().map_err(|e| ros_error("spinner", e))?;
+    let spinner = std::thread::Builder::new()
+        .name(format!("{name}-spinner"))
+        .spawn(move || {
+            if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                log::error!("ROS 2 spinner stopped: {e:?}");
+            }
+        })
+        .map_err(|e| BridgeError::Thread(e.to_string()))?;
+    Ok((node, spinner))
+}
+
 impl Bridge {
     /// Starts the bridge for `profile`, on the bus under `bus_prefix`.
     pub fn start(profile: &Profile, bus_prefix: &str) -> Result<Bridge, BridgeError> {
@@ -185,23 +243,7 @@ impl Bridge {
                 compiled: ros2_client::COMPILED_ROS_DISTRO.to_string(),
             });
         }
-        let context = Context::with_options(ContextOptions::new().domain_id(profile.ros.domain_id))
-            .map_err(|e| ros_error("context", e))?;
-        let node_name = NodeName::new(&profile.ros.namespace, &profile.ros.node_name)
-            .map_err(|e| ros_error("node name", e))?;
-        let mut node = context
-            .new_node(node_name, NodeOptions::new().enable_rosout(false))
-            .map_err(|e| ros_error("node", e))?;
-        let spinner = node.spinner().map_err(|e| ros_error("spinner", e))?;
-        let spinner = std::thread::Builder::new()
-            .name("rosi-driver-spinner".into())
-            .spawn(move || {
-                if let Err(e) = futures::executor::block_on(spinner.spin()) {
-                    log::error!("ROS 2 spinner stopped: {e:?}");
-                }
-            })
-            .map_err(|e| BridgeError::Thread(e.to_string()))?;
-
+        let (mut node, spinner) = ros_node(profile, &profile.ros.node_name)?;
         let t = &profile.topics;
         let sensor = qos(profile.qos.sensor);
         let command = qos(profile.qos.command);
@@ -320,7 +362,7 @@ fn drop_message(topic: &str, stats: &TopicStats, reason: &dyn Display) {
 /// Takes every queued message of `sub` (mio registrations are edge triggered), passing each
 /// good one to `handle`; an undecodable message or a handler error drops the message. Any
 /// other read error ends this round (it is logged; the next wake-up tries again).
-fn drain<T, E: Display>(
+pub(crate) fn drain<T, E: Display>(
     sub: &Subscription<T>,
     topic: &str,
     stats: &TopicStats,

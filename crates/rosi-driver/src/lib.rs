@@ -11,9 +11,10 @@
 //! - [`safety`]: the speed and angle limits every outgoing command passes through.
 //! - [`watchdog`]: zero speeds while telemetry or controller commands are stale.
 //! - [`bridge`]: the node that runs all of it between DDS and the bus.
+//! - [`robot`]: the robot's side of the same interface, for a simulated robot behind ROS 2.
 //!
-//! The cores (mapping, safety, watchdog) are pure functions and structs; only [`bridge`] does
-//! I/O. The driver holds no control logic: it forwards, maps, limits and stops.
+//! The cores (mapping, safety, watchdog) are pure functions and structs; only [`bridge`]
+//! and [`robot`] do I/O. The driver holds no control logic: it forwards, maps, limits and stops.
 //!
 //! # Conventions
 //!
@@ -31,6 +32,7 @@ pub mod mapping;
 pub mod msg;
 pub mod netns;
 pub mod profile;
+pub mod robot;
 pub mod safety;
 pub mod watchdog;
 

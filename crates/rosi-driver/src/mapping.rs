@@ -5,6 +5,7 @@
 //! project's ([`crate::profile`]). Sensor messages become bus messages stamped with the bus
 //! clock. Every check that can fail on bad input returns a [`MappingError`]; nothing panics.
 
+use crate::msg::geometry_msgs::{Quaternion, Vector3};
 use crate::msg::rosi_interfaces::{RosiJoint, RosiJointArray};
 use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2, PointField};
 use crate::msg::std_msgs::Header;
@@ -110,6 +111,14 @@ pub fn speeds_to_raw(speed: [f64; 4], maps: &[JointMap; 4], header: Header) -> R
     }
 }
 
+/// The raw positions of project flipper angles (rad, module order), the inverse of
+/// [`angles_from_raw`]: `raw = sign * (angle - offset)`, one joint per module in module
+/// order, keyed by node id. The robot's side of the interface (the simulator behind ROS 2).
+pub fn angles_to_raw(angles: [f64; 4], maps: &[JointMap; 4], header: Header) -> RosiJointArray {
+    let raw = std::array::from_fn(|i| angles[i] - maps[i].offset);
+    speeds_to_raw(raw, maps, header)
+}
+
 /// The bus IMU message of a ROS IMU message (the IMU frame is taken as aligned with
 /// `base_link`), stamped `stamp_ns` on the bus clock.
 pub fn imu_to_bus(msg: &Imu, stamp_ns: u64) -> rosi_bus::Imu {
@@ -120,6 +129,31 @@ pub fn imu_to_bus(msg: &Imu, stamp_ns: u64) -> rosi_bus::Imu {
         orientation: [q.x, q.y, q.z, q.w],
         angular_velocity: [w.x, w.y, w.z],
         linear_acceleration: [a.x, a.y, a.z],
+    }
+}
+
+/// The ROS IMU message of a bus IMU message, the inverse of [`imu_to_bus`] (covariances
+/// unknown: zero, as ROS allows for "not reported").
+pub fn imu_from_bus(imu: &rosi_bus::Imu, header: Header) -> Imu {
+    let ([x, y, z, w], [wx, wy, wz], [ax, ay, az]) = (
+        imu.orientation,
+        imu.angular_velocity,
+        imu.linear_acceleration,
+    );
+    Imu {
+        header,
+        orientation: Quaternion { x, y, z, w },
+        angular_velocity: Vector3 {
+            x: wx,
+            y: wy,
+            z: wz,
+        },
+        linear_acceleration: Vector3 {
+            x: ax,
+            y: ay,
+            z: az,
+        },
+        ..Imu::default()
     }
 }
 
@@ -289,7 +323,6 @@ pub fn fill_point_cloud(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::msg::geometry_msgs::Vector3;
 
     fn maps() -> [JointMap; 4] {
         [
@@ -353,6 +386,23 @@ mod tests {
     }
 
     #[test]
+    fn raw_angles_invert_the_mapping() {
+        let angles = [0.1, 0.3, 0.05, -0.4];
+        let raw = angles_to_raw(angles, &maps(), Header::default());
+        let ids: Vec<i64> = raw.joint_array.iter().map(|j| j.node_id).collect();
+        assert_eq!(ids, [1, 2, 13, 4]);
+        // Node 2: sign -1, offset 0.5: raw = -(0.3 - 0.5).
+        assert!(
+            (raw.joint_array[1].joint_var - 0.2).abs() < 1e-12,
+            "{raw:?}"
+        );
+        let back = angles_from_raw(&raw, &maps()).unwrap();
+        for (b, a) in back.iter().zip(angles) {
+            assert!((b - a).abs() < 1e-12, "{back:?}");
+        }
+    }
+
+    #[test]
     fn malformed_joint_arrays_are_errors() {
         let m = maps();
         assert_eq!(
@@ -392,6 +442,19 @@ mod tests {
         assert_eq!(bus.orientation, [0.0, 0.0, 0.6, 0.8]);
         assert_eq!(bus.angular_velocity, [1.0, 2.0, 3.0]);
         assert_eq!(bus.linear_acceleration, [0.0, 0.0, 9.81]);
+    }
+
+    #[test]
+    fn imu_round_trips_through_ros() {
+        let bus = rosi_bus::Imu {
+            header: rosi_bus::Header::at(5),
+            orientation: [0.1, 0.2, 0.3, 0.9],
+            angular_velocity: [1.0, 2.0, 3.0],
+            linear_acceleration: [4.0, 5.0, 6.0],
+        };
+        let ros = imu_from_bus(&bus, Header::default());
+        assert_eq!(ros.orientation.w, 0.9);
+        assert_eq!(imu_to_bus(&ros, 5), bus);
     }
 
     #[test]

@@ -25,6 +25,11 @@ pub struct Icp3dConfig {
     pub min_eigen_ratio: f64,
     /// Radius of the local plane fitted in a volume voxel, m.
     pub local_plane_radius: f64,
+    /// Smallest accepted ratio of the smallest to the largest eigenvalue of the translational
+    /// block of the normal matrix. A bare floor gives 3e-6 to 1e-5 (range noise tilts the
+    /// voxel normals a little, so along the floor is never exactly free) and slid by metres
+    /// under the 6 x 6 test alone; the simulated inspection hall gives 0.13 or more.
+    pub min_translation_ratio: f64,
 }
 
 impl Default for Icp3dConfig {
@@ -35,6 +40,7 @@ impl Default for Icp3dConfig {
             min_correspondences: 50,
             min_eigen_ratio: 1e-7,
             local_plane_radius: 0.3,
+            min_translation_ratio: 1e-3,
         }
     }
 }
@@ -53,7 +59,8 @@ pub enum RegistrationError {
     /// The geometry does not constrain every direction of motion.
     #[error("degenerate geometry (eigenvalue ratio {ratio:.2e})")]
     Degenerate {
-        /// Smallest over largest eigenvalue of the normal matrix.
+        /// Smallest over largest eigenvalue of the normal matrix, or of its translational
+        /// block.
         ratio: f64,
     },
 }
@@ -126,6 +133,14 @@ pub fn register(
         let eig = h.symmetric_eigenvalues();
         let ratio = eig.min() / eig.max();
         if ratio.is_nan() || ratio <= config.min_eigen_ratio {
+            return Err(RegistrationError::Degenerate { ratio });
+        }
+        let translation = h
+            .fixed_view::<3, 3>(0, 0)
+            .into_owned()
+            .symmetric_eigenvalues();
+        let ratio = translation.min() / translation.max();
+        if ratio.is_nan() || ratio <= config.min_translation_ratio {
             return Err(RegistrationError::Degenerate { ratio });
         }
         let Some(delta) = h.cholesky().map(|c| c.solve(&-g)) else {

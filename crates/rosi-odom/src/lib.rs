@@ -4,14 +4,14 @@
 //! Frames follow REP 103 (x forward, y left, z up), units are SI, angles radians; poses are
 //! [`rosi_kinematics::Pose`] / [`rosi_kinematics::Pose2`]. The cores take plain slices of points
 //! and do no I/O; the only I/O is in the explicit readers and writers ([`clf`], [`relations`],
-//! [`tum`]) and the offline runner [`run2d`].
+//! [`tum`]), the offline runner [`run2d`] and the bus node [`node`].
 //!
 //! - 2D: [`clf`] reads Carmen logs, [`icp2d`] is point-to-line ICP, [`odom2d`] the keyframe
 //!   odometry, [`run2d`] runs it on a log and writes the trajectory and metrics.
 //! - Evaluation: [`trajectory`], [`tum`], [`metrics`] (APE, RPE), [`relations`].
 //! - Obstacle profile: [`profile`] (laser points in base_link, obstacle estimate) on [`ransac`].
 //! - 3D: [`odom3d`] (the pipeline) on [`deskew`], [`voxel`], [`local_map`] and [`icp3d`];
-//!   [`synthetic`] scans an analytic hall for tests and benches.
+//!   [`synthetic`] scans an analytic hall for tests and benches; [`node`] runs it on the bus.
 
 pub mod clf;
 pub mod deskew;
@@ -20,6 +20,7 @@ pub mod icp2d;
 pub mod icp3d;
 pub mod local_map;
 pub mod metrics;
+pub mod node;
 pub mod odom2d;
 pub mod odom3d;
 pub mod profile;

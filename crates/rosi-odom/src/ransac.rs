@@ -2,7 +2,7 @@
 //! refit of each line on its inliers. Seeded, so a run is reproducible.
 
 use nalgebra::{Matrix2, Point2, SymmetricEigen, Vector2};
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Parameters of [`extract_lines`].

@@ -149,9 +149,9 @@ impl Vlp16 {
 
 /// A standard normal sample (Box-Muller), so the library needs no distribution crate.
 mod rand_distr_free {
-    use rand::Rng;
+    use rand::RngExt;
 
-    pub fn gaussian(rng: &mut impl Rng) -> f64 {
+    pub fn gaussian(rng: &mut impl RngExt) -> f64 {
         let u1: f64 = rng.random_range(f64::EPSILON..1.0);
         let u2: f64 = rng.random();
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()

@@ -153,3 +153,155 @@ fn turning_with_the_imu_rotation_prior() {
     assert!(yaw_err < 0.01, "{yaw_err}");
     assert!(pos_err < 0.03, "{pos_err}");
 }
+
+/// The node's core on bus messages: a LiDAR mounted ahead of, beside, above and turned
+/// (0.4 rad in yaw) against `base_link`, the base turning at 0.3 rad/s while driving at
+/// 0.2 m/s, with the IMU's orientation. The base pose and twist come out in `base_link`: a
+/// wrong mount conjugation would show as a lever-arm error of the 0.57 rad turn, about 0.18 m.
+/// Measured: 1.6 cm position error (the turning weakness of the first-order constant-velocity
+/// deskew, as in `turning_with_the_imu_rotation_prior`), 0.002 rad. Not covered: a mount
+/// tilted by 0.02/0.03 rad in roll/pitch gave a 0.019 rad rotation error here (open).
+#[test]
+fn node_core_reports_base_link_pose_and_twist() {
+    use rosi_bus::{CloudPoint, Header, Imu, PointCloud};
+    use rosi_odom::node::{OdometryCore, OdometryNodeConfig};
+    let hall = Hall::new(40.0, 10.0, 4.0, 0.4, 5.0);
+    let lidar = Vlp16::default();
+    let (speed, rate) = (0.2, 0.3);
+    let mut config = OdometryNodeConfig::for_geometry(&rosi_kinematics::RobotGeometry::rosi());
+    config.lidar_mount = Pose::from_xyz_rpy([0.3, 0.1, 0.25], [0.0, 0.0, 0.4]);
+    let base_at = |t: f64| {
+        let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), rate * t);
+        Pose::new(Vector3::new(1.0 + speed * t, 0.3, 0.3), r)
+    };
+    let mut core = OdometryCore::new(config.clone());
+    let mut cloud = PointCloud::new_boxed();
+    let mut last = None;
+    for k in 0..20u64 {
+        let stamp = k as f64 * lidar.period;
+        for i in 0..10u64 {
+            let t = stamp + 0.01 * i as f64;
+            let q = nalgebra::UnitQuaternion::from_rotation_matrix(&base_at(t).rotation);
+            core.add_imu(&Imu {
+                header: Header {
+                    stamp_ns: (t * 1e9).round() as u64,
+                    seq: 10 * k + i + 1,
+                },
+                orientation: [q.i, q.j, q.k, q.w],
+                ..Imu::default()
+            });
+        }
+        let points = lidar.scan(
+            &hall,
+            |t| base_at(stamp + t).compose(&config.lidar_mount),
+            k,
+        );
+        cloud.clear();
+        for p in &points {
+            cloud
+                .push(CloudPoint {
+                    position: p.position.coords.into(),
+                    intensity: 0.0,
+                    time_offset_ns: (f64::from(p.time) * 1e9).round() as u32,
+                    ring: p.ring,
+                })
+                .expect("fits");
+        }
+        cloud.header = Header {
+            stamp_ns: (stamp * 1e9).round() as u64,
+            seq: k + 1,
+        };
+        last = Some(core.process(&cloud).expect("estimate"));
+    }
+    let e = last.expect("scans");
+    let t0 = 0.5 * lidar.period;
+    let truth = base_at(t0)
+        .inverse()
+        .compose(&base_at(e.stamp_ns as f64 * 1e-9));
+    let pos_err = (e.pose.translation - truth.translation).norm();
+    let yaw_err = e.pose.rotation.angle_to(&truth.rotation);
+    println!(
+        "node core: position error {pos_err:.4} m of {:.3} m, yaw error {yaw_err:.4} rad, twist {:?}",
+        truth.translation.norm(),
+        e.twist
+    );
+    assert!(pos_err < 0.025, "{pos_err}");
+    assert!(yaw_err < 0.005, "{yaw_err}");
+    // The base moves along the world x axis while it turns: in base_link that is turned back.
+    let v = base_at(e.stamp_ns as f64 * 1e-9).rotation.inverse() * Vector3::new(speed, 0.0, 0.0);
+    assert!((e.twist.linear - v).norm() < 0.02, "{:?} vs {v:?}", e.twist);
+    assert!((e.twist.angular.z - rate).abs() < 0.02, "{:?}", e.twist);
+}
+
+/// The node running free on a bus of its own: revolutions in, `Odometry` out, until stopped.
+#[test]
+fn free_running_node_publishes_odometry() {
+    use rosi_bus::{Bus, CloudPoint, Header, Odometry, PointCloud, unique_prefix};
+    use rosi_odom::node::{OdometryNode, OdometryNodeConfig};
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::time::Duration;
+    let prefix = unique_prefix("odom-free");
+    let stop = Arc::new(AtomicBool::new(false));
+    let node = {
+        let (prefix, stop) = (prefix.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let bus = Bus::open(&prefix, "odometry")?;
+            let config = OdometryNodeConfig::for_geometry(&rosi_kinematics::RobotGeometry::rosi());
+            OdometryNode::new(&bus, config)?.run_free(&stop, Duration::from_millis(20))
+        })
+    };
+    let bus = Bus::open(&prefix, "test").expect("bus");
+    let mut out = bus.subscriber::<Odometry>().expect("subscriber");
+    let mut clouds = bus.publisher::<PointCloud>().expect("publisher");
+    clouds
+        .wait_for_subscribers(1, Duration::from_secs(10))
+        .expect("the node subscribes");
+    let hall = Hall::new(40.0, 10.0, 4.0, 0.4, 5.0);
+    let lidar = Vlp16::default();
+    let speed = 0.2;
+    let mut received = Vec::new();
+    for k in 0..3u64 {
+        let stamp = k as f64 * lidar.period;
+        let at = |t: f64| {
+            Pose::new(
+                Vector3::new(1.0 + speed * (stamp + t), 0.3, sensor_height()),
+                nalgebra::Rotation3::identity(),
+            )
+        };
+        let mut cloud = clouds.loan().expect("loan");
+        cloud.clear();
+        for p in lidar.scan(&hall, at, k) {
+            cloud
+                .push(CloudPoint {
+                    position: p.position.coords.into(),
+                    intensity: 0.0,
+                    time_offset_ns: (f64::from(p.time) * 1e9).round() as u32,
+                    ring: p.ring,
+                })
+                .expect("fits");
+        }
+        cloud.header = Header {
+            stamp_ns: (stamp * 1e9).round() as u64,
+            seq: 0,
+        };
+        cloud.send().expect("send");
+        let m = out
+            .wait(Duration::from_secs(10))
+            .expect("bus")
+            .expect("odometry");
+        received.push(*m);
+    }
+    stop.store(true, Ordering::Relaxed);
+    let log = node.join().expect("no panic").expect("node");
+    assert_eq!((log.revolutions, log.estimates), (3, 3));
+    let last = received.last().expect("three");
+    // 0.2 m/s for two revolutions; the base frame is the sensor frame shifted (no rotation).
+    assert!(
+        (last.pose.position[0] - 2.0 * speed * lidar.period).abs() < 0.005,
+        "{last:?}"
+    );
+    // Stamped at the middle of the third revolution (its firings span 0 .. 0.09994 s).
+    let middle = 200_000_000 + 99_944_444 / 2;
+    assert!(last.header.stamp_ns.abs_diff(middle) < 1_000, "{last:?}");
+}

@@ -89,6 +89,23 @@ pub struct ControlOutput {
     pub predicted: f64,
 }
 
+impl ControlOutput {
+    /// The `ControllerStatus` message of this period, stamped `header`.
+    pub fn status(&self, header: Header) -> ControllerStatus {
+        let mut status = ControllerStatus {
+            header,
+            reference: self.reference,
+            output: self.output,
+            predicted: self.predicted,
+            error: self.reference - self.output,
+            command: self.flipper_speeds,
+            ..ControllerStatus::default()
+        };
+        status.set_state(negotiation_state(self.state));
+        status
+    }
+}
+
 /// Everything the controller logs over a run, returned when its node ends.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ControllerLog {
@@ -306,17 +323,7 @@ pub fn run_node(
             header,
             speed: out.wheel_speeds,
         })?;
-        let mut status = ControllerStatus {
-            header,
-            reference: out.reference,
-            output: out.output,
-            predicted: out.predicted,
-            error: out.reference - out.output,
-            command: out.flipper_speeds,
-            ..ControllerStatus::default()
-        };
-        status.set_state(negotiation_state(out.state));
-        status_out.publish(&status)?;
+        status_out.publish(&out.status(header))?;
         clock.ack(&tick)?;
     }
 }

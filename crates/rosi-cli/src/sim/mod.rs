@@ -10,15 +10,19 @@
 //!   step ([`report`]);
 //! - the **controller node** ([`controller`]) runs on its own thread: the obstacle sequence and
 //!   PFC or the constrained controller of `rosi-pfc`, and the forward drive or, in the
-//!   inspection scenario, the waypoint follower of `rosi-kinematics`.
+//!   inspection scenario, the waypoint follower of `rosi-kinematics`;
+//! - with `--odom`, the **odometry node** of `rosi-odom` ([`odometry`]) on the VLP-16
+//!   revolutions the sim node then publishes, as a third lock-step participant.
 //!
 //! Nothing depends on timing, so the same configuration and seed give the identical report.
 
 pub mod controller;
 pub mod mission;
 pub mod nodes;
+pub mod odometry;
 pub mod plots;
 pub mod report;
+pub mod ros2;
 pub mod run;
 pub mod sweep;
 pub mod trace;

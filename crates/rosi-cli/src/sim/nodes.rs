@@ -1,6 +1,5 @@
 //! The sim node: the simulator as the owner of the lock-step clock on the bus.
 
-use crate::sim::controller::CONTROLLER_NODE;
 use crate::sim::report::{Evaluator, Observation};
 use rosi_bus::{
     Bus, BusError, ClockOwner, ControllerStatus, FlipperCommand, GroundTruth, Imu, JointState,
@@ -43,29 +42,33 @@ pub enum NodeError {
 
 /// Runs `sim` as the clock owner on `bus`, one tick per control period of `steps_per_tick`
 /// physics steps, applying the controller's commands, until `evaluator` says the run is over.
-/// `progress` gets the simulated time after each tick. Returns the recorded samples.
+/// `progress` gets the simulated time after each tick. Every tick waits for the lock-step
+/// `participants` (the controller, a recorder, ...). Returns the recorded samples.
 pub fn run_sim_node(
     bus: &Bus,
     sim: &mut Sim,
     steps_per_tick: u32,
     evaluator: &mut Evaluator,
+    participants: &[&str],
     timeout: Duration,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Vec<Sample>, NodeError> {
     let mut joints_out = bus.publisher::<JointState>()?;
     let mut imu_out = bus.publisher::<Imu>()?;
     let mut truth_out = bus.publisher::<GroundTruth>()?;
+    let mut clouds_out = crate::sim::odometry::CloudPublisher::new(bus, sim)?;
     let mut flippers_in = bus.subscriber::<FlipperCommand>()?;
     let mut traction_in = bus.subscriber::<TractionCommand>()?;
     let mut status_in = bus.subscriber::<ControllerStatus>()?;
     let step_ns = sim.dt_ns() * u64::from(steps_per_tick);
-    let mut clock = ClockOwner::lock_step(bus, &[CONTROLLER_NODE], step_ns, timeout)?;
+    let mut clock = ClockOwner::lock_step(bus, participants, step_ns, timeout)?;
     clock.wait_for_participants()?;
     let mut samples = Vec::new();
     while !evaluator.done() {
         joints_out.publish(sim.joint_state())?;
         imu_out.publish(sim.imu())?;
         truth_out.publish(sim.ground_truth())?;
+        clouds_out.publish(sim)?;
         clock.tick()?;
         if let Some(c) = flippers_in.receive_latest()? {
             sim.set_flipper_speeds(c.speed)?;
@@ -94,19 +97,24 @@ pub fn run_sim_node(
             });
         }
         for _ in 0..steps_per_tick {
-            sim.step();
-            let pose = sim.pose();
-            let rpy = pose.rpy();
-            evaluator.observe(&Observation {
-                t: sim.time_ns() as f64 * 1e-9,
-                position: pose.translation.into(),
-                roll: rpy.x,
-                pitch: rpy.y,
-                clearance: sim.chassis_clearance(),
-                touching: sim.chassis_touches_obstacle(),
-            });
+            clouds_out.completed(sim.step().point_cloud);
+            evaluator.observe(&observation(sim));
         }
         progress(sim.time_ns() as f64 * 1e-9);
     }
     Ok(samples)
+}
+
+/// What the success criteria look at in the state of `sim` (after a physics step).
+pub(crate) fn observation(sim: &Sim) -> Observation {
+    let pose = sim.pose();
+    let rpy = pose.rpy();
+    Observation {
+        t: sim.time_ns() as f64 * 1e-9,
+        position: pose.translation.into(),
+        roll: rpy.x,
+        pitch: rpy.y,
+        clearance: sim.chassis_clearance(),
+        touching: sim.chassis_touches_obstacle(),
+    }
 }

@@ -233,6 +233,7 @@ impl Evaluator {
             },
             qp_fallbacks: log.qp_fallbacks,
             step_errors: log.step_errors,
+            odometry: None,
         }
     }
 }
@@ -361,6 +362,9 @@ pub struct Report {
     pub qp_fallbacks: u64,
     /// Control periods in which the control law refused the measurement (flippers held).
     pub step_errors: u64,
+    /// The 3D odometry's figures, when it ran (`--odom`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub odometry: Option<crate::sim::odometry::OdometryResult>,
 }
 
 impl Report {
@@ -414,6 +418,9 @@ impl Report {
         }
         if self.qp_fallbacks > 0 {
             out += &format!("  QP fell back to PFC {} times\n", self.qp_fallbacks);
+        }
+        if let Some(o) = &self.odometry {
+            out += &o.summary();
         }
         out
     }

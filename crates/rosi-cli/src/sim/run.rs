@@ -3,6 +3,7 @@
 use crate::sim::controller::{self, ControllerCore, ControllerKind, ControllerLog};
 use crate::sim::mission::{Mission, Route};
 use crate::sim::nodes::{self, NodeError, Sample};
+use crate::sim::odometry;
 use crate::sim::report::{
     BEYOND_OBSTACLE_M, Evaluator, FLAT_DISTANCE_M, Goal, INSPECTION_TIME_LIMIT_S, Report, Setup,
     TIME_LIMIT_S,
@@ -46,6 +47,10 @@ pub struct RunConfig {
     pub imu_noise: Option<f64>,
     /// IMU mounting error (roll, pitch), rad: a constant attitude bias.
     pub imu_bias: [f64; 2],
+    /// Record every bus topic of the run into this MCAP bag (`rosi-bag`).
+    pub record: Option<std::path::PathBuf>,
+    /// Run the 3D odometry node on the simulated VLP-16 (which it turns on).
+    pub odometry: Option<crate::sim::odometry::OdometrySetup>,
 }
 
 impl RunConfig {
@@ -61,6 +66,8 @@ impl RunConfig {
             friction: None,
             imu_noise: None,
             imu_bias: [0.0; 2],
+            record: None,
+            odometry: None,
         }
     }
 
@@ -122,6 +129,15 @@ pub enum RunError {
     /// The controller thread panicked.
     #[error("the controller node panicked")]
     ControllerPanic,
+    /// The recording of the run failed.
+    #[error(transparent)]
+    Recording(#[from] crate::record::RecordingError),
+    /// The odometry node failed.
+    #[error(transparent)]
+    Odometry(#[from] crate::sim::odometry::OdometryError),
+    /// The run behind ROS 2 failed.
+    #[error(transparent)]
+    Ros2(#[from] crate::sim::ros2::Ros2Error),
 }
 
 /// A finished run: the report and the recorded control periods.
@@ -135,9 +151,23 @@ pub struct RunOutcome {
     pub scenario: Scenario,
 }
 
-/// Carries out the run `config`; `progress` gets the simulated time after each control period
-/// and the time limit.
-pub fn run(config: &RunConfig, progress: &mut dyn FnMut(f64)) -> Result<RunOutcome, RunError> {
+/// A run set up and not started: the simulator in its scenario, the goal, the controller's
+/// mission and configuration, and the setup of the report (shared by the lock-step run and
+/// the run behind ROS 2, [`crate::sim::ros2`]).
+pub(crate) struct Prepared {
+    pub(crate) geometry: RobotGeometry,
+    pub(crate) sim: Sim,
+    pub(crate) scenario: Scenario,
+    pub(crate) goal: Goal,
+    pub(crate) mission: Mission,
+    pub(crate) controller_config: Config,
+    /// Physics steps per control period.
+    pub(crate) steps: u32,
+    pub(crate) setup: Setup,
+}
+
+/// Sets up the run `config`.
+pub(crate) fn prepare(config: &RunConfig) -> Result<Prepared, RunError> {
     let geometry = RobotGeometry::rosi();
     let mut scenario = Scenario::new(config.scenario);
     if let Some(h) = config.height {
@@ -146,7 +176,9 @@ pub fn run(config: &RunConfig, progress: &mut dyn FnMut(f64)) -> Result<RunOutco
     if let Some(f) = config.friction {
         scenario = scenario.with_friction(f);
     }
-    let mut sensors = SensorConfig::for_geometry(&geometry).without_ray_sensors();
+    let mut sensors = SensorConfig::for_geometry(&geometry)
+        .without_ray_sensors()
+        .with_lidar(config.odometry.as_ref().map(|o| o.lidar()));
     if let Some(noise) = config.imu_noise {
         sensors.imu.orientation_noise = noise;
     }
@@ -160,7 +192,7 @@ pub fn run(config: &RunConfig, progress: &mut dyn FnMut(f64)) -> Result<RunOutco
         .with_seed(config.seed)
         .with_sensors(sensors.clone());
     let start = sim_config.start;
-    let mut sim = Sim::with_geometry(sim_config, geometry.clone())?;
+    let sim = Sim::with_geometry(sim_config, geometry.clone())?;
     let speed = config.speed();
     let (goal, mission) = match scenario.kind {
         ScenarioKind::Flat => (
@@ -208,34 +240,6 @@ pub fn run(config: &RunConfig, progress: &mut dyn FnMut(f64)) -> Result<RunOutco
             dt: sim.dt(),
         });
     }
-    let core = ControllerCore::new(config.controller, &controller_config, &geometry, mission)?;
-    let prefix = unique_prefix("sim");
-    let controller_prefix = prefix.clone();
-    let handle = std::thread::spawn(move || -> Result<ControllerLog, BusError> {
-        let bus = Bus::open(&controller_prefix, controller::CONTROLLER_NODE)?;
-        controller::run_node(&bus, core, BUS_TIMEOUT)
-    });
-    let mut evaluator = Evaluator::new(goal);
-    // The sim node's bus outlives the controller's, so the last one out removes the services.
-    let (sim_result, sim_bus) = match Bus::open(&prefix, "sim") {
-        Ok(bus) => (
-            nodes::run_sim_node(
-                &bus,
-                &mut sim,
-                steps as u32,
-                &mut evaluator,
-                BUS_TIMEOUT,
-                progress,
-            ),
-            Some(bus),
-        ),
-        Err(e) => (Err(NodeError::from(e)), None),
-    };
-    let controller_result = handle.join().map_err(|_| RunError::ControllerPanic)?;
-    // A dead controller makes the sim node fail too: report the root cause.
-    drop(sim_bus);
-    let log = controller_result.map_err(RunError::Controller)?;
-    let samples = sim_result?;
     let imu = sensors.imu;
     let setup = Setup {
         scenario: scenario.kind.name().to_owned(),
@@ -252,9 +256,86 @@ pub fn run(config: &RunConfig, progress: &mut dyn FnMut(f64)) -> Result<RunOutco
         imu_noise_deg: imu.orientation_noise.to_degrees(),
         imu_bias_deg: [roll.to_degrees(), pitch.to_degrees()],
     };
-    Ok(RunOutcome {
-        report: evaluator.report(setup, &log),
+    Ok(Prepared {
+        geometry,
+        sim,
+        scenario,
+        goal,
+        mission,
+        controller_config,
+        steps: steps as u32,
+        setup,
+    })
+}
+
+/// Carries out the run `config`; `progress` gets the simulated time after each control period
+/// and the time limit.
+pub fn run(config: &RunConfig, progress: &mut dyn FnMut(f64)) -> Result<RunOutcome, RunError> {
+    run_recording(config, progress).map(|(outcome, _)| outcome)
+}
+
+/// [`run`], with what the recorder wrote if `config.record` is set.
+pub fn run_recording(
+    config: &RunConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Result<(RunOutcome, Option<rosi_bag::recorder::RecordSummary>), RunError> {
+    let Prepared {
+        geometry,
+        mut sim,
+        scenario,
+        goal,
+        mission,
+        controller_config,
+        steps,
+        setup,
+    } = prepare(config)?;
+    let core = ControllerCore::new(config.controller, &controller_config, &geometry, mission)?;
+    let prefix = unique_prefix("sim");
+    let recording = crate::record::Recording::start_for(&prefix, config, BUS_TIMEOUT)?;
+    let mut participants = crate::record::participants(recording.as_ref());
+    let odometry = config
+        .odometry
+        .as_ref()
+        .map(|o| odometry::spawn(&prefix, o, BUS_TIMEOUT));
+    participants.extend(odometry.as_ref().map(|_| odometry::ODOMETRY_NODE));
+    let controller_prefix = prefix.clone();
+    let handle = std::thread::spawn(move || -> Result<ControllerLog, BusError> {
+        let bus = Bus::open(&controller_prefix, controller::CONTROLLER_NODE)?;
+        controller::run_node(&bus, core, BUS_TIMEOUT)
+    });
+    let mut evaluator = Evaluator::new(goal);
+    // The sim node's bus outlives the controller's, so the last one out removes the services.
+    let (sim_result, sim_bus) = match Bus::open(&prefix, "sim") {
+        Ok(bus) => (
+            nodes::run_sim_node(
+                &bus,
+                &mut sim,
+                steps,
+                &mut evaluator,
+                &participants,
+                BUS_TIMEOUT,
+                progress,
+            ),
+            Some(bus),
+        ),
+        Err(e) => (Err(NodeError::from(e)), None),
+    };
+    let controller_result = handle.join().map_err(|_| RunError::ControllerPanic)?;
+    // A dead controller makes the sim node fail too: report the root cause.
+    drop(sim_bus);
+    let log = controller_result.map_err(RunError::Controller)?;
+    let odometry = odometry.map(odometry::OdometryThread::join).transpose()?;
+    let samples = sim_result?;
+    let recorded = recording
+        .map(crate::record::Recording::finish)
+        .transpose()?;
+    let outcome = RunOutcome {
+        report: Report {
+            odometry,
+            ..evaluator.report(setup, &log)
+        },
         samples,
         scenario,
-    })
+    };
+    Ok((outcome, recorded))
 }

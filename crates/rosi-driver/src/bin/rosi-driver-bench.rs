@@ -5,23 +5,15 @@
 //! rosi-driver-bench [--samples N] [--rate HZ] [--domain ID]
 //! ```
 //!
-//! A ROS 2 "robot" node (ros2-client, its own DDS participant) publishes flipper positions
+//! A ROS 2 "robot" node ([`RobotEndpoint`], its own DDS participant) publishes flipper positions
 //! at `--rate` (default 40 Hz). The bridge maps them onto the bus; an echo controller answers
 //! each `JointState` with a `FlipperCommand`; the bridge sends it through the watchdog and
 //! limits to DDS; the robot times publication to reception of the non-zero command. Prints
 //! the median, p99 and maximum. Needs root (or CAP_SYS_ADMIN) and `ip`.
 
-use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
-use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
-    QosProfile, Subscription,
-};
 use rosi_bus::{Bus, FlipperCommand, JointState, unique_prefix};
-use rosi_driver::msg::RosMessage;
-use rosi_driver::msg::rosi_interfaces::{RosiJoint, RosiJointArray};
-use rosi_driver::msg::std_msgs::Header;
 use rosi_driver::netns::NetNs;
+use rosi_driver::robot::RobotEndpoint;
 use rosi_driver::{Bridge, Profile};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -66,95 +58,30 @@ fn parse_args() -> Result<Args, String> {
     Ok(args)
 }
 
-/// The robot's side: a ROS 2 node with its spinner running, a telemetry publisher and a
-/// command subscription on the profile's topics.
-struct Robot {
-    telemetry: Publisher<RosiJointArray>,
-    commands: Subscription<RosiJointArray>,
-    _node: Node,
+/// The robot's flipper positions, project convention, rad (within the limits, so the echo
+/// speed passes them).
+const ROBOT_ANGLES: [f64; 4] = [0.3; 4];
+
+/// Publishes one telemetry sample: flipper positions (the bridge answers those).
+fn publish(robot: &RobotEndpoint) -> Result<(), String> {
+    let mut joints = JointState::default();
+    joints.flippers.position = ROBOT_ANGLES;
+    robot.publish_joints(&joints).map_err(|e| e.to_string())
 }
 
-fn ros_qos(reliable: bool) -> QosProfile {
-    let q = QosProfile::subscription_default()
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 10 });
-    if reliable {
-        q.reliability_reliable(WhenFull::Wait(Duration::from_millis(5)))
-    } else {
-        q.reliability_best_effort()
-    }
-}
-
-/// Turns an error of `what` into a message.
-fn failed<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> String + '_ {
-    move |e| format!("{what}: {e:?}")
-}
-
-impl Robot {
-    fn new(profile: &Profile) -> Result<Robot, String> {
-        let context = Context::with_options(ContextOptions::new().domain_id(profile.ros.domain_id))
-            .map_err(failed("context"))?;
-        let name = NodeName::new("/", "rosi_bench_robot").map_err(failed("node name"))?;
-        let mut node = context
-            .new_node(name, NodeOptions::new().enable_rosout(false))
-            .map_err(failed("node"))?;
-        let spinner = node.spinner().map_err(failed("spinner"))?;
-        std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
-        let def = RosiJointArray::DEFINITION;
-        let topic = |name: &str, qos: &QosProfile| {
-            let parsed = Name::parse(name).map_err(failed(name))?;
-            node.create_topic(&parsed, MessageTypeName::new(def.package, def.name), qos)
-                .map_err(failed(name))
-        };
-        let sensor = ros_qos(false);
-        let command = ros_qos(true);
-        let telemetry_topic = topic(&profile.topics.arms_joints_position, &sensor)?;
-        let command_topic = topic(&profile.topics.arms_speed, &command)?;
-        let telemetry = node
-            .create_publisher(&telemetry_topic, Some(sensor))
-            .map_err(failed("publisher"))?;
-        let commands = node
-            .create_subscription(&command_topic, Some(command))
-            .map_err(failed("subscription"))?;
-        Ok(Robot {
-            telemetry,
-            commands,
-            _node: node,
-        })
-    }
-
-    fn publish(&self) -> Result<(), String> {
-        let joints = (1..=4)
-            .map(|node_id| RosiJoint {
-                node_id,
-                joint_var: 0.8,
-            })
-            .collect();
-        self.telemetry
-            .publish(RosiJointArray {
-                header: Header::now(""),
-                joint_array: joints,
-            })
-            .map_err(|e| format!("publish: {e:?}"))
-    }
-
-    /// Waits up to `timeout` for a command with a non-zero speed; returns when it arrived.
-    fn answer(
-        &mut self,
-        poll: &mut Poll,
-        events: &mut Events,
-        timeout: Duration,
-    ) -> Option<Instant> {
-        let deadline = Instant::now() + timeout;
-        loop {
-            while let Ok(Some((msg, _))) = self.commands.take() {
-                if msg.joint_array.iter().any(|j| j.joint_var != 0.0) {
-                    return Some(Instant::now());
-                }
-            }
-            let left = deadline.checked_duration_since(Instant::now())?;
-            poll.poll(events, Some(left)).ok()?;
+/// Waits up to `timeout` for a flipper command with a non-zero speed; returns when it arrived.
+fn answer(robot: &mut RobotEndpoint, timeout: Duration) -> Result<Option<Instant>, String> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Some(speed) = robot.take_commands().flipper
+            && speed.iter().any(|&u| u != 0.0)
+        {
+            return Ok(Some(Instant::now()));
         }
+        let Some(left) = deadline.checked_duration_since(Instant::now()) else {
+            return Ok(None);
+        };
+        robot.wait(left).map_err(|e| e.to_string())?;
     }
 }
 
@@ -194,19 +121,15 @@ fn measure(args: &Args) -> Result<(), String> {
             echo_controller(bus, &stop)
         })
     };
-    let mut robot = Robot::new(&profile)?;
-    let mut poll = Poll::new().map_err(|e| e.to_string())?;
-    poll.registry()
-        .register(&mut robot.commands, Token(0), Interest::READABLE)
-        .map_err(|e| e.to_string())?;
-    let mut events = Events::with_capacity(8);
+    let mut robot =
+        RobotEndpoint::start(&profile, "rosi_bench_robot").map_err(|e| e.to_string())?;
     let period = Duration::from_secs_f64(1.0 / args.rate);
 
     // Discovery: publish at the rate until the first non-zero answer.
     let start = Instant::now();
     loop {
-        robot.publish()?;
-        if robot.answer(&mut poll, &mut events, period).is_some() {
+        publish(&robot)?;
+        if answer(&mut robot, period)?.is_some() {
             break;
         }
         if start.elapsed() > DISCOVERY_TIMEOUT {
@@ -227,10 +150,10 @@ fn measure(args: &Args) -> Result<(), String> {
         std::thread::sleep(next.saturating_duration_since(Instant::now()));
         next += period;
         // Drop answers to earlier samples that arrived late.
-        while let Ok(Some(_)) = robot.commands.take() {}
+        robot.take_commands();
         let sent = Instant::now();
-        robot.publish()?;
-        match robot.answer(&mut poll, &mut events, ANSWER_TIMEOUT) {
+        publish(&robot)?;
+        match answer(&mut robot, ANSWER_TIMEOUT)? {
             Some(at) => latencies.push(at - sent),
             None => lost += 1,
         }

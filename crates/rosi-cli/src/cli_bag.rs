@@ -1,0 +1,120 @@
+//! The `bag` and `replay` subcommands: arguments, output and exit status.
+
+use clap::{Args, Subcommand};
+use rosi_bag::Bag;
+use rosi_cli::replay::{Pacing, ReplayOptions, replay};
+use std::path::PathBuf;
+
+/// Arguments of `rosi-cli bag`.
+#[derive(Debug, Args)]
+pub struct BagArgs {
+    #[command(subcommand)]
+    command: BagCommand,
+}
+
+#[derive(Debug, Subcommand)]
+enum BagCommand {
+    /// Topics, types, message counts and duration of a bag (every chunk is read and checked).
+    Info {
+        /// The bag.
+        file: PathBuf,
+        /// Read an unfinished bag (after a crash) up to its last complete chunk.
+        #[arg(long)]
+        recover: bool,
+    },
+    /// Rewrite a bag, finished or not (after a crash), into a finished one: every message up
+    /// to the last complete chunk.
+    Recover {
+        /// The damaged bag.
+        input: PathBuf,
+        /// The finished bag to write.
+        output: PathBuf,
+    },
+}
+
+/// Arguments of `rosi-cli replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The bag (of `rosi-cli sim --record`, or of ROS 2 tools with sensor_msgs on the
+    /// profile's topics).
+    file: PathBuf,
+    /// Replay at this multiple of the recorded speed.
+    #[arg(long, default_value_t = 1.0, conflicts_with = "fast")]
+    rate: f64,
+    /// Replay as fast as the controller answers (lock-step).
+    #[arg(long)]
+    fast: bool,
+    /// Report per topic the largest difference between the recomputed and the recorded
+    /// commands, controller status and odometry; exit status 1 unless all are bit-exact.
+    #[arg(long)]
+    compare: bool,
+    /// Record the replay into this bag.
+    #[arg(long)]
+    record: Option<PathBuf>,
+}
+
+/// Why a bag command failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BagCommandError {
+    /// The bag.
+    #[error(transparent)]
+    Bag(#[from] rosi_bag::BagError),
+    /// The replay.
+    #[error(transparent)]
+    Replay(#[from] rosi_cli::replay::ReplayError),
+    /// A bad argument.
+    #[error("{0}")]
+    Argument(String),
+}
+
+/// Runs `rosi-cli bag ...`.
+pub fn bag(args: &BagArgs) -> Result<bool, BagCommandError> {
+    match &args.command {
+        BagCommand::Info { file, recover } => {
+            let bag = if *recover {
+                Bag::open_recovering(file)?
+            } else {
+                Bag::open(file)?
+            };
+            print!("{}", bag.info()?);
+        }
+        BagCommand::Recover { input, output } => {
+            let (counts, finished) = rosi_bag::recover(input, output)?;
+            println!(
+                "wrote {} messages on {} topics into {}{}",
+                counts.values().sum::<u64>(),
+                counts.len(),
+                output.display(),
+                if finished {
+                    " (the input was finished already)"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    Ok(true)
+}
+
+/// Runs `rosi-cli replay`; with `--compare`, returns whether everything was bit-exact.
+pub fn replay_command(args: &ReplayArgs) -> Result<bool, BagCommandError> {
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(BagCommandError::Argument(format!(
+            "--rate {} must be a positive number",
+            args.rate
+        )));
+    }
+    let options = ReplayOptions {
+        pacing: if args.fast {
+            Pacing::Fast
+        } else {
+            Pacing::Rate(args.rate)
+        },
+        compare: args.compare,
+        record: args.record.clone(),
+        ..ReplayOptions::fast(&args.file)
+    };
+    let report = replay(&options)?;
+    print!("{report}");
+    Ok(report.identical())
+}

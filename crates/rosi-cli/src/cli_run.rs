@@ -1,0 +1,115 @@
+//! The `run` subcommand: arguments, signals, output and exit status.
+
+use crate::cli_sim::ControllerArg;
+use clap::{Args, ValueEnum};
+use rosi_cli::live::{self, LiveError, Preset, RunOptions};
+use rosi_driver::{Profile, ProfileError};
+use rosi_pfc::{Config, ConfigError};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The presets on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PresetArg {
+    /// The 0.14 m step.
+    Step,
+    /// The 0.18 m AS68 rail.
+    Rail,
+}
+
+impl From<PresetArg> for Preset {
+    fn from(p: PresetArg) -> Self {
+        match p {
+            PresetArg::Step => Preset::Step,
+            PresetArg::Rail => Preset::Rail,
+        }
+    }
+}
+
+/// Arguments of `rosi-cli run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The robot profile (TOML: topics, DDS domain, QoS, joint signs and offsets, limits;
+    /// see crates/rosi-driver/profiles/rosi.toml).
+    #[arg(long)]
+    profile: PathBuf,
+    /// The flipper control law.
+    #[arg(long, value_enum, default_value = "pfc")]
+    controller: ControllerArg,
+    /// The obstacle the sequence is tuned for.
+    #[arg(long, value_enum, default_value = "rail")]
+    preset: PresetArg,
+    /// Forward speed, m/s (default: the thesis' 0.11 for the step, 0.13 for the rail).
+    #[arg(long)]
+    speed: Option<f64>,
+    /// A controller configuration (TOML with [pfc], [qp], [sequence]; see rosi-pfc) instead of
+    /// the preset's.
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+/// Why `run` could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunCommandError {
+    /// The profile could not be used.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+    /// The configuration file could not be used.
+    #[error("{path}: {source}")]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: ConfigError,
+    },
+    /// The signal handler could not be installed.
+    #[error("cannot handle SIGINT/SIGTERM: {0}")]
+    Signal(#[from] ctrlc::Error),
+    /// The run failed.
+    #[error(transparent)]
+    Live(#[from] LiveError),
+}
+
+/// Runs `rosi-cli run` until SIGINT or SIGTERM.
+pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
+    rosi_driver::logging::init_stderr(log::Level::Info);
+    let profile = Profile::load(&args.profile)?;
+    let config = args
+        .config
+        .as_ref()
+        .map(|path| {
+            Config::from_file(path).map_err(|source| RunCommandError::Config {
+                path: path.clone(),
+                source,
+            })
+        })
+        .transpose()?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))?;
+    let options = RunOptions {
+        controller: args.controller.into(),
+        preset: args.preset.into(),
+        speed: args.speed,
+        config,
+    };
+    let summary = live::run(&profile, &options, &stop)?;
+    let c = summary.controller;
+    println!("{}", summary.driver);
+    println!(
+        "controller: {} periods, {} held for telemetry, {} overruns, {} step errors, {} transitions",
+        c.periods,
+        c.held,
+        c.overruns,
+        summary.log.step_errors,
+        summary.log.transitions.len()
+    );
+    let o = &summary.odometry;
+    println!(
+        "odometry: {} revolutions, {} estimates, {} non-finite points dropped",
+        o.revolutions, o.estimates, o.non_finite_points
+    );
+    eprintln!("rosi-cli run: stopped, zero speeds sent");
+    Ok(())
+}

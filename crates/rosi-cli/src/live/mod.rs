@@ -1,0 +1,169 @@
+//! `rosi-cli run`: the driver bridge and the controller node over rosi-bus, free-running
+//! against a ROS 2 robot (the real ROSI, or `rosi-cli sim --ros2`).
+//!
+//! [`run`] starts the [`Bridge`] of the robot profile (ROS 2 telemetry onto the bus, bus
+//! commands through the watchdog and limits onto ROS 2), the 3D odometry node of rosi-odom on
+//! its own thread (the bridged VLP-16 clouds and IMU in, `Odometry` out), and runs the
+//! controller ([`controller::FreeRunning`]) in the calling thread every sample time of its
+//! configuration until the stop flag is set (the binary sets it on SIGINT or SIGTERM). On the
+//! way out the controller publishes zero speeds and the bridge sends zero speeds to the robot
+//! before it leaves the DDS domain.
+
+pub mod controller;
+
+use crate::sim::controller::{ControllerKind, ControllerLog};
+use crate::sim::run::{RAIL_SPEED, STEP_SPEED};
+use crate::sim::{ControllerCore, Mission};
+use controller::{FreeRunStats, FreeRunning};
+use rosi_bus::{Bus, BusError, unique_prefix};
+use rosi_driver::{Bridge, BridgeError, BridgeStats, Profile};
+use rosi_kinematics::RobotGeometry;
+use rosi_odom::node::{OdometryLog, OdometryNode, OdometryNodeConfig};
+use rosi_pfc::{Config, ConfigError, SequenceConfig};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// The obstacle the sequence is tuned for: its table of thresholds and references.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Preset {
+    /// The thesis' 0.14 m step (Table 5.2), default speed [`STEP_SPEED`].
+    Step,
+    /// The thesis' AS68 rail (Table 5.4), default speed [`RAIL_SPEED`].
+    Rail,
+}
+
+impl Preset {
+    /// The sequence table of the preset.
+    pub fn sequence(self) -> SequenceConfig {
+        match self {
+            Preset::Step => SequenceConfig::thesis_step(),
+            Preset::Rail => SequenceConfig::thesis_rail(),
+        }
+    }
+
+    /// The thesis' forward speed for the obstacle, m/s.
+    pub fn speed(self) -> f64 {
+        match self {
+            Preset::Step => STEP_SPEED,
+            Preset::Rail => RAIL_SPEED,
+        }
+    }
+}
+
+/// What `rosi-cli run` runs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    /// The flipper control law.
+    pub controller: ControllerKind,
+    /// The obstacle preset (used when `config` is `None`, and for the default speed).
+    pub preset: Preset,
+    /// Forward speed, m/s; `None`: the preset's.
+    pub speed: Option<f64>,
+    /// Controller parameters; `None`: defaults with the preset's sequence table.
+    pub config: Option<Config>,
+}
+
+/// Why `rosi-cli run` could not run or stopped on an error.
+#[derive(Debug, thiserror::Error)]
+pub enum LiveError {
+    /// The controller refused its configuration.
+    #[error("controller configuration: {0}")]
+    Config(#[from] ConfigError),
+    /// The forward speed is not a finite number.
+    #[error("the forward speed {0} m/s is not finite")]
+    Speed(f64),
+    /// The sample time is not a positive duration.
+    #[error("the sample time {0} s is not a positive duration")]
+    SampleTime(f64),
+    /// The driver bridge failed.
+    #[error("driver: {0}")]
+    Bridge(#[from] BridgeError),
+    /// The controller node's bus failed.
+    #[error("controller node: {0}")]
+    Controller(#[from] BusError),
+    /// The odometry node's bus failed.
+    #[error("odometry node: {0}")]
+    Odometry(BusError),
+    /// The odometry thread panicked.
+    #[error("the odometry node panicked")]
+    OdometryPanic,
+}
+
+/// How often the odometry node looks at the stop flag when no data arrives.
+const ODOMETRY_POLL: Duration = Duration::from_millis(50);
+
+/// A finished `rosi-cli run`.
+#[derive(Debug)]
+pub struct RunSummary {
+    /// The driver's counters.
+    pub driver: Arc<BridgeStats>,
+    /// The controller's counters.
+    pub controller: FreeRunStats,
+    /// The controller's log (sequence transitions, step errors, fallbacks).
+    pub log: ControllerLog,
+    /// The odometry's log (revolutions, estimates, failures with reasons).
+    pub odometry: OdometryLog,
+}
+
+/// Runs the bridge of `profile` and the controller of `options` until `stop` is set.
+pub fn run(
+    profile: &Profile,
+    options: &RunOptions,
+    stop: &AtomicBool,
+) -> Result<RunSummary, LiveError> {
+    let config = options.config.clone().unwrap_or_else(|| Config {
+        pfc: Default::default(),
+        qp: Default::default(),
+        sequence: options.preset.sequence(),
+    });
+    let speed = options.speed.unwrap_or(options.preset.speed());
+    if !speed.is_finite() {
+        return Err(LiveError::Speed(speed));
+    }
+    let period = Duration::try_from_secs_f64(config.pfc.sample_time)
+        .ok()
+        .filter(|p| !p.is_zero())
+        .ok_or(LiveError::SampleTime(config.pfc.sample_time))?;
+    let core = ControllerCore::new(
+        options.controller,
+        &config,
+        &RobotGeometry::rosi(),
+        Mission::Straight { speed },
+    )?;
+    let controller = FreeRunning::new(core, profile.watchdog_timeout);
+    let prefix = unique_prefix("run");
+    let bridge = Bridge::start(profile, &prefix)?;
+    let driver = Arc::clone(bridge.stats());
+    log::info!(
+        "rosi-cli run: {} controller at {:.0} Hz, {speed} m/s, on DDS domain {}",
+        options.controller.name(),
+        1.0 / period.as_secs_f64(),
+        profile.ros.domain_id
+    );
+    let odometry_config = OdometryNodeConfig::for_geometry(&RobotGeometry::rosi());
+    let (result, odometry) = std::thread::scope(|scope| {
+        let odometry = scope.spawn(|| {
+            let bus = Bus::open(&prefix, "odometry")?;
+            OdometryNode::new(&bus, odometry_config)?.run_free(stop, ODOMETRY_POLL)
+        });
+        let result = Bus::open(&prefix, "controller")
+            .and_then(|bus| controller::run_node(&bus, controller, period, stop));
+        // The controller ended (stop, or an error): the odometry follows it.
+        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        (result, odometry.join())
+    });
+    // The bridge sends zero speeds to the robot whatever happened to the controller.
+    let bridge_result = bridge.shutdown();
+    let (log, stats) = result?;
+    bridge_result?;
+    let odometry = odometry
+        .map_err(|_| LiveError::OdometryPanic)?
+        .map_err(LiveError::Odometry)?;
+    Ok(RunSummary {
+        driver,
+        controller: stats,
+        log,
+        odometry,
+    })
+}

@@ -1,0 +1,631 @@
+//! `rosi-cli replay`: the recorded sensor topics of a bag back onto the bus, with their
+//! recorded timing, and the controller node on them as in `sim`; `--compare` sets what it
+//! recomputes against what the bag recorded.
+//!
+//! The replay node is the owner of the lock-step clock. Before tick k (the bag's `/clock`
+//! message k, or for a bag without a clock every control period from its first message) it
+//! publishes every recorded input (joints, IMU, ground truth, point cloud, laser scan) logged
+//! at or before the tick's time, in file order, then ticks; the controller answers the tick
+//! as in `sim`. `--fast` ticks as fast as the participants answer, `--rate X` paces the ticks
+//! at X times the recorded speed. Either way the run is deterministic: the same bag gives the
+//! same commands, and a bag of `rosi-cli sim` gives back its own commands bit for bit.
+//!
+//! Times are rebased so that the first tick is at 0 (as in `sim`, whose bags are unchanged by
+//! it); recomputed outputs are matched to recorded ones by stamp.
+
+use crate::record::{RecordedRun, Recording, RecordingError};
+use crate::sim::controller::{self, ControllerCore, ControllerLog};
+use rosi_bag::recorder::RecordSummary;
+use rosi_bag::{Bag, BagError, BagMessage, BagTopic, check_channel};
+use rosi_bus::{
+    Bus, BusError, ClockOwner, ControllerStatus, FlipperCommand, GroundTruth, Imu, JointState,
+    LaserScan, Odometry, PointCloud, Publisher, Subscriber, TractionCommand, unique_prefix,
+};
+use rosi_kinematics::RobotGeometry;
+use rosi_pfc::ConfigError;
+use rosi_sim::ScenarioKind;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// How long a node waits for its peer before the replay fails.
+const BUS_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How fast the ticks follow each other.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pacing {
+    /// As fast as the participants answer.
+    Fast,
+    /// This many times the recorded speed (1: real time).
+    Rate(f64),
+}
+
+/// What to replay and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayOptions {
+    /// The bag.
+    pub bag: PathBuf,
+    /// The pacing.
+    pub pacing: Pacing,
+    /// Compare the recomputed outputs with the recorded ones.
+    pub compare: bool,
+    /// Record the replay into this bag.
+    pub record: Option<PathBuf>,
+    /// The scenario whose controller runs when the bag has no run description (a bag of ROS 2
+    /// tools).
+    pub fallback_scenario: ScenarioKind,
+}
+
+impl ReplayOptions {
+    /// Replays `bag` as fast as possible, without comparing or recording.
+    pub fn fast(bag: impl Into<PathBuf>) -> Self {
+        Self {
+            bag: bag.into(),
+            pacing: Pacing::Fast,
+            compare: false,
+            record: None,
+            fallback_scenario: ScenarioKind::Rail,
+        }
+    }
+}
+
+/// Why a replay could not be carried out.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The bag is unreadable, or a message of it.
+    #[error(transparent)]
+    Bag(Box<BagError>),
+    /// The bag holds none of the topics the controller reads.
+    #[error("{path}: nothing to replay: none of {topics} is in the bag")]
+    NoInput {
+        /// The bag.
+        path: PathBuf,
+        /// The input topics.
+        topics: String,
+    },
+    /// The run description of the bag is unusable.
+    #[error("{path}: run description: {reason}")]
+    Description {
+        /// The bag.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The controller refused its configuration.
+    #[error("controller configuration: {0}")]
+    Config(#[from] ConfigError),
+    /// The replay node's bus failed.
+    #[error("replay node: {0}")]
+    Bus(#[from] BusError),
+    /// The controller node failed.
+    #[error("controller node: {0}")]
+    Controller(BusError),
+    /// The controller thread panicked.
+    #[error("the controller node panicked")]
+    ControllerPanic,
+    /// The recording of the replay failed.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+}
+
+impl From<BagError> for ReplayError {
+    fn from(e: BagError) -> Self {
+        Self::Bag(Box::new(e))
+    }
+}
+
+/// The largest difference on one output topic.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopicComparison {
+    /// The bag topic.
+    pub topic: &'static str,
+    /// Messages recorded in the bag.
+    pub recorded: u64,
+    /// Messages recomputed by the replay.
+    pub recomputed: u64,
+    /// Recomputed messages with a recorded one of the same stamp.
+    pub matched: u64,
+    /// Largest absolute difference over every field of the matched messages (0 where both
+    /// are NaN, infinite where one is).
+    pub max_difference: f64,
+    /// Matched messages that are not bit for bit identical.
+    pub differing: u64,
+}
+
+impl TopicComparison {
+    /// Every recorded message recomputed bit for bit, and nothing else.
+    pub fn identical(&self) -> bool {
+        self.differing == 0 && self.matched == self.recorded && self.matched == self.recomputed
+    }
+}
+
+/// What a replay did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReplayReport {
+    /// The bag.
+    pub bag: PathBuf,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Simulated (recorded) time replayed, s.
+    pub duration_s: f64,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Messages published per input topic.
+    pub published: BTreeMap<&'static str, u64>,
+    /// Input topics the bag lacks (the controller runs without them).
+    pub missing: Vec<&'static str>,
+    /// Topics of the bag neither replayed nor compared, with their types.
+    pub ignored: Vec<(String, String)>,
+    /// Per output topic, with `--compare`.
+    pub comparisons: Vec<TopicComparison>,
+    /// The controller's log.
+    pub controller: ControllerLog,
+    /// The recording, with `--record`.
+    pub recording: Option<RecordSummary>,
+}
+
+impl ReplayReport {
+    /// Whether every compared topic came back bit for bit.
+    pub fn identical(&self) -> bool {
+        self.comparisons.iter().all(TopicComparison::identical)
+    }
+}
+
+impl std::fmt::Display for ReplayReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "replayed {}: {} ticks, {:.2} s recorded in {:.2} s wall ({:.1}x real time)",
+            self.bag.display(),
+            self.ticks,
+            self.duration_s,
+            self.wall_s,
+            self.duration_s / self.wall_s.max(1e-9)
+        )?;
+        for (topic, n) in &self.published {
+            writeln!(f, "  published {topic:40} {n:>7}")?;
+        }
+        for topic in &self.missing {
+            writeln!(f, "  missing   {topic} (not in the bag)")?;
+        }
+        for (topic, type_name) in &self.ignored {
+            writeln!(f, "  ignored   {topic} ({type_name})")?;
+        }
+        for c in &self.comparisons {
+            writeln!(
+                f,
+                "  compare   {:40} max difference {:e} over {} matched ({} recorded, {} recomputed, {} not bit-exact){}",
+                c.topic,
+                c.max_difference,
+                c.matched,
+                c.recorded,
+                c.recomputed,
+                c.differing,
+                if c.identical() { "" } else { "  DIFFERS" }
+            )?;
+        }
+        if let Some(r) = &self.recording {
+            write!(f, "{r}")?;
+        }
+        Ok(())
+    }
+}
+
+/// A recorded input, published before the tick of its log time.
+#[derive(Debug)]
+struct Input {
+    log_time: u64,
+    msg: BagMessage,
+}
+
+/// The publishers of the input topics.
+struct Inputs {
+    joints: Publisher<JointState>,
+    imu: Publisher<Imu>,
+    truth: Publisher<GroundTruth>,
+    cloud: Publisher<PointCloud>,
+    scan: Publisher<LaserScan>,
+    published: BTreeMap<&'static str, u64>,
+}
+
+/// The input topics, bag names.
+const INPUT_TOPICS: [&str; 5] = [
+    JointState::ROS_TOPIC,
+    Imu::ROS_TOPIC,
+    GroundTruth::ROS_TOPIC,
+    PointCloud::ROS_TOPIC,
+    LaserScan::ROS_TOPIC,
+];
+
+/// Decodes `msg` into a loaned sample of `publisher`, rebased by `offset` ns, and sends it.
+fn publish<T: BagTopic>(
+    publisher: &mut Publisher<T>,
+    msg: &BagMessage,
+    offset: u64,
+) -> Result<(), ReplayError> {
+    let mut loan = publisher.loan()?;
+    msg.decode_into(&mut *loan)?;
+    let header = loan.header_mut();
+    header.stamp_ns = header.stamp_ns.saturating_sub(offset);
+    loan.send()?;
+    Ok(())
+}
+
+impl Inputs {
+    fn new(bus: &Bus) -> Result<Self, BusError> {
+        Ok(Self {
+            joints: bus.publisher()?,
+            imu: bus.publisher()?,
+            truth: bus.publisher()?,
+            cloud: bus.publisher()?,
+            scan: bus.publisher()?,
+            published: BTreeMap::new(),
+        })
+    }
+
+    /// Checks that `msg`'s channel has the type of its input topic; `false` if it is not an
+    /// input topic.
+    fn accepts(msg: &BagMessage) -> Result<bool, BagError> {
+        let channel = &msg.channel;
+        match channel.topic.as_str() {
+            JointState::ROS_TOPIC => check_channel::<<JointState as BagTopic>::Ros>(channel)?,
+            Imu::ROS_TOPIC => check_channel::<<Imu as BagTopic>::Ros>(channel)?,
+            GroundTruth::ROS_TOPIC => check_channel::<<GroundTruth as BagTopic>::Ros>(channel)?,
+            PointCloud::ROS_TOPIC => check_channel::<<PointCloud as BagTopic>::Ros>(channel)?,
+            LaserScan::ROS_TOPIC => check_channel::<<LaserScan as BagTopic>::Ros>(channel)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    fn publish(&mut self, msg: &BagMessage, offset: u64) -> Result<(), ReplayError> {
+        let topic = match msg.channel.topic.as_str() {
+            JointState::ROS_TOPIC => {
+                publish(&mut self.joints, msg, offset)?;
+                JointState::ROS_TOPIC
+            }
+            Imu::ROS_TOPIC => {
+                publish(&mut self.imu, msg, offset)?;
+                Imu::ROS_TOPIC
+            }
+            GroundTruth::ROS_TOPIC => {
+                publish(&mut self.truth, msg, offset)?;
+                GroundTruth::ROS_TOPIC
+            }
+            PointCloud::ROS_TOPIC => {
+                publish(&mut self.cloud, msg, offset)?;
+                PointCloud::ROS_TOPIC
+            }
+            _ => {
+                publish(&mut self.scan, msg, offset)?;
+                LaserScan::ROS_TOPIC
+            }
+        };
+        *self.published.entry(topic).or_default() += 1;
+        Ok(())
+    }
+}
+
+/// An output topic the replay compares: its values as a flat list of numbers.
+trait Output: BagTopic + Default + Copy {
+    fn values(&self) -> Vec<f64>;
+}
+
+impl Output for FlipperCommand {
+    fn values(&self) -> Vec<f64> {
+        self.speed.to_vec()
+    }
+}
+
+impl Output for TractionCommand {
+    fn values(&self) -> Vec<f64> {
+        self.speed.to_vec()
+    }
+}
+
+impl Output for ControllerStatus {
+    fn values(&self) -> Vec<f64> {
+        let mut v = vec![
+            f64::from(self.state_code),
+            self.reference,
+            self.output,
+            self.predicted,
+            self.error,
+        ];
+        v.extend(self.command);
+        v
+    }
+}
+
+impl Output for Odometry {
+    fn values(&self) -> Vec<f64> {
+        let mut v = self.pose.position.to_vec();
+        v.extend(self.pose.orientation);
+        v.extend(self.twist.linear);
+        v.extend(self.twist.angular);
+        v
+    }
+}
+
+/// The difference of two values: 0 if they are the same bits or both NaN.
+fn difference(a: f64, b: f64) -> f64 {
+    if a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()) {
+        0.0
+    } else if a.is_nan() || b.is_nan() {
+        f64::INFINITY
+    } else {
+        (a - b).abs()
+    }
+}
+
+/// One output topic: the recorded values by stamp, and the subscriber of the recomputed.
+struct Compared<T: Output> {
+    recorded: BTreeMap<u64, Vec<f64>>,
+    recorded_count: u64,
+    subscriber: Subscriber<T>,
+    result: TopicComparison,
+}
+
+impl<T: Output> Compared<T> {
+    fn new(bus: &Bus) -> Result<Self, BusError> {
+        Ok(Self {
+            recorded: BTreeMap::new(),
+            recorded_count: 0,
+            subscriber: bus.subscriber()?,
+            result: TopicComparison {
+                topic: T::ROS_TOPIC,
+                recorded: 0,
+                recomputed: 0,
+                matched: 0,
+                max_difference: 0.0,
+                differing: 0,
+            },
+        })
+    }
+
+    /// Keeps `msg` if it is a recorded message of this topic.
+    fn offer(&mut self, msg: &BagMessage) -> Result<bool, BagError> {
+        if !msg.is::<T>() {
+            return Ok(false);
+        }
+        let value: T = msg.decode()?;
+        self.recorded
+            .insert(value.header().stamp_ns, value.values());
+        self.recorded_count += 1;
+        Ok(true)
+    }
+
+    /// Compares every recomputed message queued, rebased back by `offset` ns.
+    fn compare_queued(&mut self, offset: u64) -> Result<(), BusError> {
+        while let Some(msg) = self.subscriber.receive()? {
+            self.result.recomputed += 1;
+            let Some(recorded) = self.recorded.get(&(msg.header().stamp_ns + offset)) else {
+                continue;
+            };
+            self.result.matched += 1;
+            let values = msg.values();
+            let diff = if values.len() == recorded.len() {
+                values
+                    .iter()
+                    .zip(recorded)
+                    .map(|(&a, &b)| difference(a, b))
+                    .fold(0.0, f64::max)
+            } else {
+                f64::INFINITY
+            };
+            if values
+                .iter()
+                .zip(recorded)
+                .any(|(a, b)| a.to_bits() != b.to_bits())
+            {
+                self.result.differing += 1;
+            }
+            self.result.max_difference = self.result.max_difference.max(diff);
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> TopicComparison {
+        self.result.recorded = self.recorded_count;
+        self.result
+    }
+}
+
+/// The output topics.
+struct Outputs {
+    flippers: Compared<FlipperCommand>,
+    traction: Compared<TractionCommand>,
+    status: Compared<ControllerStatus>,
+    odometry: Compared<Odometry>,
+}
+
+impl Outputs {
+    fn new(bus: &Bus) -> Result<Self, BusError> {
+        Ok(Self {
+            flippers: Compared::new(bus)?,
+            traction: Compared::new(bus)?,
+            status: Compared::new(bus)?,
+            odometry: Compared::new(bus)?,
+        })
+    }
+
+    /// Keeps `msg` if it is a recorded output.
+    fn offer(&mut self, msg: &BagMessage) -> Result<(), BagError> {
+        let _kept = self.flippers.offer(msg)?
+            || self.traction.offer(msg)?
+            || self.status.offer(msg)?
+            || self.odometry.offer(msg)?;
+        Ok(())
+    }
+
+    fn compare_queued(&mut self, offset: u64) -> Result<(), BusError> {
+        self.flippers.compare_queued(offset)?;
+        self.traction.compare_queued(offset)?;
+        self.status.compare_queued(offset)?;
+        self.odometry.compare_queued(offset)
+    }
+
+    /// The comparisons; odometry only if it was recorded or recomputed.
+    fn finish(self) -> Vec<TopicComparison> {
+        let mut v = vec![
+            self.flippers.finish(),
+            self.traction.finish(),
+            self.status.finish(),
+        ];
+        let odometry = self.odometry.finish();
+        if odometry.recorded > 0 || odometry.recomputed > 0 {
+            v.push(odometry);
+        }
+        v
+    }
+}
+
+/// The tick times of the replay, ns: the bag's clock, or every `period_ns` from the first
+/// input to the last.
+fn tick_times(clock: Vec<u64>, inputs: &[Input], period_ns: u64) -> Vec<u64> {
+    if !clock.is_empty() {
+        return clock;
+    }
+    let (Some(first), Some(last)) = (
+        inputs.iter().map(|i| i.log_time).min(),
+        inputs.iter().map(|i| i.log_time).max(),
+    ) else {
+        return Vec::new();
+    };
+    (0..)
+        .map(|k| first + k * period_ns.max(1))
+        .take_while(|&t| t <= last)
+        .collect()
+}
+
+/// Replays the bag of `options`.
+pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
+    let wall = Instant::now();
+    let bag = Bag::open(&options.bag)?;
+    let info = bag.info()?;
+    let run = RecordedRun::from_bag(&info, options.fallback_scenario).map_err(|reason| {
+        ReplayError::Description {
+            path: options.bag.clone(),
+            reason,
+        }
+    })?;
+    let mission = run.mission().map_err(|reason| ReplayError::Description {
+        path: options.bag.clone(),
+        reason,
+    })?;
+    let prefix = unique_prefix("replay");
+    let bus = Bus::open(&prefix, "replay")?;
+    let mut publishers = Inputs::new(&bus)?;
+    let mut outputs = Outputs::new(&bus)?;
+    let mut inputs = Vec::new();
+    let mut clock = Vec::new();
+    let mut ignored = BTreeMap::new();
+    for msg in bag.messages() {
+        let msg = msg?;
+        if msg.is::<rosi_bus::Clock>() {
+            check_channel::<<rosi_bus::Clock as BagTopic>::Ros>(&msg.channel)?;
+            clock.push(msg.log_time);
+        } else if Inputs::accepts(&msg)? {
+            inputs.push(Input {
+                log_time: msg.log_time,
+                msg,
+            });
+        } else if is_output(&msg) {
+            if options.compare {
+                outputs.offer(&msg)?;
+            }
+        } else {
+            ignored.insert(msg.channel.topic.clone(), msg.channel.schema_name.clone());
+        }
+    }
+    if inputs.is_empty() {
+        return Err(ReplayError::NoInput {
+            path: options.bag.clone(),
+            topics: INPUT_TOPICS.join(", "),
+        });
+    }
+    let missing = INPUT_TOPICS
+        .into_iter()
+        .filter(|t| info.topic(t).is_none())
+        .collect();
+    let period_ns = (run.config.pfc.sample_time * 1e9).round() as u64;
+    let ticks = tick_times(clock, &inputs, period_ns);
+    let offset = ticks.first().copied().unwrap_or(0);
+    let step_ns = match ticks.as_slice() {
+        [a, b, ..] => b - a,
+        _ => period_ns,
+    };
+
+    let recording = options
+        .record
+        .as_deref()
+        .map(|path| {
+            let metadata = info
+                .metadata(crate::record::RUN_METADATA)
+                .cloned()
+                .map_or_else(|| run.metadata(), Ok)?;
+            Recording::start(&prefix, path, metadata, BUS_TIMEOUT)
+        })
+        .transpose()?;
+    let core = ControllerCore::new(run.controller, &run.config, &RobotGeometry::rosi(), mission)?;
+    let controller_prefix = prefix.clone();
+    let handle = std::thread::spawn(move || -> Result<ControllerLog, BusError> {
+        let bus = Bus::open(&controller_prefix, controller::CONTROLLER_NODE)?;
+        controller::run_node(&bus, core, BUS_TIMEOUT)
+    });
+    let participants = crate::record::participants(recording.as_ref());
+    let result = (|| -> Result<(), ReplayError> {
+        let mut owner = ClockOwner::lock_step(&bus, &participants, step_ns, BUS_TIMEOUT)?;
+        owner.wait_for_participants()?;
+        let start = Instant::now();
+        let mut next = 0;
+        for &t in &ticks {
+            while let Some(input) = inputs.get(next).filter(|i| i.log_time <= t) {
+                publishers.publish(&input.msg, offset)?;
+                next += 1;
+            }
+            if let Pacing::Rate(rate) = options.pacing {
+                let due = Duration::from_secs_f64((t - offset) as f64 * 1e-9 / rate);
+                if let Some(wait) = due.checked_sub(start.elapsed()) {
+                    std::thread::sleep(wait);
+                }
+            }
+            owner.tick()?;
+            outputs.compare_queued(offset)?;
+        }
+        Ok(())
+    })();
+    let controller = handle.join().map_err(|_| ReplayError::ControllerPanic)?;
+    let recording = recording.map(Recording::finish).transpose();
+    result?;
+    let controller = controller.map_err(ReplayError::Controller)?;
+    let recording = recording?;
+    drop(bus);
+    Ok(ReplayReport {
+        bag: options.bag.clone(),
+        ticks: ticks.len() as u64,
+        duration_s: match (ticks.first(), ticks.last()) {
+            (Some(a), Some(b)) => (b - a + step_ns) as f64 * 1e-9,
+            _ => 0.0,
+        },
+        wall_s: wall.elapsed().as_secs_f64(),
+        published: publishers.published,
+        missing,
+        ignored: ignored.into_iter().collect(),
+        comparisons: if options.compare {
+            outputs.finish()
+        } else {
+            Vec::new()
+        },
+        controller,
+        recording,
+    })
+}
+
+/// Whether `msg` is on an output topic (recomputed by the replay, so not replayed).
+fn is_output(msg: &BagMessage) -> bool {
+    msg.is::<FlipperCommand>()
+        || msg.is::<TractionCommand>()
+        || msg.is::<ControllerStatus>()
+        || msg.is::<Odometry>()
+}

@@ -1,0 +1,416 @@
+//! `rosi-cli run` and `rosi-cli sim --ros2` over DDS, each DDS process inside a network
+//! namespace the test creates and deletes (loopback only, multicast on `lo`), on a DDS domain
+//! of its own:
+//!
+//! - interop: a Cyclone DDS participant (python `cyclonedds`, the rosi-driver peer script)
+//!   plays the robot and `rosi-cli run` answers;
+//! - end to end: `rosi-cli sim --ros2` plays the robot and `rosi-cli run` controls it.
+//!
+//! Both use a profile with inverted joints, so a sign error anywhere shows. Each skips with a
+//! reason when its peer (the python with cyclonedds, see crates/rosi-driver/ci/install-peers.sh)
+//! or the rights to create a namespace are missing, unless `ROSI_REQUIRE_PEERS=1`.
+
+use rosi_cli::sim::{ControllerKind, RunConfig};
+use rosi_driver::netns::NetNs;
+use rosi_driver::profile::ROSI_PROFILE_TOML;
+use rosi_kinematics::{RobotGeometry, SkidSteer};
+use rosi_sim::ScenarioKind;
+use serde::Deserialize;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const ROSI_CLI: &str = env!("CARGO_BIN_EXE_rosi-cli");
+
+/// The python with cyclonedds: `$ROSI_PEER_PYTHON`, else the venv of the peer installer.
+fn peer_python() -> Result<PathBuf, String> {
+    let python = match std::env::var_os("ROSI_PEER_PYTHON") {
+        Some(p) => PathBuf::from(p),
+        None => PathBuf::from(
+            std::env::var_os("ROSI_PEER_VENV").unwrap_or_else(|| "/tmp/rosi-peers-venv".into()),
+        )
+        .join("bin/python"),
+    };
+    let ok = Command::new(&python)
+        .args(["-c", "import cyclonedds.domain"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if ok {
+        Ok(python)
+    } else {
+        Err(format!(
+            "no python with cyclonedds at {} (run crates/rosi-driver/ci/install-peers.sh)",
+            python.display()
+        ))
+    }
+}
+
+/// Skips (returns `None`) with a one-line reason, or fails under `ROSI_REQUIRE_PEERS=1`.
+fn require<T>(peer: Result<T, String>) -> Option<T> {
+    match peer {
+        Ok(v) => Some(v),
+        Err(reason) => {
+            let required = std::env::var("ROSI_REQUIRE_PEERS").as_deref() == Ok("1");
+            assert!(
+                !required,
+                "peer required (ROSI_REQUIRE_PEERS=1) but missing: {reason}"
+            );
+            eprintln!("skipped: {reason}");
+            None
+        }
+    }
+}
+
+/// A child process killed when dropped (so a failing test leaves nothing running).
+struct Guarded(Child);
+
+impl Guarded {
+    fn spawn(mut command: Command, what: &str) -> Guarded {
+        Guarded(
+            command
+                .stdin(Stdio::null())
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .expect(what),
+        )
+    }
+
+    /// Sends SIGINT, as Ctrl-C does (`ip netns exec` execs the program: same pid).
+    fn interrupt(&self) {
+        let status = Command::new("kill")
+            .args(["-INT", &self.0.id().to_string()])
+            .status()
+            .expect("run kill");
+        assert!(status.success(), "kill -INT failed");
+    }
+}
+
+impl Drop for Guarded {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The output of a finished child.
+struct Finished {
+    ok: bool,
+    out: String,
+    err: String,
+}
+
+/// Waits for the child, killing it after `timeout`.
+fn finish(mut child: Guarded, timeout: Duration) -> Finished {
+    let start = Instant::now();
+    let ok = loop {
+        match child.0.try_wait() {
+            Ok(Some(status)) => break status.success(),
+            Ok(None) if start.elapsed() < timeout => std::thread::sleep(Duration::from_millis(20)),
+            _ => {
+                let _ = child.0.kill();
+                break false;
+            }
+        }
+    };
+    let mut out = String::new();
+    let mut err = String::new();
+    if let Some(mut s) = child.0.stdout.take() {
+        let _ = s.read_to_string(&mut out);
+    }
+    if let Some(mut s) = child.0.stderr.take() {
+        let _ = s.read_to_string(&mut err);
+    }
+    Finished { ok, out, err }
+}
+
+/// The test profile: domain `domain`; flipper 2 inverted with a 45 deg offset (the others as
+/// shipped: sign 1, offset -90 deg), the left tracks (modules 3, 4) inverted.
+fn test_profile(domain: u16) -> String {
+    let replace = [
+        ("domain_id = 0", format!("domain_id = {domain}")),
+        (
+            "module = 2\nnode_id = 2\nsign = 1\noffset_deg = -90.0",
+            "module = 2\nnode_id = 2\nsign = -1\noffset_deg = 45.0".to_owned(),
+        ),
+        (
+            "module = 3\nnode_id = 3\nsign = 1\n\n",
+            "module = 3\nnode_id = 3\nsign = -1\n\n".to_owned(),
+        ),
+        (
+            "module = 4\nnode_id = 4\nsign = 1\n\n",
+            "module = 4\nnode_id = 4\nsign = -1\n\n".to_owned(),
+        ),
+    ];
+    let mut text = ROSI_PROFILE_TOML.to_owned();
+    for (from, to) in replace {
+        assert!(text.contains(from), "{from}");
+        text = text.replacen(from, &to, 1);
+    }
+    text
+}
+
+/// A scratch folder with the test profile of `domain`, removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(label: &str, domain: u16) -> Scratch {
+        let dir = std::env::temp_dir().join(format!("rosi-cli-{label}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch folder");
+        std::fs::write(dir.join("profile.toml"), test_profile(domain)).expect("profile");
+        Scratch(dir)
+    }
+
+    fn profile(&self) -> PathBuf {
+        self.0.join("profile.toml")
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// `rosi-cli run --profile PROFILE ARGS...` inside `ns`.
+fn rosi_cli_run(ns: &NetNs, profile: &Path, args: &[&str]) -> Guarded {
+    let mut command = ns.command(ROSI_CLI);
+    command.arg("run").arg("--profile").arg(profile).args(args);
+    Guarded::spawn(command, "rosi-cli run")
+}
+
+/// Stops `rosi-cli run` with SIGINT and checks that it left cleanly, zero speeds sent.
+fn stop_run(run: Guarded, context: &str) -> Finished {
+    run.interrupt();
+    let run = finish(run, Duration::from_secs(15));
+    let context = format!(
+        "{context}\nrun stdout:\n{}\nrun stderr:\n{}",
+        run.out, run.err
+    );
+    assert!(run.ok, "rosi-cli run failed on SIGINT\n{context}");
+    assert!(
+        run.err.contains("rosi-driver stopped: zero speeds sent"),
+        "{context}"
+    );
+    run
+}
+
+#[derive(Debug, Deserialize)]
+struct Stream {
+    alive: Vec<Vec<(i64, f64)>>,
+    alive_count: usize,
+    after_silence: Vec<(f64, bool)>,
+}
+
+#[derive(Debug, Deserialize)]
+struct PeerReport {
+    period_ms: f64,
+    arms: Stream,
+    traction: Stream,
+}
+
+/// The forward speed of the interop run, m/s.
+const INTEROP_SPEED: f64 = 0.1;
+
+#[test]
+fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when_silent() {
+    let Some(python) = require(peer_python()) else {
+        return;
+    };
+    let Some(ns) = require(NetNs::create("cli-interop").map_err(|e| e.to_string())) else {
+        return;
+    };
+    let domain = 44;
+    let scratch = Scratch::new("interop", domain);
+    // Cyclone DDS on the namespace's loopback, multicast enabled.
+    let cyclone = "<CycloneDDS><Domain><General><Interfaces>\
+        <NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>";
+    let run = rosi_cli_run(
+        &ns,
+        &scratch.profile(),
+        &["--preset", "step", "--speed", &INTEROP_SPEED.to_string()],
+    );
+    // Raw angles of nodes 1..4, raw 120 deg (project 30 deg) but node 4 at its upper limit
+    // (raw 160 deg, project 70 deg), where a push toward the ground would drive it past the
+    // limit. Node 2 (sign -1, offset 45 deg) at raw 15 deg is at project 30 deg too.
+    let angles = [120f64, 15.0, 120.0, 160.0].map(f64::to_radians);
+    let angles = angles.map(|a| a.to_string()).join(",");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../rosi-driver/tests/peers/robot_peer.py"
+    );
+    let mut peer = ns.command(&python);
+    peer.arg(script)
+        .args(["--domain", &domain.to_string(), "--angles", &angles])
+        .env("CYCLONEDDS_URI", cyclone);
+    let peer = finish(
+        Guarded::spawn(peer, "the cyclonedds peer"),
+        Duration::from_secs(60),
+    );
+    let context = format!("peer stdout:\n{}\npeer stderr:\n{}", peer.out, peer.err);
+    let run = stop_run(run, &context);
+    let context = format!(
+        "{context}\nrun stdout:\n{}\nrun stderr:\n{}",
+        run.out, run.err
+    );
+    assert!(peer.ok, "the peer failed\n{context}");
+    let report: PeerReport =
+        serde_json::from_str(peer.out.trim()).unwrap_or_else(|e| panic!("{e}\n{context}"));
+
+    // Correctly typed (Cyclone decoded them as rosi_interfaces RosiJointArray) and signed:
+    // raw = sign * project speed. The tracks drive forward at the speed asked for.
+    let wheel = SkidSteer::from_geometry(&RobotGeometry::rosi())
+        .wheel_speeds(INTEROP_SPEED, 0.0)
+        .right;
+    let expected_traction = [(1, wheel), (2, wheel), (3, -wheel), (4, -wheel)];
+    assert!(report.arms.alive_count >= 20, "{context}");
+    assert!(report.traction.alive_count >= 20, "{context}");
+    for cmd in &report.traction.alive {
+        assert_eq!(cmd.len(), 4, "{context}");
+        for (&(id, got), (want_id, want)) in cmd.iter().zip(expected_traction) {
+            assert_eq!(id, want_id, "{context}");
+            assert!((got - want).abs() < 1e-9, "{cmd:?}\n{context}");
+        }
+    }
+    // Flippers: the controller moves all four alike (project speed u); node 2 is inverted,
+    // and node 4, at its upper limit, is held by the driver if u pushes it further.
+    for cmd in &report.arms.alive {
+        let ids: Vec<i64> = cmd.iter().map(|&(id, _)| id).collect();
+        assert_eq!(ids, [1, 2, 3, 4], "{context}");
+        let u = cmd[0].1;
+        assert!(u != 0.0, "{cmd:?}\n{context}");
+        assert!((cmd[1].1 + u).abs() < 1e-9, "{cmd:?}\n{context}");
+        assert!((cmd[2].1 - u).abs() < 1e-9, "{cmd:?}\n{context}");
+        let node4 = if u > 0.0 { 0.0 } else { u };
+        assert!((cmd[3].1 - node4).abs() < 1e-9, "{cmd:?}\n{context}");
+    }
+
+    // Silence: the first zero within 100 ms of the first missed telemetry (one period after
+    // the last), not before the watchdog's 100 ms, and nothing but zeros afterwards.
+    for (name, stream) in [("flipper", &report.arms), ("traction", &report.traction)] {
+        let first_zero = stream
+            .after_silence
+            .iter()
+            .position(|&(_, nonzero)| !nonzero)
+            .unwrap_or_else(|| panic!("no zero {name} command after silence\n{context}"));
+        let at = stream.after_silence[first_zero].0;
+        assert!(
+            at <= report.period_ms + 100.0,
+            "{name}: first zero at {at} ms\n{context}"
+        );
+        assert!(at >= 95.0, "{name}: zero too early, at {at} ms\n{context}");
+        assert!(
+            stream.after_silence[first_zero..]
+                .iter()
+                .all(|&(_, nonzero)| !nonzero),
+            "{name}: non-zero after the stop\n{context}"
+        );
+        eprintln!("{name} commands zero {at:.1} ms after the last telemetry");
+    }
+
+    // The bad messages: counted, dropped, logged naming the topic; the IMU went through.
+    let stats = run
+        .out
+        .lines()
+        .find_map(|l| l.strip_prefix("stats:"))
+        .unwrap_or_else(|| panic!("no stats line\n{context}"));
+    let value = |key: &str| -> u64 {
+        stats
+            .split_whitespace()
+            .find_map(|kv| kv.strip_prefix(&format!("{key}=")))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no {key} in stats\n{context}"))
+    };
+    assert_eq!(value("arms_joints_position.dropped"), 2, "{context}");
+    assert!(value("imu.received") >= 20, "{context}");
+    assert_eq!(value("imu.dropped"), 0, "{context}");
+    let dropped_lines = run
+        .err
+        .lines()
+        .filter(|l| l.contains("dropped message on /rosi/telemetry/arms_joints_position"))
+        .count();
+    assert_eq!(dropped_lines, 2, "{context}");
+    assert!(
+        run.err.contains("speeds held at zero: telemetry is"),
+        "{context}"
+    );
+}
+
+/// The end-to-end case: scenario, its `rosi-cli run` preset, and the thesis' speed, m/s.
+const E2E_SCENARIO: (&str, ScenarioKind, &str) = ("rail", ScenarioKind::Rail, "rail");
+const E2E_SPEED: f64 = rosi_cli::sim::run::RAIL_SPEED;
+
+#[derive(Debug, Deserialize)]
+struct SimReport {
+    success: bool,
+    failures: Vec<String>,
+    time_to_clear_s: Option<f64>,
+}
+
+#[test]
+fn sim_behind_ros2_with_rosi_cli_run_clears_the_obstacle_as_the_lock_step_run_does() {
+    let Some(ns) = require(NetNs::create("cli-e2e").map_err(|e| e.to_string())) else {
+        return;
+    };
+    let domain = 45;
+    let scratch = Scratch::new("e2e", domain);
+    let (scenario, kind, preset) = E2E_SCENARIO;
+    let speed = E2E_SPEED.to_string();
+    let wall = Instant::now();
+    let run = rosi_cli_run(
+        &ns,
+        &scratch.profile(),
+        &["--preset", preset, "--speed", &speed],
+    );
+    let mut sim = ns.command(ROSI_CLI);
+    sim.args([
+        "sim",
+        "--ros2",
+        "--json",
+        "--scenario",
+        scenario,
+        "--speed",
+        &speed,
+    ])
+    .arg("--profile")
+    .arg(scratch.profile());
+    let sim = finish(
+        Guarded::spawn(sim, "rosi-cli sim --ros2"),
+        Duration::from_secs(120),
+    );
+    let context = format!("sim stdout:\n{}\nsim stderr:\n{}", sim.out, sim.err);
+    let run = stop_run(run, &context);
+    let context = format!(
+        "{context}\nrun stdout:\n{}\nrun stderr:\n{}",
+        run.out, run.err
+    );
+    let over_dds: SimReport = serde_json::from_str(sim.out.trim())
+        .unwrap_or_else(|e| panic!("no report: {e}\n{context}"));
+    eprintln!(
+        "over DDS: {over_dds:?}, wall {:.1} s",
+        wall.elapsed().as_secs_f64()
+    );
+    assert!(over_dds.success, "{:?}\n{context}", over_dds.failures);
+    assert!(sim.ok, "exit status of a successful run\n{context}");
+
+    // The same run in lock-step: the same criteria hold, clearing at about the same time.
+    let lock_step = rosi_cli::sim::run(
+        &RunConfig {
+            speed: Some(E2E_SPEED),
+            ..RunConfig::new(kind, ControllerKind::Pfc)
+        },
+        &mut |_| {},
+    )
+    .expect("the lock-step run");
+    let report = &lock_step.report;
+    assert!(report.success, "lock-step: {:?}", report.failures);
+    let (a, b) = (
+        over_dds.time_to_clear_s.expect("cleared"),
+        report.time_to_clear_s.expect("cleared"),
+    );
+    eprintln!("time to clear: {a:.2} s over DDS, {b:.2} s in lock-step");
+    assert!((a - b).abs() < 3.0, "{a} s over DDS, {b} s in lock-step");
+}

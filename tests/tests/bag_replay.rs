@@ -1,0 +1,295 @@
+//! MCAP recording and replay end to end: a bag of `rosi-cli sim --scenario rail` replays with
+//! `--fast --compare` to zero difference; the python `mcap` and `rosbags` readers decode
+//! every message of it with its schemas; a bag written by `rosbags` is replayed.
+//!
+//! The python peers (crates/rosi-bag/ci/install-peers.sh) are skipped with a reason when
+//! missing, unless `ROSI_REQUIRE_PEERS=1`.
+
+#![allow(clippy::unwrap_used, clippy::panic)]
+
+use rosi_bag::{Bag, BagTopic};
+use rosi_bus::{ControllerStatus, Imu, JointState};
+use rosi_cli::replay::{ReplayOptions, replay};
+use rosi_cli::sim::run::run_recording;
+use rosi_cli::sim::{ControllerKind, RunConfig};
+use rosi_sim::ScenarioKind;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// The rail run's bag, recorded once for all tests of this file.
+struct RailBag {
+    _dir: tempfile::TempDir,
+    path: PathBuf,
+}
+
+fn rail_bag() -> &'static RailBag {
+    static BAG: OnceLock<RailBag> = OnceLock::new();
+    BAG.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("rail.mcap");
+        let config = RunConfig {
+            record: Some(path.clone()),
+            ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
+        };
+        let (outcome, recording) = run_recording(&config, &mut |_| {}).unwrap();
+        let recording = recording.expect("a recording");
+        eprint!("{recording}");
+        // Nothing lost: every topic's published count is its recorded count.
+        assert_eq!(recording.lost(), 0, "{recording}");
+        let info = Bag::open(&path).unwrap().info().unwrap();
+        for t in recording.topics.iter().filter(|t| t.published > 0) {
+            assert_eq!(t.recorded, t.published, "{}", t.topic);
+            assert_eq!(
+                info.topic(t.topic).unwrap().count,
+                t.recorded,
+                "{}",
+                t.topic
+            );
+        }
+        // One clock tick, one command of each kind and one status per control period.
+        let ticks = info.topic("/clock").unwrap().count;
+        assert_eq!(ticks, recording.ticks);
+        assert_eq!(ticks, outcome.samples.len() as u64);
+        for topic in [
+            "/joint_states",
+            "/rosi/sensors/imu",
+            "/rosi/ground_truth",
+            "/rosi/actuation/rotationalArms_speed",
+            "/rosi/actuation/traction_speed",
+            "/rosi/controller_status",
+        ] {
+            assert_eq!(info.topic(topic).unwrap().count, ticks, "{topic}");
+        }
+        RailBag { _dir: dir, path }
+    })
+}
+
+#[test]
+fn the_rail_bag_replays_bit_for_bit() {
+    let bag = rail_bag();
+    let dir = tempfile::tempdir().unwrap();
+    let again = dir.path().join("replayed.mcap");
+    let report = replay(&ReplayOptions {
+        compare: true,
+        record: Some(again.clone()),
+        ..ReplayOptions::fast(&bag.path)
+    })
+    .unwrap();
+    eprint!("{report}");
+    assert!(
+        report
+            .missing
+            .iter()
+            .all(|t| *t == "/velodyne_points" || *t == "/scan")
+    );
+    assert_eq!(report.comparisons.len(), 3);
+    for c in &report.comparisons {
+        assert!(c.recorded > 200, "{}: {} recorded", c.topic, c.recorded);
+        assert_eq!(c.max_difference, 0.0, "{}", c.topic);
+        assert!(c.identical(), "{c:?}");
+    }
+    assert!(report.identical());
+    // The replay's own bag replays to the same commands again.
+    let recording = report.recording.as_ref().unwrap();
+    assert_eq!(recording.lost(), 0);
+    let second = replay(&ReplayOptions {
+        compare: true,
+        ..ReplayOptions::fast(&again)
+    })
+    .unwrap();
+    assert!(second.identical(), "{second}");
+    eprintln!(
+        "replay speed: {:.1}x real time ({:.2} s of the rail run in {:.2} s)",
+        report.duration_s / report.wall_s,
+        report.duration_s,
+        report.wall_s
+    );
+}
+
+#[test]
+fn a_changed_command_in_the_bag_is_reported() {
+    // The comparison can fail: a bag whose 100th status message differs (the first ones are
+    // NaN while the controller waits for data).
+    let bag = Bag::open(&rail_bag().path).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tampered.mcap");
+    let mut writer = rosi_bag::BagWriter::create(&path).unwrap();
+    let mut statuses = 0;
+    let mut messages = bag.messages();
+    for msg in messages.by_ref() {
+        let msg = msg.unwrap();
+        statuses += u32::from(msg.is::<ControllerStatus>());
+        if statuses == 100 && msg.is::<ControllerStatus>() {
+            let mut status: ControllerStatus = msg.decode().unwrap();
+            assert!(status.output.is_finite());
+            status.output += 1e-12;
+            writer
+                .write_ros(
+                    ControllerStatus::ROS_TOPIC,
+                    ControllerStatus::QOS,
+                    &status.to_ros(),
+                    msg.sequence,
+                    msg.log_time,
+                )
+                .unwrap();
+        } else {
+            writer.write_message(&msg).unwrap();
+        }
+    }
+    for (name, metadata) in messages.metadata() {
+        writer.write_metadata(name, metadata.clone()).unwrap();
+    }
+    writer.finish().unwrap();
+    let report = replay(&ReplayOptions {
+        compare: true,
+        ..ReplayOptions::fast(&path)
+    })
+    .unwrap();
+    assert!(!report.identical());
+    let status = report
+        .comparisons
+        .iter()
+        .find(|c| c.topic == ControllerStatus::ROS_TOPIC)
+        .unwrap();
+    assert_eq!(status.differing, 1);
+    assert!(status.max_difference > 0.0 && status.max_difference < 1e-9);
+}
+
+/// The python with the MCAP peers, or why there is none.
+fn peer_python() -> Result<PathBuf, String> {
+    let python = match std::env::var_os("ROSI_PEER_PYTHON") {
+        Some(p) => PathBuf::from(p),
+        None => PathBuf::from(
+            std::env::var_os("ROSI_PEER_VENV").unwrap_or_else(|| "/tmp/rosi-peers-venv".into()),
+        )
+        .join("bin/python"),
+    };
+    let ok = Command::new(&python)
+        .args([
+            "-c",
+            "import mcap.reader, mcap_ros2.decoder, rosbags.highlevel",
+        ])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if ok {
+        Ok(python)
+    } else {
+        Err(format!(
+            "no python with mcap, mcap-ros2-support and rosbags at {} (run crates/rosi-bag/ci/install-peers.sh)",
+            python.display()
+        ))
+    }
+}
+
+/// Skips (returns `None`) with a one-line reason, or fails under `ROSI_REQUIRE_PEERS=1`.
+fn require<T>(peer: Result<T, String>) -> Option<T> {
+    match peer {
+        Ok(v) => Some(v),
+        Err(reason) => {
+            let required = std::env::var("ROSI_REQUIRE_PEERS").as_deref() == Ok("1");
+            assert!(
+                !required,
+                "peer required (ROSI_REQUIRE_PEERS=1) but missing: {reason}"
+            );
+            eprintln!("skipped: {reason}");
+            None
+        }
+    }
+}
+
+/// Runs the peer script `command` on `path`; its JSON output.
+fn peer(python: &Path, command: &str, path: &Path) -> serde_json::Value {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/rosi-bag/ci/peer_bag.py");
+    let out = Command::new(python)
+        .arg(script)
+        .arg(command)
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "peer_bag.py {command}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn bits(values: &[f64]) -> serde_json::Value {
+    values
+        .iter()
+        .map(|v| v.to_bits())
+        .collect::<Vec<_>>()
+        .into()
+}
+
+#[test]
+fn python_readers_decode_every_message_with_its_schema() {
+    let Some(python) = require(peer_python()) else {
+        return;
+    };
+    let path = &rail_bag().path;
+    let bag = Bag::open(path).unwrap();
+    let info = bag.info().unwrap();
+    let json = peer(&python, "read", path);
+    assert_eq!(json["mcap"]["profile"], "ros2");
+    assert_eq!(json["mcap"]["statistics_messages"], info.messages());
+    // What the Rust reader decodes of the first messages.
+    let first = |topic: &str| {
+        bag.messages()
+            .map(Result::unwrap)
+            .find(|m| m.channel.topic == topic)
+            .unwrap()
+    };
+    let joints: JointState = first(JointState::ROS_TOPIC).decode().unwrap();
+    let imu: Imu = first(Imu::ROS_TOPIC).decode().unwrap();
+    let status: ControllerStatus = first(ControllerStatus::ROS_TOPIC).decode().unwrap();
+    let mut positions = joints.wheels.position.to_vec();
+    positions.extend(joints.flippers.position);
+    for reader in ["mcap", "rosbags"] {
+        let r = &json[reader];
+        for t in &info.topics {
+            assert_eq!(r["counts"][&t.topic], t.count, "{reader}: {}", t.topic);
+        }
+        let f = &r["first"];
+        assert_eq!(f["/joint_states"]["position"], bits(&positions), "{reader}");
+        assert_eq!(
+            f["/rosi/sensors/imu"]["orientation"],
+            bits(&imu.orientation),
+            "{reader}"
+        );
+        let s = &f["/rosi/controller_status"];
+        assert_eq!(s["state"], status.state_code, "{reader}");
+        assert_eq!(s["command"], bits(&status.command), "{reader}");
+        assert_eq!(s["reference"], status.reference.to_bits(), "{reader}");
+    }
+}
+
+#[test]
+fn a_bag_written_by_rosbags_is_replayed() {
+    let Some(python) = require(peer_python()) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rosbags");
+    let written = peer(&python, "write", &out);
+    let path = out.join("rosbags.mcap");
+    let report = replay(&ReplayOptions {
+        compare: true,
+        ..ReplayOptions::fast(&path)
+    })
+    .unwrap();
+    eprint!("{report}");
+    for topic in ["/rosi/sensors/imu", "/joint_states", "/velodyne_points"] {
+        assert_eq!(written["counts"][topic], report.published[topic], "{topic}");
+    }
+    assert_eq!(report.missing, ["/rosi/ground_truth", "/scan"]);
+    // 2 s at the controller's 20 Hz: the controller answered every tick.
+    assert_eq!(report.ticks, 40);
+    assert!(
+        report
+            .comparisons
+            .iter()
+            .all(|c| c.recorded == 0 && c.recomputed == 40)
+    );
+}
