@@ -161,9 +161,28 @@ fn turning_with_the_imu_rotation_prior() {
 /// Measured: 1.6 cm position error (the turning weakness of the first-order constant-velocity
 /// deskew, as in `turning_with_the_imu_rotation_prior`), 0.002 rad. Not covered: a mount
 /// tilted by 0.02/0.03 rad in roll/pitch gave a 0.019 rad rotation error here (open).
+/// Fills the bus `cloud` with the synthetic revolution `points` stamped `stamp` (s), `seq`.
+fn fill_cloud(cloud: &mut rosi_bus::PointCloud, points: &[LidarPoint], stamp: f64, seq: u64) {
+    cloud.clear();
+    for p in points {
+        cloud
+            .push(rosi_bus::CloudPoint {
+                position: p.position.coords.into(),
+                intensity: 0.0,
+                time_offset_ns: (f64::from(p.time) * 1e9).round() as u32,
+                ring: p.ring,
+            })
+            .expect("fits");
+    }
+    cloud.header = rosi_bus::Header {
+        stamp_ns: (stamp * 1e9).round() as u64,
+        seq,
+    };
+}
+
 #[test]
 fn node_core_reports_base_link_pose_and_twist() {
-    use rosi_bus::{CloudPoint, Header, Imu, PointCloud};
+    use rosi_bus::{Header, Imu, PointCloud};
     use rosi_odom::node::{OdometryCore, OdometryNodeConfig};
     let hall = Hall::new(40.0, 10.0, 4.0, 0.4, 5.0);
     let lidar = Vlp16::default();
@@ -196,21 +215,7 @@ fn node_core_reports_base_link_pose_and_twist() {
             |t| base_at(stamp + t).compose(&config.lidar_mount),
             k,
         );
-        cloud.clear();
-        for p in &points {
-            cloud
-                .push(CloudPoint {
-                    position: p.position.coords.into(),
-                    intensity: 0.0,
-                    time_offset_ns: (f64::from(p.time) * 1e9).round() as u32,
-                    ring: p.ring,
-                })
-                .expect("fits");
-        }
-        cloud.header = Header {
-            stamp_ns: (stamp * 1e9).round() as u64,
-            seq: k + 1,
-        };
+        fill_cloud(&mut cloud, &points, stamp, k + 1);
         last = Some(core.process(&cloud).expect("estimate"));
     }
     let e = last.expect("scans");
@@ -236,7 +241,7 @@ fn node_core_reports_base_link_pose_and_twist() {
 /// The node running free on a bus of its own: revolutions in, `Odometry` out, until stopped.
 #[test]
 fn free_running_node_publishes_odometry() {
-    use rosi_bus::{Bus, CloudPoint, Header, Odometry, PointCloud, unique_prefix};
+    use rosi_bus::{Bus, Odometry, PointCloud, unique_prefix};
     use rosi_odom::node::{OdometryNode, OdometryNodeConfig};
     use std::sync::Arc;
     use std::sync::atomic::{AtomicBool, Ordering};
@@ -270,21 +275,7 @@ fn free_running_node_publishes_odometry() {
             )
         };
         let mut cloud = clouds.loan().expect("loan");
-        cloud.clear();
-        for p in lidar.scan(&hall, at, k) {
-            cloud
-                .push(CloudPoint {
-                    position: p.position.coords.into(),
-                    intensity: 0.0,
-                    time_offset_ns: (f64::from(p.time) * 1e9).round() as u32,
-                    ring: p.ring,
-                })
-                .expect("fits");
-        }
-        cloud.header = Header {
-            stamp_ns: (stamp * 1e9).round() as u64,
-            seq: 0,
-        };
+        fill_cloud(&mut cloud, &lidar.scan(&hall, at, k), stamp, 0);
         cloud.send().expect("send");
         let m = out
             .wait(Duration::from_secs(10))
