@@ -10,7 +10,7 @@
 //! | A | B | pitch < theta_nt (nose lifted by the edge) |
 //! | A | D | pitch > theta_pt (nose down at a drop: keep the flippers raised) |
 //! | B | C | level and flippers down (every angle > `flipper_down_angle`) |
-//! | C | D | pitch > theta_pt (nose down past the edge) |
+//! | C | D | pitch > theta_pt (nose down past the edge; with `descend_after_m`, that far past it) |
 //! | D | A | level and flippers up (every angle < `flipper_down_angle`) |
 //!
 //! "Level" is `theta_nt + hysteresis < pitch < theta_pt - hysteresis`. The thesis' flipper
@@ -21,9 +21,11 @@
 //! `stale_periods` control periods, or a flipper outside its joint limits. Fault holds the
 //! flippers and stops traction until [`Sequence::reset`].
 //!
-//! Beyond the thesis, a state with a [`Creep`](crate::Creep) (the rail preset's B) limits the forward speed
-//! until the measured lift first comes within `creep.within` of the state's reference, so the
-//! body is high enough when the chassis reaches the obstacle.
+//! Beyond the thesis, two optional rules (used by the rail preset): a state with a
+//! [`Creep`](crate::Creep) limits the forward speed until the measured lift first comes within
+//! `creep.within` of the state's reference, so the body is high enough when the chassis
+//! reaches the obstacle; and with `descend_after_m`, C goes to D only once the robot has driven
+//! that far since A to B, so the front flippers' drop past a rail does not start the descent.
 
 use crate::config::{SequenceConfig, StateParams};
 use crate::error::ConfigError;
@@ -212,11 +214,12 @@ impl Sequence {
 
     /// The decision of the current state.
     pub fn decision(&self) -> Decision {
-        let flippers = match self.params() {
+        let params = self.params();
+        let flippers = match params {
             Some(p) => FlipperAction::Track(p),
             None => FlipperAction::Hold,
         };
-        let creep = self.params().and_then(|p| p.creep);
+        let creep = params.and_then(|p| p.creep);
         Decision {
             state: self.state,
             flippers,
@@ -247,11 +250,6 @@ impl Sequence {
             return self.decision();
         }
         match self.candidate(input) {
-            Some((State::D, _))
-                if self.state == State::C && !self.far_enough_past_edge(input.travelled) =>
-            {
-                self.pending = None;
-            }
             Some((next, cause)) => {
                 let since = match self.pending {
                     Some((s, t)) if s == next => t,
@@ -334,7 +332,9 @@ impl Sequence {
             State::A if nose_up => Some((State::B, Cause::NoseUp { pitch })),
             State::A if nose_down => Some((State::D, Cause::NoseDown { pitch })),
             State::B if level && flippers_down => Some((State::C, Cause::Level { pitch })),
-            State::C if nose_down => Some((State::D, Cause::NoseDown { pitch })),
+            State::C if nose_down && self.far_enough_past_edge(input.travelled) => {
+                Some((State::D, Cause::NoseDown { pitch }))
+            }
             State::D if level && flippers_up => Some((State::A, Cause::Level { pitch })),
             _ => None,
         }
