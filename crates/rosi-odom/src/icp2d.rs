@@ -327,16 +327,21 @@ mod tests {
         pts
     }
 
+    /// Every 7th point of the room seen from `pose`, in the scanner frame.
+    fn scan_from(pose: &Pose2) -> Vec<Point2<f64>> {
+        let inv = se2::inverse(pose);
+        room()
+            .iter()
+            .step_by(7)
+            .map(|p| se2::transform(&inv, p))
+            .collect()
+    }
+
     #[test]
     fn recovers_a_known_offset() {
         let map = LineMap2::new(room(), 5, 0.2).expect("map");
         let truth = Pose2::new(0.12, -0.07, 0.05);
-        let inv = se2::inverse(&truth);
-        let scan: Vec<Point2<f64>> = room()
-            .iter()
-            .step_by(7)
-            .map(|p| se2::transform(&inv, p))
-            .collect();
+        let scan = scan_from(&truth);
         let m = match_scan(
             &map,
             &scan,
@@ -353,12 +358,7 @@ mod tests {
     fn heading_search_recovers_a_bad_heading_prior() {
         let map = LineMap2::new(room(), 5, 0.2).expect("map");
         let truth = Pose2::new(0.05, 0.02, 0.6);
-        let inv = se2::inverse(&truth);
-        let scan: Vec<Point2<f64>> = room()
-            .iter()
-            .step_by(7)
-            .map(|p| se2::transform(&inv, p))
-            .collect();
+        let scan = scan_from(&truth);
         let prior = PosePrior2 {
             pose: Pose2::default(),
             sigma_translation: 0.02,
