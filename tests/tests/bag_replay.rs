@@ -1,6 +1,8 @@
 //! MCAP recording and replay end to end: a bag of `rosi-cli sim --scenario rail` replays with
-//! `--fast --compare` to zero difference; the python `mcap` and `rosbags` readers decode
-//! every message of it with its schemas; a bag written by `rosbags` is replayed.
+//! `--fast --compare` to zero difference, and so does one of `sim --scenario rail --odom`
+//! with the odometry node recomputing `/odom` from the recorded clouds; the python `mcap` and
+//! `rosbags` readers decode every message of it with its schemas; a bag written by `rosbags`
+//! is replayed.
 //!
 //! The python peers (crates/rosi-bag/ci/install-peers.sh) are skipped with a reason when
 //! missing, unless `ROSI_REQUIRE_PEERS=1`.
@@ -8,10 +10,13 @@
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use rosi_bag::{Bag, BagTopic};
-use rosi_bus::{ControllerStatus, Imu, JointState};
+use rosi_bus::{ControllerStatus, Imu, JointState, Odometry, PointCloud};
+use rosi_cli::record::{RUN_METADATA, RecordedRun};
 use rosi_cli::replay::{ReplayOptions, replay};
+use rosi_cli::sim::odometry::OdometrySetup;
 use rosi_cli::sim::run::run_recording;
 use rosi_cli::sim::{ControllerKind, RunConfig};
+use rosi_kinematics::RobotGeometry;
 use rosi_sim::ScenarioKind;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -105,6 +110,74 @@ fn the_rail_bag_replays_bit_for_bit() {
         report.duration_s,
         report.wall_s
     );
+}
+
+#[test]
+fn the_rail_bag_with_odometry_replays_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("rail-odom.mcap");
+    // A coarse VLP-16 (1 deg, 5,760 rays a revolution) keeps the run and the registrations
+    // cheap in the dev profile; the node is the same at any resolution.
+    let setup = OdometrySetup {
+        azimuth_resolution_deg: 1.0,
+        ..OdometrySetup::for_geometry(&RobotGeometry::rosi())
+    };
+    let config = RunConfig {
+        record: Some(path.clone()),
+        odometry: Some(setup),
+        ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
+    };
+    let (outcome, recording) = run_recording(&config, &mut |_| {}).unwrap();
+    let recording = recording.unwrap();
+    eprint!("{recording}{}", outcome.report.summary());
+    assert_eq!(recording.lost(), 0, "{recording}");
+    let info = Bag::open(&path).unwrap().info().unwrap();
+    let meta = info.metadata(RUN_METADATA).unwrap();
+    assert!(
+        RecordedRun::from_metadata(Some(meta), ScenarioKind::Flat)
+            .unwrap()
+            .odometry
+    );
+    assert_eq!(meta["lidar_azimuth_resolution_deg"], "1.0");
+    let clouds = info.topic(PointCloud::ROS_TOPIC).unwrap().count;
+    assert!(clouds > 200, "{clouds} clouds");
+    // The rail scenario is a plane with one rail across it: most revolutions leave the
+    // motion along the rail unobservable, and the node says so ("degenerate geometry")
+    // rather than guess. Failed registrations are replayed as exactly as the estimates.
+    let recorded_odometry = outcome.report.odometry.as_ref().unwrap();
+    assert_eq!(recorded_odometry.revolutions, clouds);
+    assert!(recorded_odometry.estimates > 0, "{recorded_odometry:?}");
+
+    let report = replay(&ReplayOptions {
+        compare: true,
+        ..ReplayOptions::fast(&path)
+    })
+    .unwrap();
+    eprint!("{report}");
+    assert_eq!(report.published[PointCloud::ROS_TOPIC], clouds);
+    let topics: Vec<_> = report.comparisons.iter().map(|c| c.topic).collect();
+    assert_eq!(
+        topics,
+        [
+            "/rosi/actuation/rotationalArms_speed",
+            "/rosi/actuation/traction_speed",
+            "/rosi/controller_status",
+            Odometry::ROS_TOPIC
+        ]
+    );
+    for c in &report.comparisons {
+        let least = if c.topic == Odometry::ROS_TOPIC {
+            recorded_odometry.estimates
+        } else {
+            200
+        };
+        assert!(c.recorded >= least, "{}: {} recorded", c.topic, c.recorded);
+        assert_eq!(c.max_difference, 0.0, "{}", c.topic);
+        assert!(c.identical(), "{c:?}");
+    }
+    // The evaluation against the recorded ground truth is the run's own, every figure and
+    // both trajectories.
+    assert_eq!(report.odometry.as_ref(), Some(recorded_odometry));
 }
 
 #[test]
@@ -284,12 +357,18 @@ fn a_bag_written_by_rosbags_is_replayed() {
         assert_eq!(written["counts"][topic], report.published[topic], "{topic}");
     }
     assert_eq!(report.missing, ["/rosi/ground_truth", "/scan"]);
-    // 2 s at the controller's 20 Hz: the controller answered every tick.
+    // 2 s at the controller's 20 Hz: the controller answered every tick. The odometry ran on
+    // the clouds: 100 points on a line give no registration, only the first revolution's
+    // estimate (the origin of the odometry frame).
     assert_eq!(report.ticks, 40);
-    assert!(
-        report
-            .comparisons
-            .iter()
-            .all(|c| c.recorded == 0 && c.recomputed == 40)
-    );
+    for c in &report.comparisons {
+        assert_eq!(c.recorded, 0, "{}", c.topic);
+        let recomputed = if c.topic == Odometry::ROS_TOPIC {
+            1
+        } else {
+            40
+        };
+        assert_eq!(c.recomputed, recomputed, "{}", c.topic);
+    }
+    assert_eq!(report.comparisons.len(), 4);
 }

@@ -5,7 +5,9 @@
 //! was published before the tick, so nothing is dropped however slow the disk or the
 //! compression is. It also waits on every topic between ticks, so the participants' answers
 //! to a tick (commands, status) are written as they arrive, the last tick's included. On the
-//! robot it runs free until stopped.
+//! robot it runs free until its stop flag is set ([`Mode::FreeRunning`]); there nothing waits
+//! for it, so create it ([`Recorder::new`] subscribes) before the nodes whose messages it
+//! must not miss start, and [`Recorder::run`] it on its own thread.
 //!
 //! Each topic's count of messages recorded is compared with the count published, from the
 //! bus sequence numbers (a publisher numbers its messages 0, 1, 2, ...): a gap is a loss.
@@ -23,7 +25,6 @@ use rosi_bus::{
     Waiter,
 };
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use thiserror::Error;
@@ -34,18 +35,20 @@ pub const RECORDER_NODE: &str = "recorder";
 pub const POLL: Duration = Duration::from_millis(100);
 
 /// How the recorder follows the clock.
-#[derive(Debug, Clone)]
-pub enum Mode {
+#[derive(Debug, Clone, Copy)]
+pub enum Mode<'a> {
     /// As the lock-step participant [`RECORDER_NODE`], until the clock owner goes away; an
     /// owner silent for `timeout` is an error.
     LockStep {
         /// How long the owner may stay silent.
         timeout: Duration,
     },
-    /// Free-running (the robot), until `stop` is set or SIGINT.
+    /// Free-running (the robot), until `stop` is set or SIGINT. Set `stop` only once the
+    /// publishers whose last messages matter (the controller's final zero speeds) have sent
+    /// them: what is queued then is still written.
     FreeRunning {
         /// Set to end the recording.
-        stop: Arc<AtomicBool>,
+        stop: &'a AtomicBool,
     },
 }
 
@@ -222,96 +225,138 @@ fn drain_all(taps: &mut [Box<dyn AnyTap>], writer: &mut BagWriter) -> Result<u64
     taps.iter_mut().try_fold(0, |n, t| Ok(n + t.drain(writer)?))
 }
 
-/// Records every bus topic of `bus` into `writer` until the clock owner goes away (lock-step)
-/// or the stop flag or SIGINT; finishes the bag (also when the bus fails) and returns what it
-/// recorded.
-pub fn run_recorder(
-    bus: &Bus,
-    mut writer: BagWriter,
-    mode: Mode,
-) -> Result<RecordSummary, RecordError> {
-    let mut taps = vec![
-        tap::<JointState>(bus)?,
-        tap::<Imu>(bus)?,
-        tap::<PointCloud>(bus)?,
-        tap::<LaserScan>(bus)?,
-        tap::<GroundTruth>(bus)?,
-        tap::<Odometry>(bus)?,
-        tap::<FlipperCommand>(bus)?,
-        tap::<TractionCommand>(bus)?,
-        tap::<ControllerStatus>(bus)?,
-    ];
-    let mut clock = Tap::<Clock>::new(bus)?;
-    let waiter = Waiter::new()?;
-    let (mut participant, timeout, stop) = match &mode {
-        Mode::LockStep { timeout } => (
-            Some(ClockParticipant::join(bus, RECORDER_NODE, *timeout)?),
-            *timeout,
-            None,
-        ),
-        Mode::FreeRunning { stop } => (None, Duration::MAX, Some(Arc::clone(stop))),
-    };
-    let mut ticks = 0;
-    let mut interrupted_by_signal = false;
-    let mut last_progress = Instant::now();
-    let result = (|| -> Result<(), RecordError> {
-        loop {
-            if interrupted() {
-                interrupted_by_signal = true;
-                return Ok(());
+/// The recorder node, subscribed to every bus topic: create it before the publishers it
+/// must not miss start, then [`run`](Self::run) it.
+pub struct Recorder<'a> {
+    taps: Vec<Box<dyn AnyTap>>,
+    clock: Tap<Clock>,
+    waiter: Waiter,
+    participant: Option<ClockParticipant>,
+    mode: Mode<'a>,
+    writer: BagWriter,
+}
+
+impl<'a> Recorder<'a> {
+    /// Subscribes to every bus topic of `bus` (from now on nothing published on it is missed)
+    /// and, in lock-step, joins the clock as [`RECORDER_NODE`] (waiting for its owner up to
+    /// the mode's timeout). The bag is `writer`'s.
+    pub fn new(bus: &Bus, writer: BagWriter, mode: Mode<'a>) -> Result<Self, RecordError> {
+        let taps = vec![
+            tap::<JointState>(bus)?,
+            tap::<Imu>(bus)?,
+            tap::<PointCloud>(bus)?,
+            tap::<LaserScan>(bus)?,
+            tap::<GroundTruth>(bus)?,
+            tap::<Odometry>(bus)?,
+            tap::<FlipperCommand>(bus)?,
+            tap::<TractionCommand>(bus)?,
+            tap::<ControllerStatus>(bus)?,
+        ];
+        let clock = Tap::<Clock>::new(bus)?;
+        let waiter = Waiter::new()?;
+        let participant = match mode {
+            Mode::LockStep { timeout } => {
+                Some(ClockParticipant::join(bus, RECORDER_NODE, timeout)?)
             }
-            if stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst)) {
-                return Ok(());
-            }
-            let sources: Vec<&dyn Waitable> = taps
-                .iter()
-                .map(|t| t.source())
-                .chain(std::iter::once(&clock.subscriber as &dyn Waitable))
-                .collect();
-            let ready = waiter.wait(&sources, POLL)?;
-            // What was published before a tick is queued before it: write it first.
-            let mut progress = drain_all(&mut taps, &mut writer)? > 0;
-            while clock.record_one(&mut writer)?.is_some() {
-                progress = true;
-                ticks += 1;
-                if let Some(p) = participant.as_mut() {
-                    let tick = p.next_tick()?;
-                    drain_all(&mut taps, &mut writer)?;
-                    p.ack(&tick)?;
-                }
-            }
-            if progress || !ready.is_empty() {
-                last_progress = Instant::now();
-                continue;
-            }
-            if participant.is_some() {
-                if clock.subscriber.liveness(Duration::MAX) == Liveness::Gone {
+            Mode::FreeRunning { .. } => None,
+        };
+        Ok(Self {
+            taps,
+            clock,
+            waiter,
+            participant,
+            mode,
+            writer,
+        })
+    }
+
+    /// Records until the clock owner goes away (lock-step) or the stop flag or SIGINT;
+    /// finishes the bag (also when the bus fails) and returns what it recorded.
+    pub fn run(self) -> Result<RecordSummary, RecordError> {
+        let Self {
+            mut taps,
+            mut clock,
+            waiter,
+            mut participant,
+            mode,
+            mut writer,
+        } = self;
+        let (timeout, stop) = match mode {
+            Mode::LockStep { timeout } => (timeout, None),
+            Mode::FreeRunning { stop } => (Duration::MAX, Some(stop)),
+        };
+        let mut ticks = 0;
+        let mut interrupted_by_signal = false;
+        let mut last_progress = Instant::now();
+        let result = (|| -> Result<(), RecordError> {
+            loop {
+                if interrupted() {
+                    interrupted_by_signal = true;
                     return Ok(());
                 }
-                if last_progress.elapsed() > timeout {
-                    return Err(BusError::Timeout {
-                        what: "clock tick for the recorder".to_owned(),
-                        timeout,
+                if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                    return Ok(());
+                }
+                let sources: Vec<&dyn Waitable> = taps
+                    .iter()
+                    .map(|t| t.source())
+                    .chain(std::iter::once(&clock.subscriber as &dyn Waitable))
+                    .collect();
+                let ready = waiter.wait(&sources, POLL)?;
+                // What was published before a tick is queued before it: write it first.
+                let mut progress = drain_all(&mut taps, &mut writer)? > 0;
+                while clock.record_one(&mut writer)?.is_some() {
+                    progress = true;
+                    ticks += 1;
+                    if let Some(p) = participant.as_mut() {
+                        let tick = p.next_tick()?;
+                        drain_all(&mut taps, &mut writer)?;
+                        p.ack(&tick)?;
                     }
-                    .into());
+                }
+                if progress || !ready.is_empty() {
+                    last_progress = Instant::now();
+                    continue;
+                }
+                if participant.is_some() {
+                    if clock.subscriber.liveness(Duration::MAX) == Liveness::Gone {
+                        return Ok(());
+                    }
+                    if last_progress.elapsed() > timeout {
+                        return Err(BusError::Timeout {
+                            what: "clock tick for the recorder".to_owned(),
+                            timeout,
+                        }
+                        .into());
+                    }
                 }
             }
-        }
-    })();
-    // The last answers to the last tick, then the summary, whatever ended the loop.
-    let drained = drain_all(&mut taps, &mut writer);
-    let topics = std::iter::once(AnyTap::record(&clock))
-        .chain(taps.iter().map(|t| t.record()))
-        .collect();
-    let path = writer.path().to_path_buf();
-    let finished = writer.finish();
-    result?;
-    drained?;
-    finished?;
-    Ok(RecordSummary {
-        path,
-        topics,
-        ticks,
-        interrupted: interrupted_by_signal,
-    })
+        })();
+        // The last answers to the last tick, then the summary, whatever ended the loop.
+        let drained = drain_all(&mut taps, &mut writer);
+        let topics = std::iter::once(AnyTap::record(&clock))
+            .chain(taps.iter().map(|t| t.record()))
+            .collect();
+        let path = writer.path().to_path_buf();
+        let finished = writer.finish();
+        result?;
+        drained?;
+        finished?;
+        Ok(RecordSummary {
+            path,
+            topics,
+            ticks,
+            interrupted: interrupted_by_signal,
+        })
+    }
+}
+
+/// Records every bus topic of `bus` into `writer`: [`Recorder::new`], then
+/// [`Recorder::run`].
+pub fn run_recorder(
+    bus: &Bus,
+    writer: BagWriter,
+    mode: Mode<'_>,
+) -> Result<RecordSummary, RecordError> {
+    Recorder::new(bus, writer, mode)?.run()
 }

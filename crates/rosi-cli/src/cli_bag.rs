@@ -51,6 +51,9 @@ pub struct ReplayArgs {
     /// Record the replay into this bag.
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Do not run the odometry node on the bag's VLP-16 clouds (it runs when there are any).
+    #[arg(long)]
+    no_odom: bool,
 }
 
 /// Why a bag command failed.
@@ -112,6 +115,7 @@ pub fn replay_command(args: &ReplayArgs) -> Result<bool, BagCommandError> {
         },
         compare: args.compare,
         record: args.record.clone(),
+        odometry: !args.no_odom,
         ..ReplayOptions::fast(&args.file)
     };
     let report = replay(&options)?;

@@ -47,6 +47,10 @@ pub struct RunArgs {
     /// the preset's.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Record every bus topic into this MCAP bag (ROS 2 compatible; finished on SIGINT or
+    /// SIGTERM after the final zero speeds; see `rosi-cli bag info` and `rosi-cli replay`).
+    #[arg(long)]
+    record: Option<PathBuf>,
 }
 
 /// Why `run` could not run.
@@ -93,6 +97,7 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
         preset: args.preset.into(),
         speed: args.speed,
         config,
+        record: args.record.clone(),
     };
     let summary = live::run(&profile, &options, &stop)?;
     let c = summary.controller;
@@ -110,6 +115,9 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
         "odometry: {} revolutions, {} estimates, {} non-finite points dropped",
         o.revolutions, o.estimates, o.non_finite_points
     );
+    if let Some(recording) = &summary.recording {
+        print!("{recording}");
+    }
     eprintln!("rosi-cli run: stopped, zero speeds sent");
     Ok(())
 }

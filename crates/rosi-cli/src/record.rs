@@ -1,18 +1,23 @@
 //! `--record FILE.mcap`: the recorder node of `rosi-bag` on its own thread, as a lock-step
-//! participant of a run, and the run's description in the bag (so that `rosi-cli replay`
-//! rebuilds the same controller).
+//! participant of a simulated run ([`Recording`]) or free-running beside `rosi-cli run`
+//! ([`FreeRecording`]), and the run's description in the bag (so that `rosi-cli replay`
+//! rebuilds the same controller and knows whether the odometry ran).
 
 use crate::sim::controller::{CONTROLLER_NODE, ControllerKind};
 use crate::sim::mission::Mission;
+use crate::sim::odometry::{ODOMETRY_NODE, OdometryThread};
 use crate::sim::run::RunConfig;
-use rosi_bag::recorder::{self, Mode, RECORDER_NODE, RecordError, RecordSummary};
-use rosi_bag::{BagError, BagInfo, BagWriter};
+use rosi_bag::recorder::{self, Mode, RECORDER_NODE, RecordError, RecordSummary, Recorder};
+use rosi_bag::{BagError, BagWriter};
 use rosi_bus::Bus;
+use rosi_kinematics::RobotGeometry;
+use rosi_odom::node::OdometryNodeConfig;
 use rosi_pfc::Config;
 use rosi_sim::ScenarioKind;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::thread::JoinHandle;
+use std::sync::atomic::AtomicBool;
+use std::thread::{JoinHandle, Scope, ScopedJoinHandle};
 use std::time::Duration;
 
 /// The name of the bag's metadata record that describes the run.
@@ -63,8 +68,7 @@ impl Recording {
         metadata: BTreeMap<String, String>,
         timeout: Duration,
     ) -> Result<Self, RecordingError> {
-        let mut writer = BagWriter::create(path)?;
-        writer.write_metadata(RUN_METADATA, metadata)?;
+        let writer = create_bag(path, metadata)?;
         recorder::install_interrupt_handler();
         let prefix = prefix.to_owned();
         let handle = std::thread::spawn(move || {
@@ -99,23 +103,98 @@ impl Recording {
     }
 }
 
-/// The lock-step participants of a run: the controller and, if recording, the recorder.
-pub fn participants(recording: Option<&Recording>) -> Vec<&'static str> {
+/// The free-running recorder node of `rosi-cli run`, on a thread of a
+/// [`std::thread::scope`]. It never touches SIGINT: the caller decides when the recording
+/// ends (after the controller's final zero speeds) by setting its stop flag.
+#[derive(Debug)]
+pub struct FreeRecording<'scope> {
+    handle: ScopedJoinHandle<'scope, Result<RecordSummary, RecordError>>,
+}
+
+impl<'scope> FreeRecording<'scope> {
+    /// Starts the recorder of `writer` on a thread of `scope`, on the bus `prefix`, until
+    /// `stop` is set; returns once it has subscribed to every topic, so that nothing the
+    /// nodes started afterwards publish is missed.
+    pub fn start<'env>(
+        scope: &'scope Scope<'scope, 'env>,
+        prefix: &str,
+        writer: BagWriter,
+        stop: &'env AtomicBool,
+    ) -> Result<Self, RecordingError> {
+        let (subscribed, ready) = std::sync::mpsc::channel();
+        let prefix = prefix.to_owned();
+        let handle = scope.spawn(move || {
+            let bus = Bus::open(&prefix, RECORDER_NODE)?;
+            let recorder = Recorder::new(&bus, writer, Mode::FreeRunning { stop })?;
+            // The caller only stops listening once it has its answer.
+            let _ = subscribed.send(());
+            recorder.run()
+        });
+        let recording = Self { handle };
+        match ready.recv() {
+            Ok(()) => Ok(recording),
+            // The thread ended before it subscribed: its error.
+            Err(_) => Err(recording.finish().err().unwrap_or(RecordingError::Panic)),
+        }
+    }
+
+    /// Waits for the recorder to finish the bag (after its stop flag was set).
+    pub fn finish(self) -> Result<RecordSummary, RecordingError> {
+        Ok(self.handle.join().map_err(|_| RecordingError::Panic)??)
+    }
+}
+
+/// Creates the bag `path` with the run description `metadata` ([`RUN_METADATA`]).
+pub fn create_bag(
+    path: &Path,
+    metadata: BTreeMap<String, String>,
+) -> Result<BagWriter, RecordingError> {
+    let mut writer = BagWriter::create(path)?;
+    writer.write_metadata(RUN_METADATA, metadata)?;
+    Ok(writer)
+}
+
+/// The lock-step participants of a run: the controller and, if recording, the recorder and,
+/// if it runs, the odometry.
+pub fn participants(
+    recording: Option<&Recording>,
+    odometry: Option<&OdometryThread>,
+) -> Vec<&'static str> {
     std::iter::once(CONTROLLER_NODE)
         .chain(recording.map(|_| RECORDER_NODE))
+        .chain(odometry.map(|_| ODOMETRY_NODE))
         .collect()
 }
 
-/// The description of `config` for the bag: [`RecordedRun::metadata`] and the seed.
+/// The description of `config` for the bag: [`RecordedRun::metadata`], the seed and, with
+/// the odometry, the azimuth step of the simulated VLP-16 (which shapes the recorded clouds,
+/// not the node). The odometry node must have the configuration a bag implies
+/// ([`RecordedRun::odometry_config`]): a replay could not rebuild another.
 pub fn run_metadata(config: &RunConfig) -> Result<BTreeMap<String, String>, RecordingError> {
+    if let Some(setup) = &config.odometry
+        && setup.node != RecordedRun::odometry_config()
+    {
+        return Err(RecordingError::Describe(
+            "the odometry node's configuration is not the robot's default \
+             (OdometryNodeConfig::for_geometry), which is the only one a bag describes"
+                .to_owned(),
+        ));
+    }
     let run = RecordedRun {
         scenario: config.scenario,
         controller: config.controller,
         speed: config.speed(),
         config: config.controller_config(),
+        odometry: config.odometry.is_some(),
     };
     let mut metadata = run.metadata()?;
     metadata.insert("seed".to_owned(), config.seed.to_string());
+    if let Some(setup) = &config.odometry {
+        metadata.insert(
+            "lidar_azimuth_resolution_deg".to_owned(),
+            format!("{:?}", setup.azimuth_resolution_deg),
+        );
+    }
     Ok(metadata)
 }
 
@@ -130,19 +209,25 @@ pub struct RecordedRun {
     pub speed: f64,
     /// The controller configuration.
     pub config: Config,
+    /// Whether the odometry node ran (with [`RecordedRun::odometry_config`]).
+    pub odometry: bool,
 }
 
 impl RecordedRun {
-    /// The run described in `info`, or, for a bag without a description (one of ROS 2
-    /// tools), the default run of `fallback`.
-    pub fn from_bag(info: &BagInfo, fallback: ScenarioKind) -> Result<Self, String> {
-        let Some(meta) = info.metadata(RUN_METADATA) else {
+    /// The run of a bag's description (its [`RUN_METADATA`] record), or, for a bag without
+    /// one (of ROS 2 tools), the default run of `fallback`.
+    pub fn from_metadata(
+        description: Option<&BTreeMap<String, String>>,
+        fallback: ScenarioKind,
+    ) -> Result<Self, String> {
+        let Some(meta) = description else {
             let config = RunConfig::new(fallback, ControllerKind::Pfc);
             return Ok(Self {
                 scenario: fallback,
                 controller: ControllerKind::Pfc,
                 speed: config.speed(),
                 config: config.controller_config(),
+                odometry: false,
             });
         };
         let get = |key: &str| {
@@ -160,16 +245,22 @@ impl RecordedRun {
             .map_err(|e| format!("speed_m_s: {e}"))?;
         let config =
             Config::from_toml_str(get("controller_config")?).map_err(|e| format!("{e}"))?;
+        // Bags recorded before the odometry was described had none.
+        let odometry = meta
+            .get("odometry")
+            .map_or(Ok(false), |v| v.parse())
+            .map_err(|e| format!("odometry: {e}"))?;
         Ok(Self {
             scenario,
             controller,
             speed,
             config,
+            odometry,
         })
     }
 
-    /// The description for a bag: scenario, controller, speed (m/s) and the whole controller
-    /// configuration (TOML), each value exact.
+    /// The description for a bag: scenario, controller, speed (m/s), the whole controller
+    /// configuration (TOML), each value exact, and whether the odometry ran.
     pub fn metadata(&self) -> Result<BTreeMap<String, String>, RecordingError> {
         let controller =
             toml::to_string(&self.config).map_err(|e| RecordingError::Describe(e.to_string()))?;
@@ -178,7 +269,15 @@ impl RecordedRun {
             ("controller".to_owned(), self.controller.name().to_owned()),
             ("speed_m_s".to_owned(), format!("{:?}", self.speed)),
             ("controller_config".to_owned(), controller),
+            ("odometry".to_owned(), self.odometry.to_string()),
         ]))
+    }
+
+    /// The odometry node's configuration of every recorded run (`sim --odom`, `run`): the
+    /// sensor mounts of ROSI's URDF and the default parameters. The same node runs in a
+    /// replay.
+    pub fn odometry_config() -> OdometryNodeConfig {
+        OdometryNodeConfig::for_geometry(&RobotGeometry::rosi())
     }
 
     /// The drive of the run; the inspection route needs the simulated hall, which a bag does

@@ -1,20 +1,24 @@
 //! `rosi-cli replay`: the recorded sensor topics of a bag back onto the bus, with their
-//! recorded timing, and the controller node on them as in `sim`; `--compare` sets what it
-//! recomputes against what the bag recorded.
+//! recorded timing, and the controller node on them as in `sim`; when the bag holds VLP-16
+//! clouds, the odometry node too, as in `sim --odom` (a lock-step participant, evaluated
+//! against the recorded ground truth if there is one); `--compare` sets what it recomputes
+//! against what the bag recorded.
 //!
 //! The replay node is the owner of the lock-step clock. Before tick k (the bag's `/clock`
-//! message k, or for a bag without a clock every control period from its first message) it
-//! publishes every recorded input (joints, IMU, ground truth, point cloud, laser scan) logged
-//! at or before the tick's time, in file order, then ticks; the controller answers the tick
-//! as in `sim`. `--fast` ticks as fast as the participants answer, `--rate X` paces the ticks
-//! at X times the recorded speed. Either way the run is deterministic: the same bag gives the
-//! same commands, and a bag of `rosi-cli sim` gives back its own commands bit for bit.
+//! message k, or for a bag without a clock every control period from its first input until
+//! its last one) it publishes every recorded input (joints, IMU, ground truth, point cloud,
+//! laser scan) logged at or before the tick's time, in file order, then ticks; the controller
+//! answers the tick as in `sim`, and the odometry registers the clouds published before it.
+//! `--fast` ticks as fast as the participants answer, `--rate X` paces the ticks at X times
+//! the recorded speed. Either way the run is deterministic: the same bag gives the same
+//! commands and odometry, and a bag of `rosi-cli sim` gives back its own bit for bit.
 //!
 //! Times are rebased so that the first tick is at 0 (as in `sim`, whose bags are unchanged by
 //! it); recomputed outputs are matched to recorded ones by stamp.
 
-use crate::record::{RecordedRun, Recording, RecordingError};
+use crate::record::{RUN_METADATA, RecordedRun, Recording, RecordingError};
 use crate::sim::controller::{self, ControllerCore, ControllerLog};
+use crate::sim::odometry::{self, OdometryError, OdometryResult, OdometryThread};
 use rosi_bag::recorder::RecordSummary;
 use rosi_bag::{Bag, BagError, BagMessage, BagTopic, check_channel};
 use rosi_bus::{
@@ -24,8 +28,10 @@ use rosi_bus::{
 use rosi_kinematics::RobotGeometry;
 use rosi_pfc::ConfigError;
 use rosi_sim::ScenarioKind;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::thread::Scope;
 use std::time::{Duration, Instant};
 
 /// How long a node waits for its peer before the replay fails.
@@ -54,10 +60,13 @@ pub struct ReplayOptions {
     /// The scenario whose controller runs when the bag has no run description (a bag of ROS 2
     /// tools).
     pub fallback_scenario: ScenarioKind,
+    /// Run the odometry node on the recorded clouds, if the bag has any.
+    pub odometry: bool,
 }
 
 impl ReplayOptions {
-    /// Replays `bag` as fast as possible, without comparing or recording.
+    /// Replays `bag` as fast as possible, without comparing or recording, with the odometry
+    /// on its clouds.
     pub fn fast(bag: impl Into<PathBuf>) -> Self {
         Self {
             bag: bag.into(),
@@ -65,6 +74,7 @@ impl ReplayOptions {
             compare: false,
             record: None,
             fallback_scenario: ScenarioKind::Rail,
+            odometry: true,
         }
     }
 }
@@ -103,6 +113,12 @@ pub enum ReplayError {
     /// The controller thread panicked.
     #[error("the controller node panicked")]
     ControllerPanic,
+    /// The thread that decodes the recorded clouds panicked.
+    #[error("the point cloud decoder panicked")]
+    DecoderPanic,
+    /// The odometry node failed.
+    #[error(transparent)]
+    Odometry(#[from] OdometryError),
     /// The recording of the replay failed.
     #[error(transparent)]
     Recording(#[from] RecordingError),
@@ -160,6 +176,9 @@ pub struct ReplayReport {
     pub comparisons: Vec<TopicComparison>,
     /// The controller's log.
     pub controller: ControllerLog,
+    /// The odometry's figures against the recorded ground truth, if the odometry ran and the
+    /// bag has ground truth.
+    pub odometry: Option<OdometryResult>,
     /// The recording, with `--record`.
     pub recording: Option<RecordSummary>,
 }
@@ -204,6 +223,9 @@ impl std::fmt::Display for ReplayReport {
                 if c.identical() { "" } else { "  DIFFERS" }
             )?;
         }
+        if let Some(o) = &self.odometry {
+            write!(f, "{}", o.summary())?;
+        }
         if let Some(r) = &self.recording {
             write!(f, "{r}")?;
         }
@@ -237,6 +259,14 @@ const INPUT_TOPICS: [&str; 5] = [
     LaserScan::ROS_TOPIC,
 ];
 
+/// Decodes `msg` into `out`, its stamp rebased by `offset` ns.
+fn decode_rebased<T: BagTopic>(msg: &BagMessage, offset: u64, out: &mut T) -> Result<(), BagError> {
+    msg.decode_into(out)?;
+    let header = out.header_mut();
+    header.stamp_ns = header.stamp_ns.saturating_sub(offset);
+    Ok(())
+}
+
 /// Decodes `msg` into a loaned sample of `publisher`, rebased by `offset` ns, and sends it.
 fn publish<T: BagTopic>(
     publisher: &mut Publisher<T>,
@@ -244,11 +274,60 @@ fn publish<T: BagTopic>(
     offset: u64,
 ) -> Result<(), ReplayError> {
     let mut loan = publisher.loan()?;
-    msg.decode_into(&mut *loan)?;
-    let header = loan.header_mut();
-    header.stamp_ns = header.stamp_ns.saturating_sub(offset);
+    decode_rebased(msg, offset, &mut *loan)?;
     loan.send()?;
     Ok(())
+}
+
+/// Clouds decoded ahead of the one being published.
+const CLOUDS_AHEAD: usize = 1;
+
+/// The recorded clouds, decoded (and rebased) ahead of the replay, in file order, on a
+/// thread of their own: decoding a VLP-16 revolution (about half a millisecond) then overlaps
+/// the participants' work on the previous tick instead of adding to it. The order of what is
+/// published, so the replay's result, is unchanged.
+struct DecodedClouds {
+    decoded: Receiver<Result<Box<PointCloud>, BagError>>,
+    /// Clouds published, for the decoder to fill again.
+    spare: Sender<Box<PointCloud>>,
+}
+
+impl DecodedClouds {
+    /// Starts decoding the clouds among `inputs` on a thread of `scope`; it stops once they
+    /// are all decoded or this is dropped.
+    fn start<'scope>(
+        scope: &'scope Scope<'scope, '_>,
+        inputs: &'scope [Input],
+        offset: u64,
+    ) -> Self {
+        let (done, decoded) = mpsc::sync_channel(CLOUDS_AHEAD);
+        let (spare, spares) = mpsc::channel::<Box<PointCloud>>();
+        scope.spawn(move || {
+            for input in inputs.iter().filter(|i| i.msg.is::<PointCloud>()) {
+                let mut cloud = spares
+                    .try_recv()
+                    .unwrap_or_else(|_| PointCloud::new_boxed());
+                let cloud = decode_rebased(&input.msg, offset, &mut *cloud).map(|()| cloud);
+                if done.send(cloud).is_err() {
+                    // The replay stopped early.
+                    return;
+                }
+            }
+        });
+        Self { decoded, spare }
+    }
+
+    /// Publishes the next cloud on `publisher`.
+    fn publish_next(&self, publisher: &mut Publisher<PointCloud>) -> Result<(), ReplayError> {
+        let cloud = self
+            .decoded
+            .recv()
+            .map_err(|_| ReplayError::DecoderPanic)??;
+        publisher.publish(&cloud)?;
+        // The decoder may have finished: then the cloud is not needed any more.
+        let _ = self.spare.send(cloud);
+        Ok(())
+    }
 }
 
 impl Inputs {
@@ -278,7 +357,13 @@ impl Inputs {
         Ok(true)
     }
 
-    fn publish(&mut self, msg: &BagMessage, offset: u64) -> Result<(), ReplayError> {
+    /// Publishes the input `msg`, rebased by `offset` ns; clouds come decoded from `clouds`.
+    fn publish(
+        &mut self,
+        msg: &BagMessage,
+        offset: u64,
+        clouds: &DecodedClouds,
+    ) -> Result<(), ReplayError> {
         let topic = match msg.channel.topic.as_str() {
             JointState::ROS_TOPIC => {
                 publish(&mut self.joints, msg, offset)?;
@@ -293,7 +378,7 @@ impl Inputs {
                 GroundTruth::ROS_TOPIC
             }
             PointCloud::ROS_TOPIC => {
-                publish(&mut self.cloud, msg, offset)?;
+                clouds.publish_next(&mut self.cloud)?;
                 PointCloud::ROS_TOPIC
             }
             _ => {
@@ -481,7 +566,7 @@ impl Outputs {
 }
 
 /// The tick times of the replay, ns: the bag's clock, or every `period_ns` from the first
-/// input to the last.
+/// input until the first at or after the last input (so that every input is published).
 fn tick_times(clock: Vec<u64>, inputs: &[Input], period_ns: u64) -> Vec<u64> {
     if !clock.is_empty() {
         return clock;
@@ -492,9 +577,9 @@ fn tick_times(clock: Vec<u64>, inputs: &[Input], period_ns: u64) -> Vec<u64> {
     ) else {
         return Vec::new();
     };
-    (0..)
-        .map(|k| first + k * period_ns.max(1))
-        .take_while(|&t| t <= last)
+    let period_ns = period_ns.max(1);
+    (0..=(last - first).div_ceil(period_ns))
+        .map(|k| first + k * period_ns)
         .collect()
 }
 
@@ -502,17 +587,6 @@ fn tick_times(clock: Vec<u64>, inputs: &[Input], period_ns: u64) -> Vec<u64> {
 pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let wall = Instant::now();
     let bag = Bag::open(&options.bag)?;
-    let info = bag.info()?;
-    let run = RecordedRun::from_bag(&info, options.fallback_scenario).map_err(|reason| {
-        ReplayError::Description {
-            path: options.bag.clone(),
-            reason,
-        }
-    })?;
-    let mission = run.mission().map_err(|reason| ReplayError::Description {
-        path: options.bag.clone(),
-        reason,
-    })?;
     let prefix = unique_prefix("replay");
     let bus = Bus::open(&prefix, "replay")?;
     let mut publishers = Inputs::new(&bus)?;
@@ -520,7 +594,10 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let mut inputs = Vec::new();
     let mut clock = Vec::new();
     let mut ignored = BTreeMap::new();
-    for msg in bag.messages() {
+    // One pass over the bag (each chunk is decompressed once): the run description is
+    // needed only after it.
+    let mut messages = bag.messages();
+    for msg in messages.by_ref() {
         let msg = msg?;
         if msg.is::<rosi_bus::Clock>() {
             check_channel::<<rosi_bus::Clock as BagTopic>::Ros>(&msg.channel)?;
@@ -538,15 +615,34 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
             ignored.insert(msg.channel.topic.clone(), msg.channel.schema_name.clone());
         }
     }
+    let description = messages
+        .metadata()
+        .iter()
+        .find_map(|(name, metadata)| (name == RUN_METADATA).then_some(metadata));
+    let run =
+        RecordedRun::from_metadata(description, options.fallback_scenario).map_err(|reason| {
+            ReplayError::Description {
+                path: options.bag.clone(),
+                reason,
+            }
+        })?;
+    let mission = run.mission().map_err(|reason| ReplayError::Description {
+        path: options.bag.clone(),
+        reason,
+    })?;
     if inputs.is_empty() {
         return Err(ReplayError::NoInput {
             path: options.bag.clone(),
             topics: INPUT_TOPICS.join(", "),
         });
     }
+    let present: BTreeSet<&str> = inputs
+        .iter()
+        .map(|i| i.msg.channel.topic.as_str())
+        .collect();
     let missing = INPUT_TOPICS
         .into_iter()
-        .filter(|t| info.topic(t).is_none())
+        .filter(|t| !present.contains(t))
         .collect();
     let period_ns = (run.config.pfc.sample_time * 1e9).round() as u64;
     let ticks = tick_times(clock, &inputs, period_ns);
@@ -560,10 +656,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         .record
         .as_deref()
         .map(|path| {
-            let metadata = info
-                .metadata(crate::record::RUN_METADATA)
-                .cloned()
-                .map_or_else(|| run.metadata(), Ok)?;
+            let metadata = description.cloned().map_or_else(|| run.metadata(), Ok)?;
             Recording::start(&prefix, path, metadata, BUS_TIMEOUT)
         })
         .transpose()?;
@@ -573,15 +666,18 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         let bus = Bus::open(&controller_prefix, controller::CONTROLLER_NODE)?;
         controller::run_node(&bus, core, BUS_TIMEOUT)
     });
-    let participants = crate::record::participants(recording.as_ref());
-    let result = (|| -> Result<(), ReplayError> {
+    let odometry = (options.odometry && present.contains(PointCloud::ROS_TOPIC))
+        .then(|| odometry::spawn(&prefix, RecordedRun::odometry_config(), BUS_TIMEOUT));
+    let participants = crate::record::participants(recording.as_ref(), odometry.as_ref());
+    let result = std::thread::scope(|scope| -> Result<(), ReplayError> {
+        let clouds = DecodedClouds::start(scope, &inputs, offset);
         let mut owner = ClockOwner::lock_step(&bus, &participants, step_ns, BUS_TIMEOUT)?;
         owner.wait_for_participants()?;
         let start = Instant::now();
         let mut next = 0;
         for &t in &ticks {
             while let Some(input) = inputs.get(next).filter(|i| i.log_time <= t) {
-                publishers.publish(&input.msg, offset)?;
+                publishers.publish(&input.msg, offset, &clouds)?;
                 next += 1;
             }
             if let Pacing::Rate(rate) = options.pacing {
@@ -594,11 +690,13 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
             outputs.compare_queued(offset)?;
         }
         Ok(())
-    })();
+    });
     let controller = handle.join().map_err(|_| ReplayError::ControllerPanic)?;
+    let odometry = odometry.map(OdometryThread::join).transpose();
     let recording = recording.map(Recording::finish).transpose();
     result?;
     let controller = controller.map_err(ReplayError::Controller)?;
+    let odometry = odometry?.filter(|_| present.contains(GroundTruth::ROS_TOPIC));
     let recording = recording?;
     drop(bus);
     Ok(ReplayReport {
@@ -618,6 +716,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
             Vec::new()
         },
         controller,
+        odometry,
         recording,
     })
 }

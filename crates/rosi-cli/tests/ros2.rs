@@ -4,12 +4,16 @@
 //!
 //! - interop: a Cyclone DDS participant (python `cyclonedds`, the rosi-driver peer script)
 //!   plays the robot and `rosi-cli run` answers;
-//! - end to end: `rosi-cli sim --ros2` plays the robot and `rosi-cli run` controls it.
+//! - end to end: `rosi-cli sim --ros2` plays the robot and `rosi-cli run --record` controls it
+//!   and records the bus into a bag, finished on SIGINT, that `rosi-cli replay` replays.
 //!
 //! Both use a profile with inverted joints, so a sign error anywhere shows. Each skips with a
 //! reason when its peer (the python with cyclonedds, see crates/rosi-driver/ci/install-peers.sh)
 //! or the rights to create a namespace are missing, unless `ROSI_REQUIRE_PEERS=1`.
 
+use rosi_bag::{Bag, BagTopic};
+use rosi_bus::{ControllerStatus, FlipperCommand, Imu, JointState, TractionCommand};
+use rosi_cli::replay::{ReplayOptions, replay};
 use rosi_cli::sim::{ControllerKind, RunConfig};
 use rosi_driver::netns::NetNs;
 use rosi_driver::profile::ROSI_PROFILE_TOML;
@@ -360,10 +364,12 @@ fn sim_behind_ros2_with_rosi_cli_run_clears_the_obstacle_as_the_lock_step_run_do
     let (scenario, kind, preset) = E2E_SCENARIO;
     let speed = E2E_SPEED.to_string();
     let wall = Instant::now();
+    let bag = scratch.0.join("run.mcap");
+    let bag_arg = bag.to_string_lossy();
     let run = rosi_cli_run(
         &ns,
         &scratch.profile(),
-        &["--preset", preset, "--speed", &speed],
+        &["--preset", preset, "--speed", &speed, "--record", &bag_arg],
     );
     let mut sim = ns.command(ROSI_CLI);
     sim.args([
@@ -395,6 +401,9 @@ fn sim_behind_ros2_with_rosi_cli_run_clears_the_obstacle_as_the_lock_step_run_do
     );
     assert!(over_dds.success, "{:?}\n{context}", over_dds.failures);
     assert!(sim.ok, "exit status of a successful run\n{context}");
+    if let Err(e) = check_run_bag(&bag, &run.out, &context) {
+        panic!("{}: {e}\n{context}", bag.display());
+    }
 
     // The same run in lock-step: the same criteria hold, clearing at about the same time.
     let lock_step = rosi_cli::sim::run(
@@ -413,4 +422,53 @@ fn sim_behind_ros2_with_rosi_cli_run_clears_the_obstacle_as_the_lock_step_run_do
     );
     eprintln!("time to clear: {a:.2} s over DDS, {b:.2} s in lock-step");
     assert!((a - b).abs() < 3.0, "{a} s over DDS, {b} s in lock-step");
+}
+
+/// The bag of `rosi-cli run --record` stopped by SIGINT (`out` its stdout): finished (it
+/// opens without recovery), nothing lost, telemetry, commands and status in it, the last
+/// commands the controller's zero speeds; and `rosi-cli replay` runs the controller on it
+/// (free-running is not deterministic: no comparison). Errors of the bag or the replay are
+/// returned for the caller to report with its context.
+fn check_run_bag(path: &Path, out: &str, context: &str) -> Result<(), Box<dyn std::error::Error>> {
+    let summary = out.lines().find(|l| l.starts_with("recorded "));
+    assert!(
+        summary.is_some_and(|s| s.ends_with("(0 lost)")),
+        "recording summary {summary:?}\n{context}"
+    );
+    let bag = Bag::open(path)?;
+    let info = bag.info()?;
+    eprint!("{info}");
+    for topic in [
+        JointState::ROS_TOPIC,
+        Imu::ROS_TOPIC,
+        FlipperCommand::ROS_TOPIC,
+        TractionCommand::ROS_TOPIC,
+        ControllerStatus::ROS_TOPIC,
+    ] {
+        let count = info.topic(topic).map_or(0, |t| t.count);
+        assert!(count > 0, "{topic}: {count} messages\n{info}\n{context}");
+    }
+    let (mut flipper, mut traction) = (None, None);
+    for msg in bag.messages() {
+        let msg = msg?;
+        if msg.is::<FlipperCommand>() {
+            flipper = Some(msg.decode::<FlipperCommand>()?.speed);
+        } else if msg.is::<TractionCommand>() {
+            traction = Some(msg.decode::<TractionCommand>()?.speed);
+        }
+    }
+    assert_eq!(flipper, Some([0.0; 4]), "last flipper command\n{context}");
+    assert_eq!(traction, Some([0.0; 4]), "last traction command\n{context}");
+
+    let report = replay(&ReplayOptions::fast(path))?;
+    eprint!("{report}");
+    assert!(report.ticks > 100, "{report}");
+    for topic in [JointState::ROS_TOPIC, Imu::ROS_TOPIC] {
+        assert_eq!(
+            report.published.get(topic).copied(),
+            info.topic(topic).map(|t| t.count),
+            "{topic}"
+        );
+    }
+    Ok(())
 }

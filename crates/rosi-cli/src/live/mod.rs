@@ -8,20 +8,31 @@
 //! configuration until the stop flag is set (the binary sets it on SIGINT or SIGTERM). On the
 //! way out the controller publishes zero speeds and the bridge sends zero speeds to the robot
 //! before it leaves the DDS domain.
+//!
+//! With [`RunOptions::record`], the free-running recorder node of `rosi-bag` records every bus
+//! topic into an MCAP bag described as a run of the preset's scenario
+//! ([`RecordedRun::metadata`]), so that `rosi-cli replay` rebuilds the controller. It
+//! subscribes before the bridge and the nodes start, and it is stopped by a flag of its own
+//! only once the controller and the odometry ended, so the controller's final zero speeds are
+//! in the bag, which it then finishes (summary and indexes) whatever stopped the run.
 
 pub mod controller;
 
+use crate::record::{self, FreeRecording, RecordedRun, RecordingError};
 use crate::sim::controller::{ControllerKind, ControllerLog};
 use crate::sim::run::{RAIL_SPEED, STEP_SPEED};
 use crate::sim::{ControllerCore, Mission};
 use controller::{FreeRunStats, FreeRunning};
+use rosi_bag::recorder::RecordSummary;
 use rosi_bus::{Bus, BusError, unique_prefix};
 use rosi_driver::{Bridge, BridgeError, BridgeStats, Profile};
 use rosi_kinematics::RobotGeometry;
-use rosi_odom::node::{OdometryLog, OdometryNode, OdometryNodeConfig};
+use rosi_odom::node::{OdometryLog, OdometryNode};
 use rosi_pfc::{Config, ConfigError, SequenceConfig};
+use rosi_sim::ScenarioKind;
+use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// The obstacle the sequence is tuned for: its table of thresholds and references.
@@ -49,6 +60,14 @@ impl Preset {
             Preset::Rail => RAIL_SPEED,
         }
     }
+
+    /// The simulated scenario of the obstacle (the run description of a recording).
+    pub fn scenario(self) -> ScenarioKind {
+        match self {
+            Preset::Step => ScenarioKind::Step,
+            Preset::Rail => ScenarioKind::Rail,
+        }
+    }
 }
 
 /// What `rosi-cli run` runs.
@@ -62,6 +81,8 @@ pub struct RunOptions {
     pub speed: Option<f64>,
     /// Controller parameters; `None`: defaults with the preset's sequence table.
     pub config: Option<Config>,
+    /// Record every bus topic into this MCAP bag.
+    pub record: Option<PathBuf>,
 }
 
 /// Why `rosi-cli run` could not run or stopped on an error.
@@ -88,6 +109,9 @@ pub enum LiveError {
     /// The odometry thread panicked.
     #[error("the odometry node panicked")]
     OdometryPanic,
+    /// The recording failed.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
 }
 
 /// How often the odometry node looks at the stop flag when no data arrives.
@@ -104,6 +128,8 @@ pub struct RunSummary {
     pub log: ControllerLog,
     /// The odometry's log (revolutions, estimates, failures with reasons).
     pub odometry: OdometryLog,
+    /// What the recorder wrote, with [`RunOptions::record`].
+    pub recording: Option<RecordSummary>,
 }
 
 /// Runs the bridge of `profile` and the controller of `options` until `stop` is set.
@@ -132,25 +158,65 @@ pub fn run(
         Mission::Straight { speed },
     )?;
     let controller = FreeRunning::new(core, profile.watchdog_timeout);
-    let prefix = unique_prefix("run");
-    let bridge = Bridge::start(profile, &prefix)?;
-    let driver = Arc::clone(bridge.stats());
+    let writer = options
+        .record
+        .as_deref()
+        .map(|path| {
+            let run = RecordedRun {
+                scenario: options.preset.scenario(),
+                controller: options.controller,
+                speed,
+                config: config.clone(),
+                odometry: true,
+            };
+            record::create_bag(path, run.metadata()?)
+        })
+        .transpose()?;
     log::info!(
         "rosi-cli run: {} controller at {:.0} Hz, {speed} m/s, on DDS domain {}",
         options.controller.name(),
         1.0 / period.as_secs_f64(),
         profile.ros.domain_id
     );
-    let odometry_config = OdometryNodeConfig::for_geometry(&RobotGeometry::rosi());
+    let prefix = unique_prefix("run");
+    let recorder_stop = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let recording = writer
+            .map(|writer| FreeRecording::start(scope, &prefix, writer, &recorder_stop))
+            .transpose()?;
+        let nodes = run_nodes(profile, &prefix, controller, period, stop);
+        // The controller and the odometry ended, their last messages sent: the recorder
+        // writes what is queued and finishes the bag.
+        recorder_stop.store(true, Ordering::SeqCst);
+        let recording = recording.map(FreeRecording::finish).transpose();
+        let summary = nodes?;
+        Ok(RunSummary {
+            recording: recording?,
+            ..summary
+        })
+    })
+}
+
+/// The bridge, the odometry and the controller of [`run`] until `stop` is set (the summary
+/// without a recording).
+fn run_nodes(
+    profile: &Profile,
+    prefix: &str,
+    controller: FreeRunning,
+    period: Duration,
+    stop: &AtomicBool,
+) -> Result<RunSummary, LiveError> {
+    let bridge = Bridge::start(profile, prefix)?;
+    let driver = Arc::clone(bridge.stats());
     let (result, odometry) = std::thread::scope(|scope| {
         let odometry = scope.spawn(|| {
-            let bus = Bus::open(&prefix, "odometry")?;
-            OdometryNode::new(&bus, odometry_config)?.run_free(stop, ODOMETRY_POLL)
+            let bus = Bus::open(prefix, "odometry")?;
+            OdometryNode::new(&bus, RecordedRun::odometry_config())?.run_free(stop, ODOMETRY_POLL)
         });
-        let result = Bus::open(&prefix, "controller")
+        let result = Bus::open(prefix, "controller")
             .and_then(|bus| controller::run_node(&bus, controller, period, stop));
         // The controller ended (stop, or an error): the odometry follows it.
-        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+        stop.store(true, Ordering::SeqCst);
         (result, odometry.join())
     });
     // The bridge sends zero speeds to the robot whatever happened to the controller.
@@ -165,5 +231,6 @@ pub fn run(
         controller: stats,
         log,
         odometry,
+        recording: None,
     })
 }

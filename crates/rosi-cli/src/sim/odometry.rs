@@ -1,7 +1,8 @@
 //! The 3D odometry in `rosi-cli sim --odom`: the simulated VLP-16 on, the sim node publishing
 //! each completed revolution as a `PointCloud`, the odometry node of `rosi-odom`
 //! ([`rosi_odom::node`]) as a third lock-step participant, and its evaluation against the
-//! simulator's ground truth.
+//! simulator's ground truth. `rosi-cli replay` runs the same node and evaluation on a bag's
+//! clouds and recorded ground truth.
 //!
 //! Frames of the evaluation: the estimate is `base_link` in `odom` (`base_link` at the middle
 //! of the first revolution); the ground truth, recorded by the odometry thread from the
@@ -68,11 +69,11 @@ pub enum OdometryError {
 #[derive(Debug)]
 pub struct OdometryThread(JoinHandle<Result<(OdometryLog, Trajectory), BusError>>);
 
-/// Starts the odometry node of `setup` on its own bus under `prefix`; it also records the
-/// ground truth of each tick for the evaluation.
-pub fn spawn(prefix: &str, setup: &OdometrySetup, timeout: Duration) -> OdometryThread {
+/// Starts the odometry node of `config` as a lock-step participant on its own bus under
+/// `prefix` (in `sim`, or in a replay on the recorded clouds); it also records the ground
+/// truth of each tick for the evaluation (none if nobody publishes it).
+pub fn spawn(prefix: &str, config: OdometryNodeConfig, timeout: Duration) -> OdometryThread {
     let prefix = prefix.to_owned();
-    let config = setup.node.clone();
     OdometryThread(std::thread::spawn(move || {
         let bus = Bus::open(&prefix, ODOMETRY_NODE)?;
         let node = OdometryNode::new(&bus, config)?;
@@ -91,7 +92,7 @@ pub fn spawn(prefix: &str, setup: &OdometrySetup, timeout: Duration) -> Odometry
 }
 
 impl OdometryThread {
-    /// Waits for the node to end (after the sim node closed its bus) and evaluates it.
+    /// Waits for the node to end (after the clock owner closed its bus) and evaluates it.
     pub fn join(self) -> Result<OdometryResult, OdometryError> {
         let (log, truth) = self.0.join().map_err(|_| OdometryError::Panic)??;
         Ok(OdometryResult::evaluate(&log, &truth))

@@ -292,12 +292,11 @@ pub fn run_recording(
     let core = ControllerCore::new(config.controller, &controller_config, &geometry, mission)?;
     let prefix = unique_prefix("sim");
     let recording = crate::record::Recording::start_for(&prefix, config, BUS_TIMEOUT)?;
-    let mut participants = crate::record::participants(recording.as_ref());
     let odometry = config
         .odometry
         .as_ref()
-        .map(|o| odometry::spawn(&prefix, o, BUS_TIMEOUT));
-    participants.extend(odometry.as_ref().map(|_| odometry::ODOMETRY_NODE));
+        .map(|o| odometry::spawn(&prefix, o.node.clone(), BUS_TIMEOUT));
+    let participants = crate::record::participants(recording.as_ref(), odometry.as_ref());
     let controller_prefix = prefix.clone();
     let handle = std::thread::spawn(move || -> Result<ControllerLog, BusError> {
         let bus = Bus::open(&controller_prefix, controller::CONTROLLER_NODE)?;
