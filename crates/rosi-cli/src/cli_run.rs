@@ -43,7 +43,7 @@ pub struct RunArgs {
     /// Forward speed, m/s (default: the thesis' 0.11 for the step, 0.13 for the rail).
     #[arg(long)]
     speed: Option<f64>,
-    /// A controller configuration (TOML with [pfc], [qp], [sequence]; see rosi-pfc) instead of
+    /// A controller configuration (TOML with [pfc], [qp], [sequence], [drive]; see rosi-pfc) instead of
     /// the preset's.
     #[arg(long)]
     config: Option<PathBuf>,

@@ -65,7 +65,7 @@ pub struct SimArgs {
     /// The flipper control law.
     #[arg(long, value_enum, default_value = "pfc")]
     controller: ControllerArg,
-    /// A controller configuration (TOML with [pfc], [qp], [sequence]; see rosi-pfc).
+    /// A controller configuration (TOML with [pfc], [qp], [sequence], [drive]; see rosi-pfc).
     #[arg(long)]
     config: Option<PathBuf>,
     /// Obstacle height, m (default: the scenario's).

@@ -1,6 +1,6 @@
 //! Typed, validated configuration, loadable from TOML.
 //!
-//! A file may hold the sections `[pfc]`, `[qp]` and `[sequence]` ([`Config`]); each section
+//! A file may hold the sections `[pfc]`, `[qp]`, `[sequence]` and `[drive]` ([`Config`]); each section
 //! may also be parsed alone. Missing fields take the defaults shown on each field (the thesis'
 //! values where it gives them); unknown fields are rejected. Validation errors name the field
 //! with its section, e.g. `pfc.alpha`.
@@ -465,7 +465,29 @@ impl SequenceConfig {
     }
 }
 
-/// A whole controller configuration file: `[pfc]`, `[qp]` and `[sequence]`.
+/// Traction parameters of the controller (`[drive]`), beyond the thesis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DriveConfig {
+    /// Tip feedforward on the tracks: while a flipper raises with its tip below its pivot, its
+    /// module's track runs faster (front) or slower (rear) by the tip's forward speed relative
+    /// to the body (the x row of the contact Jacobian, thesis eq. 3.13, times the commanded
+    /// flipper rate), so a tip on the ground rolls instead of dragging the body back. Without
+    /// it, lowering the body past a rail (state D) pulls the robot back at up to
+    /// `lift rate x tan(theta)`. A lowering flipper gets none: its tip is then usually on the
+    /// obstacle's edge, not on the ground the correction assumes. Default on.
+    pub raising_tip_feedforward: bool,
+}
+
+impl Default for DriveConfig {
+    fn default() -> Self {
+        Self {
+            raising_tip_feedforward: true,
+        }
+    }
+}
+
+/// A whole controller configuration file: `[pfc]`, `[qp]`, `[sequence]` and `[drive]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
@@ -478,9 +500,22 @@ pub struct Config {
     /// Sequence parameters (the step preset if absent).
     #[serde(default = "SequenceConfig::thesis_step")]
     pub sequence: SequenceConfig,
+    /// Traction parameters (defaults if absent).
+    #[serde(default)]
+    pub drive: DriveConfig,
 }
 
 impl Config {
+    /// The default parameters with the sequence table `sequence`.
+    pub fn with_sequence(sequence: SequenceConfig) -> Self {
+        Self {
+            pfc: PfcConfig::default(),
+            qp: QpConfig::default(),
+            sequence,
+            drive: DriveConfig::default(),
+        }
+    }
+
     /// Parses and validates a whole configuration.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
         let c: Self = from_toml(text)?;

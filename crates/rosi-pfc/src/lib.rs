@@ -94,7 +94,9 @@ pub mod qp;
 pub mod reference;
 pub mod sequence;
 
-pub use config::{Config, Creep, PfcConfig, QpConfig, SequenceConfig, StateParams, StateTable};
+pub use config::{
+    Config, Creep, DriveConfig, PfcConfig, QpConfig, SequenceConfig, StateParams, StateTable,
+};
 pub use error::{ConfigError, StepError};
 pub use limits::{LimitFlags, Limiter};
 pub use model::{Joints, Layout, Linearization, Measurement, ProcessModel};

@@ -165,6 +165,40 @@ fn hysteresis_keeps_b_until_clearly_level() {
     assert_eq!(seq.state(), State::C);
 }
 
+#[test]
+fn the_flipper_conditions_read_the_mean_angle_of_unequal_flippers() {
+    let model = ProcessModel::rosi(Layout::Single);
+    let mut seq =
+        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let mut t = 0.0;
+    let mut feed = |seq: &mut Sequence, pitch_deg: f64, angles_deg: [f64; 4]| {
+        for _ in 0..(1.0 / DT) as usize {
+            t += DT;
+            let input = SequenceInput {
+                stamp_ns: ns(t),
+                pitch: pitch_deg.to_radians(),
+                angles: FlipperAngles::from(angles_deg.map(f64::to_radians)),
+                valid: true,
+                lift: f64::NAN,
+                travelled: 0.0,
+            };
+            seq.update(ns(t), &input);
+        }
+    };
+    feed(&mut seq, -5.0, [-20.0; 4]);
+    assert_eq!(seq.state(), State::B);
+    // Level, the front flippers lagging below horizontal: the mean (+5 deg) is down.
+    feed(&mut seq, 0.0, [-5.0, 15.0, -5.0, 15.0]);
+    assert_eq!(seq.state(), State::C);
+    feed(&mut seq, 6.0, [-5.0, 15.0, -5.0, 15.0]);
+    assert_eq!(seq.state(), State::D);
+    // Lowered, one rear flipper still 3 deg down (the simulated inspection's end of D): up.
+    feed(&mut seq, 0.0, [-48.0, 3.0, -37.0, -2.0]);
+    assert_eq!(seq.state(), State::A);
+    let path: Vec<State> = seq.transitions().iter().map(|t| t.to).collect();
+    assert_eq!(path, [State::B, State::C, State::D, State::A]);
+}
+
 fn faulted(mutate: impl Fn(&mut SequenceInput, &mut u64)) -> (Sequence, FaultCause) {
     let model = ProcessModel::rosi(Layout::Single);
     let mut seq =

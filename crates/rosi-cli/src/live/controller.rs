@@ -180,11 +180,7 @@ mod tests {
     use rosi_pfc::{Config, SequenceConfig};
 
     fn controller() -> FreeRunning {
-        let config = Config {
-            pfc: Default::default(),
-            qp: Default::default(),
-            sequence: SequenceConfig::thesis_step(),
-        };
+        let config = Config::with_sequence(SequenceConfig::thesis_step());
         let core = ControllerCore::new(
             ControllerKind::Pfc,
             &config,

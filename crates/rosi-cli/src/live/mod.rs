@@ -138,11 +138,10 @@ pub fn run(
     options: &RunOptions,
     stop: &AtomicBool,
 ) -> Result<RunSummary, LiveError> {
-    let config = options.config.clone().unwrap_or_else(|| Config {
-        pfc: Default::default(),
-        qp: Default::default(),
-        sequence: options.preset.sequence(),
-    });
+    let config = options
+        .config
+        .clone()
+        .unwrap_or_else(|| Config::with_sequence(options.preset.sequence()));
     let speed = options.speed.unwrap_or(options.preset.speed());
     if !speed.is_finite() {
         return Err(LiveError::Speed(speed));

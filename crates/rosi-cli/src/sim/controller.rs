@@ -9,7 +9,7 @@ use rosi_bus::{
     Bus, BusError, ClockParticipant, ControllerStatus, FlipperCommand, GroundTruth, Header, Imu,
     JointState, NegotiationState, PoseMsg, TractionCommand,
 };
-use rosi_kinematics::{FlipperAngles, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer};
+use rosi_kinematics::{FlipperAngles, ModuleId, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer};
 use rosi_pfc::{
     Command, Config, ConfigError, FlipperAction, Layout, Pfc, ProcessModel, QpController, Sequence,
     SequenceInput, Setpoint, State, StepError, Transition,
@@ -126,6 +126,7 @@ pub struct ControllerCore {
     drive: SkidSteer,
     mission: Mission,
     max_wheel_speed: f64,
+    raising_tip_feedforward: bool,
     log: ControllerLog,
 }
 
@@ -157,6 +158,7 @@ impl ControllerCore {
                 .iter()
                 .map(|m| m.wheel_velocity_limit)
                 .fold(f64::INFINITY, f64::min),
+            raising_tip_feedforward: config.drive.raising_tip_feedforward,
             model,
             mission,
             log: ControllerLog::default(),
@@ -226,11 +228,13 @@ impl ControllerCore {
             (0.0, 0.0)
         };
         let limit = self.max_wheel_speed;
-        let wheel_speeds = self
-            .drive
-            .wheel_speeds(v, omega)
-            .per_module()
-            .map(|w| w.clamp(-limit, limit));
+        let feedforward = if decision.traction_allowed && self.raising_tip_feedforward {
+            self.raising_tip_feedforward(&angles, &speeds)
+        } else {
+            [0.0; 4]
+        };
+        let base = self.drive.wheel_speeds(v, omega).per_module();
+        let wheel_speeds = std::array::from_fn(|i| (base[i] + feedforward[i]).clamp(-limit, limit));
         ControlOutput {
             flipper_speeds: speeds,
             wheel_speeds,
@@ -239,6 +243,24 @@ impl ControllerCore {
             output,
             predicted,
         }
+    }
+
+    /// The wheel speed, rad/s per module, that keeps each raising flipper's tip from dragging
+    /// (`DriveConfig::raising_tip_feedforward`): for a flipper at `angles[i]` > 0 (tip below
+    /// the pivot) turning at `speeds[i]` < 0 (raising), the tip moves forward relative to the
+    /// body at `dp_x/dtheta * theta_dot` (eq. 3.13); the track belt must run that much faster
+    /// for the tip to roll on the ground, `lambda r_eff` per rad/s as for the body speed.
+    fn raising_tip_feedforward(&self, angles: &FlipperAngles, speeds: &[f64; 4]) -> [f64; 4] {
+        let kinematics = self.model.kinematics();
+        ModuleId::ALL.map(|m| {
+            let i = m.index();
+            if angles[i] > 0.0 && speeds[i] < 0.0 {
+                let tip_speed = kinematics.contact_velocity(m, angles[i]).x * speeds[i];
+                self.drive.wheel_speeds(tip_speed, 0.0).right
+            } else {
+                0.0
+            }
+        })
     }
 
     /// Distance driven forward, m, from the wheel encoders: the skid-steer forward speed's
@@ -335,5 +357,110 @@ pub fn planar(pose: &Pose) -> Pose2 {
         x: t.x,
         y: t.y,
         yaw: pose.rpy().z,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rosi_pfc::SequenceConfig;
+
+    /// The last of `seconds` of control periods of a PFC controller on the rail preset,
+    /// driving at 0.1 m/s with every flipper held at `angle` rad and the body pitched
+    /// `pitch_deg` (REP 103); `feedforward` switches the tip feedforward.
+    fn run(angle: f64, pitch_deg: f64, seconds: f64, feedforward: bool) -> ControlOutput {
+        let mut config = Config::with_sequence(SequenceConfig::thesis_rail());
+        config.drive.raising_tip_feedforward = feedforward;
+        let mut core = ControllerCore::new(
+            ControllerKind::Pfc,
+            &config,
+            &RobotGeometry::rosi(),
+            Mission::Straight { speed: 0.1 },
+        )
+        .expect("a valid configuration");
+        let half = pitch_deg.to_radians() / 2.0;
+        let periods = (seconds / 0.05).round() as u64;
+        let mut out = None;
+        for seq in 1..=periods {
+            let header = Header {
+                stamp_ns: seq * 50_000_000,
+                seq,
+            };
+            let mut joints = JointState {
+                header,
+                ..JointState::default()
+            };
+            joints.flippers.position = [angle; 4];
+            out = Some(core.update(&ControlInput {
+                now_ns: header.stamp_ns,
+                joints,
+                imu: Imu {
+                    header,
+                    orientation: [0.0, half.sin(), 0.0, half.cos()],
+                    ..Imu::default()
+                },
+                pose: None,
+            }));
+        }
+        out.expect("at least one period")
+    }
+
+    /// Whether every wheel turns at the same speed.
+    fn equal(w: [f64; 4]) -> bool {
+        w.iter().all(|&x| (x - w[0]).abs() < 1e-12)
+    }
+
+    #[test]
+    fn raising_flippers_with_tips_down_speed_the_front_tracks_and_slow_the_rear() {
+        // 40 deg down, level: lift 0.74 m above A's 0.3 m reference, so the flippers raise.
+        let theta = 40f64.to_radians();
+        let with = run(theta, 0.0, 0.05, true);
+        let without = run(theta, 0.0, 0.05, false);
+        assert_eq!(with.state, State::A);
+        let u = with.flipper_speeds;
+        assert!(u.iter().all(|&u| u < 0.0), "raising: {u:?}");
+        assert_eq!(u, without.flipper_speeds);
+        // Without: every wheel at the body speed. With: each tip's forward speed relative to
+        // the body, d sin(theta) |u| at the front (the tip swings back towards the pivot: the
+        // body would be dragged back) and the opposite at the rear, over lambda r_eff.
+        let geometry = RobotGeometry::rosi();
+        let drive = SkidSteer::from_geometry(&geometry);
+        let base = drive.wheel_speeds(0.1, 0.0).right;
+        assert!(equal(without.wheel_speeds) && (without.wheel_speeds[0] - base).abs() < 1e-12);
+        for m in ModuleId::ALL {
+            let i = m.index();
+            let tip = geometry.flipper_length * theta.sin() * u[i].abs();
+            let sign = if m.is_front() { 1.0 } else { -1.0 };
+            let expected = base + sign * drive.wheel_speeds(tip, 0.0).right;
+            assert!(
+                (with.wheel_speeds[i] - expected).abs() < 1e-9,
+                "module {}: {} rad/s, expected {expected}",
+                m.number(),
+                with.wheel_speeds[i]
+            );
+        }
+    }
+
+    #[test]
+    fn no_feedforward_with_tips_above_the_pivots_or_while_lowering() {
+        // Tips up, level, in A: raising at -10 deg (lift 0.37 m), lowering at -45 deg (0.13 m).
+        for theta in [-10f64, -45.0] {
+            let out = run(theta.to_radians(), 0.0, 0.05, true);
+            assert_eq!(out.state, State::A);
+            assert!(
+                out.flipper_speeds[0] != 0.0,
+                "{theta} deg: the flippers move"
+            );
+            assert!(
+                equal(out.wheel_speeds),
+                "{theta} deg: {:?}",
+                out.wheel_speeds
+            );
+        }
+        // Tips down (30 deg, lift 0.68 m) lowering towards B's 0.86 m with the nose up.
+        let out = run(30f64.to_radians(), -6.0, 1.0, true);
+        assert_eq!(out.state, State::B);
+        assert!(out.flipper_speeds.iter().all(|&u| u > 0.0), "{out:?}");
+        assert!(equal(out.wheel_speeds), "{:?}", out.wheel_speeds);
     }
 }

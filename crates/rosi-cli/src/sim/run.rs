@@ -89,13 +89,11 @@ impl RunConfig {
 
     /// The controller configuration of the run.
     pub fn controller_config(&self) -> Config {
-        self.config.clone().unwrap_or_else(|| Config {
-            pfc: Default::default(),
-            qp: Default::default(),
-            sequence: match self.scenario {
+        self.config.clone().unwrap_or_else(|| {
+            Config::with_sequence(match self.scenario {
                 ScenarioKind::Step | ScenarioKind::Flat => SequenceConfig::thesis_step(),
                 ScenarioKind::Rail | ScenarioKind::Inspection => SequenceConfig::thesis_rail(),
-            },
+            })
         })
     }
 }
