@@ -132,36 +132,39 @@ fn one_degree_of_pitch_noise_does_not_change_the_state() {
     assert!(level_noise(raw, -0.4, 120.0) > 0);
 }
 
+/// Feeds `seq` a constant `pitch_deg` and flipper `angles` for `seconds`, from `*t` on.
+fn feed(seq: &mut Sequence, t: &mut f64, pitch_deg: f64, angles: FlipperAngles, seconds: f64) {
+    for _ in 0..(seconds / DT) as usize {
+        *t += DT;
+        let input = SequenceInput {
+            stamp_ns: ns(*t),
+            pitch: pitch_deg.to_radians(),
+            angles,
+            valid: true,
+            lift: f64::NAN,
+            travelled: 0.0,
+        };
+        seq.update(ns(*t), &input);
+    }
+}
+
 #[test]
 fn hysteresis_keeps_b_until_clearly_level() {
     let model = ProcessModel::rosi(Layout::Single);
     let mut seq =
         Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
     let mut t = 0.0;
-    let mut feed = |seq: &mut Sequence, pitch_deg: f64, angle: f64, seconds: f64| {
-        for _ in 0..(seconds / DT) as usize {
-            t += DT;
-            let input = SequenceInput {
-                stamp_ns: ns(t),
-                pitch: pitch_deg.to_radians(),
-                angles: FlipperAngles::repeat(angle),
-                valid: true,
-                lift: f64::NAN,
-                travelled: 0.0,
-            };
-            seq.update(ns(t), &input);
-        }
-    };
-    feed(&mut seq, -5.0, -0.4, 1.0);
+    let (up, down) = (FlipperAngles::repeat(-0.4), FlipperAngles::repeat(0.6));
+    feed(&mut seq, &mut t, -5.0, up, 1.0);
     assert_eq!(seq.state(), State::B);
     // Inside the threshold but within the 1 deg hysteresis band: not level yet.
-    feed(&mut seq, -2.5, 0.6, 2.0);
+    feed(&mut seq, &mut t, -2.5, down, 2.0);
     assert_eq!(seq.state(), State::B);
-    feed(&mut seq, -1.5, 0.6, 1.0);
+    feed(&mut seq, &mut t, -1.5, down, 1.0);
     assert_eq!(seq.state(), State::C);
     // A short spike past the positive threshold is debounced away.
-    feed(&mut seq, 6.0, 0.6, 0.1);
-    feed(&mut seq, 0.0, 0.6, 1.0);
+    feed(&mut seq, &mut t, 6.0, down, 0.1);
+    feed(&mut seq, &mut t, 0.0, down, 1.0);
     assert_eq!(seq.state(), State::C);
 }
 
@@ -171,29 +174,17 @@ fn the_flipper_conditions_read_the_mean_angle_of_unequal_flippers() {
     let mut seq =
         Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
     let mut t = 0.0;
-    let mut feed = |seq: &mut Sequence, pitch_deg: f64, angles_deg: [f64; 4]| {
-        for _ in 0..(1.0 / DT) as usize {
-            t += DT;
-            let input = SequenceInput {
-                stamp_ns: ns(t),
-                pitch: pitch_deg.to_radians(),
-                angles: FlipperAngles::from(angles_deg.map(f64::to_radians)),
-                valid: true,
-                lift: f64::NAN,
-                travelled: 0.0,
-            };
-            seq.update(ns(t), &input);
-        }
-    };
-    feed(&mut seq, -5.0, [-20.0; 4]);
+    let deg = |a: [f64; 4]| FlipperAngles::from(a.map(f64::to_radians));
+    feed(&mut seq, &mut t, -5.0, deg([-20.0; 4]), 1.0);
     assert_eq!(seq.state(), State::B);
     // Level, the front flippers lagging below horizontal: the mean (+5 deg) is down.
-    feed(&mut seq, 0.0, [-5.0, 15.0, -5.0, 15.0]);
+    let lagging = deg([-5.0, 15.0, -5.0, 15.0]);
+    feed(&mut seq, &mut t, 0.0, lagging, 1.0);
     assert_eq!(seq.state(), State::C);
-    feed(&mut seq, 6.0, [-5.0, 15.0, -5.0, 15.0]);
+    feed(&mut seq, &mut t, 6.0, lagging, 1.0);
     assert_eq!(seq.state(), State::D);
     // Lowered, one rear flipper still 3 deg down (the simulated inspection's end of D): up.
-    feed(&mut seq, 0.0, [-48.0, 3.0, -37.0, -2.0]);
+    feed(&mut seq, &mut t, 0.0, deg([-48.0, 3.0, -37.0, -2.0]), 1.0);
     assert_eq!(seq.state(), State::A);
     let path: Vec<State> = seq.transitions().iter().map(|t| t.to).collect();
     assert_eq!(path, [State::B, State::C, State::D, State::A]);
