@@ -81,7 +81,8 @@ pub use geometry::{
 pub use mobility::Mobility;
 pub use plane::ContactPlane;
 pub use pose::{
-    Pose, Twist, rotation_angle, rotation_from_rpy, rpy_from_rotation, skew, transform_twist, vee,
+    Pose, Twist, rotation_angle, rotation_from_rpy, rotation_vector, rpy_from_rotation, skew,
+    transform_twist, vee,
 };
 pub use posture::{PolarError, PostureController, PostureGains, wrap_angle};
 pub use rotation::rotation_between;

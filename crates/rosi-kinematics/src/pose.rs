@@ -31,6 +31,35 @@ pub fn rotation_angle(r: &Rotation3<f64>) -> f64 {
     vee(m).norm().atan2((m.trace() - 1.0) / 2.0)
 }
 
+/// The rotation vector of a rotation (unit axis times angle, rad, angle in [0, pi]): `log(R)`,
+/// the inverse of `Rotation3::new`, accurate everywhere. Up to pi/2 it is
+/// `vee(R) theta / sin(theta)` with [`rotation_angle`]: finite at the identity, where
+/// nalgebra's `scaled_axis` takes the `acos` of a trace that rounding can push past 3 and
+/// returns NaN (seen after 1,450 composed odometry poses). Beyond pi/2, where `vee(R)` vanishes
+/// with `sin(theta)`, the axis comes from the symmetric part `(R + R^T)/2 - cos(theta) I =
+/// (1 - cos(theta)) k k^T` (its largest column), signed by `vee(R)`.
+pub fn rotation_vector(r: &Rotation3<f64>) -> Vector3<f64> {
+    let m = r.matrix();
+    let v = vee(m);
+    let sin = v.norm();
+    let cos = (m.trace() - 1.0) / 2.0;
+    let angle = sin.atan2(cos);
+    if angle <= std::f64::consts::FRAC_PI_2 {
+        return if sin > 0.0 {
+            v * (angle / sin)
+        } else {
+            Vector3::zeros()
+        };
+    }
+    let b = (m + m.transpose()) / 2.0 - Matrix3::identity() * cos;
+    let i = (0..3)
+        .max_by(|&i, &j| b[(i, i)].total_cmp(&b[(j, j)]))
+        .unwrap_or(0);
+    let axis = b.column(i).normalize();
+    let sign = if axis.dot(&v) < 0.0 { -1.0 } else { 1.0 };
+    axis * (sign * angle)
+}
+
 /// The rotation `R = Rz(yaw) Ry(pitch) Rx(roll)` of the roll-pitch-yaw (ZYX) convention, radians.
 pub fn rotation_from_rpy(roll: f64, pitch: f64, yaw: f64) -> Rotation3<f64> {
     Rotation3::from_euler_angles(roll, pitch, yaw)

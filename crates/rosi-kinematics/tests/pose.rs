@@ -3,7 +3,8 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 use rosi_kinematics::{
-    Pose, Twist, rotation_angle, rotation_from_rpy, rpy_from_rotation, skew, transform_twist, vee,
+    Pose, Twist, rotation_angle, rotation_from_rpy, rotation_vector, rpy_from_rotation, skew,
+    transform_twist, vee,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -84,9 +85,38 @@ proptest! {
     }
 
     #[test]
+    fn rotation_vector_inverts_rotation_new_from_zero_to_pi(axis in vec3(), angle in 0.0f64..std::f64::consts::PI, tiny in -12i32..-1) {
+        prop_assume!(axis.norm() > 1e-3);
+        let k = axis.normalize();
+        for a in [angle, 10f64.powi(tiny), std::f64::consts::PI - 10f64.powi(tiny)] {
+            let r = Rotation3::new(k * a);
+            let v = rotation_vector(&r);
+            // Near pi the axis is recovered to about the square root of the rounding.
+            let tol = if a > 3.0 { 1e-6 } else { 1e-12 * (1.0 + a) };
+            prop_assert!((v - k * a).norm() < tol, "{a}: {v} vs {}", k * a);
+        }
+    }
+
+    #[test]
     fn skew_is_the_cross_product(a in vec3(), b in vec3()) {
         prop_assert!((skew(&a) * b - a.cross(&b)).norm() < 1e-12);
     }
+}
+
+#[test]
+fn rotation_vector_is_finite_where_rounding_pushes_the_trace_past_3() {
+    // A tiny rotation whose diagonal rounded up by one ulp: acos((tr - 1) / 2) is NaN.
+    let mut m = Rotation3::new(Vector3::new(0.0, 0.0, 1e-9)).into_inner();
+    for i in 0..3 {
+        m[(i, i)] = 1.0 + f64::EPSILON;
+    }
+    let r = Rotation3::from_matrix_unchecked(m);
+    assert!(
+        r.scaled_axis().x.is_nan() || r.scaled_axis().z.is_nan(),
+        "nalgebra's is NaN here"
+    );
+    let v = rotation_vector(&r);
+    assert!((v - Vector3::new(0.0, 0.0, 1e-9)).norm() < 1e-15, "{v}");
 }
 
 #[test]

@@ -8,7 +8,7 @@
 //! along the surface.
 
 use nalgebra::{Matrix6, Point3, Rotation3, Vector3, Vector6};
-use rosi_kinematics::Pose;
+use rosi_kinematics::{Pose, rotation_angle};
 
 use crate::local_map::{VoxelMap, VoxelShape};
 
@@ -191,7 +191,7 @@ impl AdaptiveThreshold {
 
     /// Records the error `model_error = predicted^-1 * estimated` of the motion prior.
     pub fn update(&mut self, model_error: &Pose) {
-        let theta = model_error.rotation.angle();
+        let theta = rotation_angle(&model_error.rotation);
         let err = model_error.translation.norm() + 2.0 * self.max_range * (0.5 * theta).sin();
         if err > self.min_motion {
             self.sum_sq += err * err;

@@ -7,7 +7,7 @@
 //! (its own frame). Units m, s, rad.
 
 use nalgebra::{Point3, Rotation3};
-use rosi_kinematics::{Pose, Twist};
+use rosi_kinematics::{Pose, Twist, rotation_vector};
 
 use crate::deskew::{deskew, motion};
 use crate::icp3d::{AdaptiveThreshold, Icp3dConfig, RegistrationError, register};
@@ -269,7 +269,10 @@ impl Odometry3d {
         self.threshold
             .update(&predicted.inverse().compose(&reg.pose));
         let delta = last_pose.inverse().compose(&reg.pose);
-        self.twist = Twist::new(delta.translation / dt, delta.rotation.scaled_axis() / dt);
+        self.twist = Twist::new(
+            delta.translation / dt,
+            rotation_vector(&delta.rotation) / dt,
+        );
         // Into the map, deskewed with this scan's own velocity.
         let fresh = if c.deskew {
             deskew(&valid, &times, &self.twist)
