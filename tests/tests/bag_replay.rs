@@ -22,6 +22,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+#[path = "../support/peers.rs"]
+mod peers;
+use peers::require;
+
 /// The rail run's bag, recorded once for all tests of this file.
 struct RailBag {
     _dir: tempfile::TempDir,
@@ -231,44 +235,10 @@ fn a_changed_command_in_the_bag_is_reported() {
 
 /// The python with the MCAP peers, or why there is none.
 fn peer_python() -> Result<PathBuf, String> {
-    let python = match std::env::var_os("ROSI_PEER_PYTHON") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(
-            std::env::var_os("ROSI_PEER_VENV").unwrap_or_else(|| "/tmp/rosi-peers-venv".into()),
-        )
-        .join("bin/python"),
-    };
-    let ok = Command::new(&python)
-        .args([
-            "-c",
-            "import mcap.reader, mcap_ros2.decoder, rosbags.highlevel",
-        ])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if ok {
-        Ok(python)
-    } else {
-        Err(format!(
-            "no python with mcap, mcap-ros2-support and rosbags at {} (run crates/rosi-bag/ci/install-peers.sh)",
-            python.display()
-        ))
-    }
-}
-
-/// Skips (returns `None`) with a one-line reason, or fails under `ROSI_REQUIRE_PEERS=1`.
-fn require<T>(peer: Result<T, String>) -> Option<T> {
-    match peer {
-        Ok(v) => Some(v),
-        Err(reason) => {
-            let required = std::env::var("ROSI_REQUIRE_PEERS").as_deref() == Ok("1");
-            assert!(
-                !required,
-                "peer required (ROSI_REQUIRE_PEERS=1) but missing: {reason}"
-            );
-            eprintln!("skipped: {reason}");
-            None
-        }
-    }
+    peers::peer_python(
+        "mcap.reader, mcap_ros2.decoder, rosbags.highlevel",
+        "crates/rosi-bag/ci/install-peers.sh",
+    )
 }
 
 /// Runs the peer script `command` on `path`; its JSON output.

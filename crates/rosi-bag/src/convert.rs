@@ -569,45 +569,33 @@ fn from_joint_array(ros: &RosiJointArray) -> Result<(Header, [f64; 4]), ConvertE
     ))
 }
 
-impl BagTopic for FlipperCommand {
-    const ROS_TOPIC: &'static str = "/rosi/actuation/rotationalArms_speed";
-    const QOS: Qos = Qos::Reliable;
-    type Ros = RosiJointArray;
+/// `BagTopic` for a bus command of four joint speeds, a `RosiJointArray` on `$topic`.
+macro_rules! joint_array_topic {
+    ($command:ident, $topic:literal) => {
+        impl BagTopic for $command {
+            const ROS_TOPIC: &'static str = $topic;
+            const QOS: Qos = Qos::Reliable;
+            type Ros = RosiJointArray;
 
-    fn to_ros(&self) -> RosiJointArray {
-        joint_array(&self.header, self.speed)
-    }
+            fn to_ros(&self) -> RosiJointArray {
+                joint_array(&self.header, self.speed)
+            }
 
-    fn fill_from_ros(
-        ros: &RosiJointArray,
-        _: &ChannelMetadata,
-        out: &mut Self,
-    ) -> Result<(), ConvertError> {
-        let (header, speed) = from_joint_array(ros)?;
-        *out = FlipperCommand { header, speed };
-        Ok(())
-    }
+            fn fill_from_ros(
+                ros: &RosiJointArray,
+                _: &ChannelMetadata,
+                out: &mut Self,
+            ) -> Result<(), ConvertError> {
+                let (header, speed) = from_joint_array(ros)?;
+                *out = $command { header, speed };
+                Ok(())
+            }
+        }
+    };
 }
 
-impl BagTopic for TractionCommand {
-    const ROS_TOPIC: &'static str = "/rosi/actuation/traction_speed";
-    const QOS: Qos = Qos::Reliable;
-    type Ros = RosiJointArray;
-
-    fn to_ros(&self) -> RosiJointArray {
-        joint_array(&self.header, self.speed)
-    }
-
-    fn fill_from_ros(
-        ros: &RosiJointArray,
-        _: &ChannelMetadata,
-        out: &mut Self,
-    ) -> Result<(), ConvertError> {
-        let (header, speed) = from_joint_array(ros)?;
-        *out = TractionCommand { header, speed };
-        Ok(())
-    }
-}
+joint_array_topic!(FlipperCommand, "/rosi/actuation/rotationalArms_speed");
+joint_array_topic!(TractionCommand, "/rosi/actuation/traction_speed");
 
 impl BagTopic for ControllerStatus {
     const ROS_TOPIC: &'static str = "/rosi/controller_status";

@@ -27,45 +27,16 @@ use std::time::{Duration, Instant};
 
 const ROSI_CLI: &str = env!("CARGO_BIN_EXE_rosi-cli");
 
-/// The python with cyclonedds: `$ROSI_PEER_PYTHON`, else the venv of the peer installer.
-fn peer_python() -> Result<PathBuf, String> {
-    let python = match std::env::var_os("ROSI_PEER_PYTHON") {
-        Some(p) => PathBuf::from(p),
-        None => PathBuf::from(
-            std::env::var_os("ROSI_PEER_VENV").unwrap_or_else(|| "/tmp/rosi-peers-venv".into()),
-        )
-        .join("bin/python"),
-    };
-    let ok = Command::new(&python)
-        .args(["-c", "import cyclonedds.domain"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if ok {
-        Ok(python)
-    } else {
-        Err(format!(
-            "no python with cyclonedds at {} (run crates/rosi-driver/ci/install-peers.sh)",
-            python.display()
-        ))
-    }
-}
+#[path = "../../../tests/support/peers.rs"]
+mod peers;
+use peers::require;
 
-/// Skips (returns `None`) with a one-line reason, or fails under `ROSI_REQUIRE_PEERS=1`.
-fn require<T>(peer: Result<T, String>) -> Option<T> {
-    match peer {
-        Ok(v) => Some(v),
-        Err(reason) => {
-            let required = std::env::var("ROSI_REQUIRE_PEERS").as_deref() == Ok("1");
-            assert!(
-                !required,
-                "peer required (ROSI_REQUIRE_PEERS=1) but missing: {reason}"
-            );
-            eprintln!("skipped: {reason}");
-            None
-        }
-    }
+/// The python with cyclonedds, or why there is none.
+fn peer_python() -> Result<PathBuf, String> {
+    peers::peer_python(
+        "cyclonedds.domain",
+        "crates/rosi-driver/ci/install-peers.sh",
+    )
 }
 
 /// A child process killed when dropped (so a failing test leaves nothing running).
@@ -265,13 +236,30 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
         serde_json::from_str(peer.out.trim()).unwrap_or_else(|e| panic!("{e}\n{context}"));
 
     // Correctly typed (Cyclone decoded them as rosi_interfaces RosiJointArray) and signed:
-    // raw = sign * project speed. The tracks drive forward at the speed asked for.
-    let wheel = SkidSteer::from_geometry(&RobotGeometry::rosi())
-        .wheel_speeds(INTEROP_SPEED, 0.0)
-        .right;
-    let expected_traction = [(1, wheel), (2, wheel), (3, -wheel), (4, -wheel)];
+    // raw = sign * project speed. The tracks drive forward at the speed asked for, plus the
+    // tip feedforward of the raising flippers (rosi-pfc `DriveConfig`): the front tracks
+    // faster, the rear slower, by d sin(theta) |u| over lambda r_eff (project 30 deg, node 4
+    // at 70 deg; u from node 1, whose sign is +1).
     assert!(report.arms.alive_count >= 20, "{context}");
     assert!(report.traction.alive_count >= 20, "{context}");
+    let u = report.arms.alive[0][0].1;
+    assert!(
+        u < 0.0,
+        "the flippers raise toward A's lift: {u}\n{context}"
+    );
+    let geometry = RobotGeometry::rosi();
+    let drive = SkidSteer::from_geometry(&geometry);
+    let wheel = drive.wheel_speeds(INTEROP_SPEED, 0.0).right;
+    let tip = |deg: f64| {
+        let speed = geometry.flipper_length * deg.to_radians().sin() * u.abs();
+        drive.wheel_speeds(speed, 0.0).right
+    };
+    let expected_traction = [
+        (1, wheel + tip(30.0)),
+        (2, wheel - tip(30.0)),
+        (3, -(wheel + tip(30.0))),
+        (4, -(wheel - tip(70.0))),
+    ];
     for cmd in &report.traction.alive {
         assert_eq!(cmd.len(), 4, "{context}");
         for (&(id, got), (want_id, want)) in cmd.iter().zip(expected_traction) {
