@@ -14,6 +14,10 @@ use rosi_kinematics::RobotGeometry;
 use rosi_sim::{Scenario, ScenarioKind, SensorConfig, Sim, SimConfig};
 use std::time::{Duration, Instant};
 
+#[path = "../support/bags.rs"]
+mod bags;
+use bags::assert_nothing_lost;
+
 /// Simulated time of the run, s.
 const DURATION_S: f64 = 10.0;
 /// Control period, s.
@@ -88,19 +92,10 @@ fn the_recorder_loses_nothing_with_the_lidar_at_full_speed() {
     );
     assert!(clouds >= 90, "{clouds} clouds in {DURATION_S} s");
     assert!(points > clouds * 10_000, "{points} points");
-    assert_eq!(summary.lost(), 0, "{summary}");
+    assert_nothing_lost(&summary, &path);
     let info = Bag::open(&path).unwrap().info().unwrap();
     assert_eq!(info.topic(PointCloud::ROS_TOPIC).unwrap().count, clouds);
     if scans > 0 {
         assert_eq!(info.topic(LaserScan::ROS_TOPIC).unwrap().count, scans);
-    }
-    for t in summary.topics.iter().filter(|t| t.published > 0) {
-        assert_eq!(t.recorded, t.published, "{}", t.topic);
-        assert_eq!(
-            info.topic(t.topic).unwrap().count,
-            t.published,
-            "{}",
-            t.topic
-        );
     }
 }

@@ -22,8 +22,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+#[path = "../support/bags.rs"]
+mod bags;
 #[path = "../support/peers.rs"]
 mod peers;
+use bags::assert_nothing_lost;
 use peers::require;
 
 /// The rail run's bag, recorded once for all tests of this file.
@@ -44,18 +47,8 @@ fn rail_bag() -> &'static RailBag {
         let (outcome, recording) = run_recording(&config, &mut |_| {}).unwrap();
         let recording = recording.expect("a recording");
         eprint!("{recording}");
-        // Nothing lost: every topic's published count is its recorded count.
-        assert_eq!(recording.lost(), 0, "{recording}");
+        assert_nothing_lost(&recording, &path);
         let info = Bag::open(&path).unwrap().info().unwrap();
-        for t in recording.topics.iter().filter(|t| t.published > 0) {
-            assert_eq!(t.recorded, t.published, "{}", t.topic);
-            assert_eq!(
-                info.topic(t.topic).unwrap().count,
-                t.recorded,
-                "{}",
-                t.topic
-            );
-        }
         // One clock tick, one command of each kind and one status per control period.
         let ticks = info.topic("/clock").unwrap().count;
         assert_eq!(ticks, recording.ticks);

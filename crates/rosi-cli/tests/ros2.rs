@@ -78,6 +78,13 @@ struct Finished {
     err: String,
 }
 
+impl Finished {
+    /// The process's output for a failure message, under the name `name`.
+    fn context(&self, name: &str) -> String {
+        format!("{name} stdout:\n{}\n{name} stderr:\n{}", self.out, self.err)
+    }
+}
+
 /// Waits for the child, killing it after `timeout`.
 fn finish(mut child: Guarded, timeout: Duration) -> Finished {
     let start = Instant::now();
@@ -157,20 +164,18 @@ fn rosi_cli_run(ns: &NetNs, profile: &Path, args: &[&str]) -> Guarded {
     Guarded::spawn(command, "rosi-cli run")
 }
 
-/// Stops `rosi-cli run` with SIGINT and checks that it left cleanly, zero speeds sent.
-fn stop_run(run: Guarded, context: &str) -> Finished {
+/// Stops `rosi-cli run` with SIGINT and checks that it left cleanly, zero speeds sent;
+/// returns it and `context` followed by its output.
+fn stop_run(run: Guarded, context: &str) -> (Finished, String) {
     run.interrupt();
     let run = finish(run, Duration::from_secs(15));
-    let context = format!(
-        "{context}\nrun stdout:\n{}\nrun stderr:\n{}",
-        run.out, run.err
-    );
+    let context = format!("{context}\n{}", run.context("run"));
     assert!(run.ok, "rosi-cli run failed on SIGINT\n{context}");
     assert!(
         run.err.contains("rosi-driver stopped: zero speeds sent"),
         "{context}"
     );
-    run
+    (run, context)
 }
 
 #[derive(Debug, Deserialize)]
@@ -225,12 +230,7 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
         Guarded::spawn(peer, "the cyclonedds peer"),
         Duration::from_secs(60),
     );
-    let context = format!("peer stdout:\n{}\npeer stderr:\n{}", peer.out, peer.err);
-    let run = stop_run(run, &context);
-    let context = format!(
-        "{context}\nrun stdout:\n{}\nrun stderr:\n{}",
-        run.out, run.err
-    );
+    let (run, context) = stop_run(run, &peer.context("peer"));
     assert!(peer.ok, "the peer failed\n{context}");
     let report: PeerReport =
         serde_json::from_str(peer.out.trim()).unwrap_or_else(|e| panic!("{e}\n{context}"));
@@ -375,12 +375,7 @@ fn sim_behind_ros2_with_rosi_cli_run_clears_the_obstacle_as_the_lock_step_run_do
         Guarded::spawn(sim, "rosi-cli sim --ros2"),
         Duration::from_secs(120),
     );
-    let context = format!("sim stdout:\n{}\nsim stderr:\n{}", sim.out, sim.err);
-    let run = stop_run(run, &context);
-    let context = format!(
-        "{context}\nrun stdout:\n{}\nrun stderr:\n{}",
-        run.out, run.err
-    );
+    let (run, context) = stop_run(run, &sim.context("sim"));
     let over_dds: SimReport = serde_json::from_str(sim.out.trim())
         .unwrap_or_else(|e| panic!("no report: {e}\n{context}"));
     eprintln!(
