@@ -6,15 +6,8 @@
 # at $ROSI_PEER_VENV/bin/python, else at /tmp/rosi-peers-venv/bin/python. Idempotent.
 set -euo pipefail
 
-venv="${ROSI_PEER_VENV:-/tmp/rosi-peers-venv}"
-
-if ! python3 -c 'import venv, ensurepip' >/dev/null 2>&1; then
-    apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv
-fi
-if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
-fi
+# shellcheck source=../../../.ci/peer-venv.sh
+source "$(dirname "$0")/../../../.ci/peer-venv.sh"
 if ! "$venv/bin/python" -c 'import mcap, mcap_ros2.decoder, rosbags.rosbag2' >/dev/null 2>&1; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
         mcap==1.6.0 mcap-ros2-support==0.6.0 rosbags==0.11.9 zstandard==0.26.0 lz4==4.4.5

@@ -6,20 +6,12 @@
 # else at /tmp/rosi-peers-venv/bin/python. Idempotent.
 set -euo pipefail
 
-venv="${ROSI_PEER_VENV:-/tmp/rosi-peers-venv}"
-
 if ! command -v ip >/dev/null 2>&1; then
     apt-get update -qq
     DEBIAN_FRONTEND=noninteractive apt-get install -y -qq iproute2
 fi
-if ! python3 -c 'import venv, ensurepip' >/dev/null 2>&1; then
-    apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq python3-venv
-fi
-
-if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
-fi
+# shellcheck source=../../../.ci/peer-venv.sh
+source "$(dirname "$0")/../../../.ci/peer-venv.sh"
 if ! "$venv/bin/python" -c 'import cyclonedds' >/dev/null 2>&1; then
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check cyclonedds==11.0.1
 fi
