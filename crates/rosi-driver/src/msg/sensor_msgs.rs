@@ -91,7 +91,9 @@ pub struct PointCloud2 {
     pub point_step: u32,
     /// Bytes per row.
     pub row_step: u32,
-    /// The points, `row_step * height` bytes.
+    /// The points, `row_step * height` bytes (CDR `sequence<uint8>`, read and written as one
+    /// block rather than byte by byte).
+    #[serde(with = "serde_bytes")]
     pub data: Vec<u8>,
     /// Whether no point is invalid (NaN).
     pub is_dense: bool,
