@@ -24,8 +24,10 @@ use crate::subscriber::Subscriber;
 use crate::waitset::{Waitable, Waiter};
 use std::time::{Duration, Instant};
 
-/// How often a blocked wait checks that its peers are still alive.
-const LIVENESS_PERIOD: Duration = Duration::from_millis(100);
+/// How often a blocked wait checks that its peers are still alive. It is also how long a
+/// participant takes to notice that the owner finished (a replay's last 20 ms), so it is kept
+/// short; a check costs a scan for dead nodes, a few microseconds.
+const LIVENESS_PERIOD: Duration = Duration::from_millis(20);
 
 /// The topic of `participant`'s acknowledgements.
 fn ack_topic(participant: &str) -> String {
