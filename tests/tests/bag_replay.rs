@@ -139,11 +139,11 @@ fn the_rail_bag_with_odometry_replays_bit_for_bit() {
     let clouds = info.topic(PointCloud::ROS_TOPIC).unwrap().count;
     assert!(clouds > 200, "{clouds} clouds");
     // The rail scenario is a plane with one rail across it: most revolutions leave the
-    // motion along the rail unobservable, and the node says so ("degenerate geometry")
-    // rather than guess. Failed registrations are replayed as exactly as the estimates.
+    // motion along the rail unobservable to the LiDAR, and the wheel speeds' prior carries
+    // it, so every revolution gives an estimate.
     let recorded_odometry = outcome.report.odometry.as_ref().unwrap();
     assert_eq!(recorded_odometry.revolutions, clouds);
-    assert!(recorded_odometry.estimates > 0, "{recorded_odometry:?}");
+    assert_eq!(recorded_odometry.estimates, clouds, "{recorded_odometry:?}");
 
     let report = replay(&ReplayOptions {
         compare: true,

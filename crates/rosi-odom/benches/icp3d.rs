@@ -5,7 +5,7 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use nalgebra::{Point3, Rotation3, Vector3};
 use rosi_kinematics::Pose;
-use rosi_odom::odom3d::{Odometry3d, Odometry3dConfig};
+use rosi_odom::odom3d::{MeasuredMotion, Odometry3d, Odometry3dConfig};
 use rosi_odom::synthetic::{Hall, Vlp16};
 
 fn bench(c: &mut Criterion) {
@@ -26,14 +26,15 @@ fn bench(c: &mut Criterion) {
     let mut odom = Odometry3d::new(Odometry3dConfig::default());
     for k in 0..10 {
         let (stamp, points) = scan(k);
-        odom.process(stamp, &points, None).expect("warm-up scan");
+        odom.process(stamp, &points, MeasuredMotion::default())
+            .expect("warm-up scan");
     }
     let (stamp, points) = scan(10);
     println!("points per revolution: {}", points.len());
     c.bench_function("odom3d_revolution_hall", |b| {
         b.iter_batched(
             || odom.clone(),
-            |mut o| o.process(stamp, &points, None),
+            |mut o| o.process(stamp, &points, MeasuredMotion::default()),
             BatchSize::LargeInput,
         )
     });

@@ -3,7 +3,7 @@
 
 use nalgebra::{Point3, Rotation3, Vector3};
 use rosi_kinematics::Pose;
-use rosi_odom::odom3d::{Odometry3d, Odometry3dConfig};
+use rosi_odom::odom3d::{MeasuredMotion, Odometry3d, Odometry3dConfig};
 use rosi_odom::synthetic::{Hall, Vlp16};
 
 fn main() {
@@ -28,7 +28,7 @@ fn main() {
         };
         let points = lidar.scan(&hall, at, k as u64);
         let t0 = std::time::Instant::now();
-        let r = odom.process(stamp, &points, None);
+        let r = odom.process(stamp, &points, MeasuredMotion::default());
         let ms = 1e3 * t0.elapsed().as_secs_f64();
         match r {
             Ok(e) => println!(

@@ -13,12 +13,17 @@ pub fn motion(twist: &Twist, dt: f64) -> Pose {
 /// Expresses points measured at times `times[i]` (s, relative to the scan stamp) in the
 /// sensor frame at the stamp, for a sensor moving with the body `twist` (sensor frame).
 /// `points` and `times` have the same length.
+/// Returns that share a firing time (a VLP-16 fires its lasers in groups) share one motion.
 pub fn deskew(points: &[Point3<f64>], times: &[f64], twist: &Twist) -> Vec<Point3<f64>> {
+    let mut last: Option<(f64, Pose)> = None;
     points
         .iter()
         .zip(times)
         .map(|(p, &t)| {
-            let m = motion(twist, t);
+            let m = match last {
+                Some((time, m)) if time == t => m,
+                _ => last.insert((t, motion(twist, t))).1,
+            };
             Point3::from(m.transform_point(&p.coords))
         })
         .collect()

@@ -11,7 +11,8 @@
 //! - Evaluation: [`trajectory`], [`tum`], [`metrics`] (APE, RPE), [`relations`].
 //! - Obstacle profile: [`profile`] (laser points in base_link, obstacle estimate) on [`ransac`].
 //! - 3D: [`odom3d`] (the pipeline) on [`deskew`], [`voxel`], [`local_map`] and [`icp3d`];
-//!   [`synthetic`] scans an analytic hall for tests and benches; [`node`] runs it on the bus.
+//!   [`synthetic`] scans an analytic hall for tests and benches; [`node`] runs it on the bus,
+//!   with the IMU and the wheels ([`wheel`]) for its prior.
 
 pub mod clf;
 pub mod deskew;
@@ -32,5 +33,6 @@ pub mod synthetic;
 pub mod trajectory;
 pub mod tum;
 pub mod voxel;
+pub mod wheel;
 
 pub use error::OdomError;

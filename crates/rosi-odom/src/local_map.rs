@@ -129,30 +129,48 @@ impl VoxelMap {
         });
     }
 
-    /// The map point nearest `q` within `max_distance` (m).
+    /// The map point nearest `q` within `max_distance` (m). The voxels the search box touches
+    /// are visited from `q`'s own outwards, and one whose box lies farther than the best
+    /// point so far is skipped.
     pub fn nearest(&self, q: &Point3<f64>, max_distance: f64) -> Option<Neighbour<'_>> {
-        let lo = voxel_key(&(q - Vector3::repeat(max_distance)), self.voxel_size);
-        let hi = voxel_key(&(q + Vector3::repeat(max_distance)), self.voxel_size);
+        let size = self.voxel_size;
+        let lo = voxel_key(&(q - Vector3::repeat(max_distance)), size);
+        let hi = voxel_key(&(q + Vector3::repeat(max_distance)), size);
+        let own = voxel_key(q, size);
+        // Squared distance from `q` to the box of voxel `key`, m^2.
+        let box_distance2 = |key: &VoxelKey| {
+            (0..3)
+                .map(|i| {
+                    let low = f64::from(key[i]) * size;
+                    let gap = (low - q[i]).max(q[i] - (low + size)).max(0.0);
+                    gap * gap
+                })
+                .sum::<f64>()
+        };
+        let others = (lo[0]..=hi[0])
+            .flat_map(|x| {
+                (lo[1]..=hi[1]).flat_map(move |y| (lo[2]..=hi[2]).map(move |z| [x, y, z]))
+            })
+            .filter(|key| *key != own);
         let mut best: Option<Neighbour> = None;
         let mut best_d2 = max_distance * max_distance;
-        for x in lo[0]..=hi[0] {
-            for y in lo[1]..=hi[1] {
-                for z in lo[2]..=hi[2] {
-                    let Some(v) = self.voxels.get(&[x, y, z]) else {
-                        continue;
-                    };
-                    for p in &v.points {
-                        let d2 = (p - q).norm_squared();
-                        if d2 <= best_d2 {
-                            best_d2 = d2;
-                            best = Some(Neighbour {
-                                point: *p,
-                                distance2: d2,
-                                shape: v.shape,
-                                voxel_points: &v.points,
-                            });
-                        }
-                    }
+        for key in std::iter::once(own).chain(others) {
+            if key != own && box_distance2(&key) > best_d2 {
+                continue;
+            }
+            let Some(v) = self.voxels.get(&key) else {
+                continue;
+            };
+            for p in &v.points {
+                let d2 = (p - q).norm_squared();
+                if d2 <= best_d2 {
+                    best_d2 = d2;
+                    best = Some(Neighbour {
+                        point: *p,
+                        distance2: d2,
+                        shape: v.shape,
+                        voxel_points: &v.points,
+                    });
                 }
             }
         }

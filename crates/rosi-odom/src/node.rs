@@ -1,14 +1,18 @@
 //! The 3D odometry node: [`Odometry3d`] on the bus.
 //!
 //! It subscribes to `PointCloud` (one VLP-16 revolution per message, points in the sensor
-//! frame at their own firing time, `time_offset_ns` after the stamp) and `Imu`, and publishes
-//! one `rosi_bus::Odometry` per revolution it could register.
+//! frame at their own firing time, `time_offset_ns` after the stamp), `Imu` and `JointState`,
+//! and publishes one `rosi_bus::Odometry` per revolution it could register.
 //!
 //! Frames: the output pose is `base_link` in the `odom` frame, which is `base_link` at the
 //! middle of the first revolution; the twist is `base_link`'s (linear m/s of its origin and
 //! angular rad/s, both in `base_link`). The stamp is the middle of the revolution, ns. The IMU's
 //! orientation, interpolated at the middle of each revolution, gives the rotation prior of the
 //! registration (the constant-velocity prior is used when the IMU does not cover that time).
+//! The wheels' forward speed (the skid-steer model), integrated between the middles of two
+//! revolutions along `base_link`'s x axis turned by half the IMU's rotation, gives the
+//! translation prior; directions the scene leaves free (along a rail, over a bare floor) are
+//! kept at these measurements (see [`crate::icp3d`]).
 //!
 //! Two layers:
 //! - [`OdometryCore`] converts messages and frames around [`Odometry3d`]; no bus, no I/O.
@@ -36,24 +40,29 @@ use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use nalgebra::{Point3, Rotation3, UnitQuaternion};
+use nalgebra::{Point3, Rotation3, UnitQuaternion, Vector3};
 use rosi_bus::{
-    Bus, BusError, Clock, ClockParticipant, Header, Imu, PointCloud, PoseMsg, Publisher,
-    Subscriber, TwistMsg, Waitable, Waiter,
+    Bus, BusError, Clock, ClockParticipant, Header, Imu, JointState, PointCloud, PoseMsg,
+    Publisher, Subscriber, TwistMsg, Waitable, Waiter,
 };
-use rosi_kinematics::{Pose, RobotGeometry, Twist};
+use rosi_kinematics::{Pose, RobotGeometry, SideSpeeds, SkidSteer, Twist};
 
-use crate::odom3d::{LidarPoint, NoEstimate3, Odometry3d, Odometry3dConfig, ScanStats};
+use crate::odom3d::{
+    LidarPoint, MeasuredMotion, NoEstimate3, Odometry3d, Odometry3dConfig, ScanStats,
+};
 use crate::trajectory::Trajectory;
+use crate::wheel::ForwardSpeeds;
 
 /// The lock-step participant name of the odometry node.
 pub const ODOMETRY_NODE: &str = "odometry";
 
 /// IMU orientations older than this before the newest are forgotten, ns.
 const IMU_HISTORY_NS: u64 = 2_000_000_000;
-/// A revolution's middle at most this after the newest IMU reading still takes that reading's
-/// orientation (the IMU may lag the LiDAR by a sample), ns.
+/// A revolution's middle at most this after the newest IMU reading (or before the oldest)
+/// still takes that reading's orientation (the IMU and the LiDAR are not sampled together), ns.
 const IMU_HOLD_NS: u64 = 50_000_000;
+/// The same for the wheel speeds, ns: the encoders publish at 20 Hz.
+const WHEEL_HOLD_NS: u64 = 100_000_000;
 
 /// What the node needs to know about the robot, and the odometry's parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,17 +73,22 @@ pub struct OdometryNodeConfig {
     pub imu_mount: Pose,
     /// Use the IMU's rotation as the registration prior.
     pub use_imu: bool,
+    /// The wheels' model; `None` leaves the wheel speeds out of the prior (scan matching
+    /// alone, a degenerate scene then gives no estimate).
+    pub wheels: Option<SkidSteer>,
     /// The odometry's parameters.
     pub odometry: Odometry3dConfig,
 }
 
 impl OdometryNodeConfig {
-    /// The sensor mounts of `geometry` (its URDF), the IMU prior on, default parameters.
+    /// The sensor mounts of `geometry` (its URDF), the IMU and wheel priors on, default
+    /// parameters.
     pub fn for_geometry(geometry: &RobotGeometry) -> Self {
         Self {
             lidar_mount: geometry.sensors.lidar,
             imu_mount: geometry.sensors.imu,
             use_imu: true,
+            wheels: Some(SkidSteer::from_geometry(geometry)),
             odometry: Odometry3dConfig::default(),
         }
     }
@@ -116,6 +130,10 @@ pub struct OdometryCore {
     imu: VecDeque<(u64, UnitQuaternion<f64>)>,
     /// The LiDAR's world orientation (from the IMU) at the middle of the last revolution.
     last_lidar_attitude: Option<Rotation3<f64>>,
+    wheels: Option<SkidSteer>,
+    forward_speeds: ForwardSpeeds,
+    /// Middle of the last accepted revolution, ns.
+    last_mid_ns: Option<u64>,
     points: Vec<LidarPoint>,
 }
 
@@ -129,7 +147,48 @@ impl OdometryCore {
             use_imu: config.use_imu,
             imu: VecDeque::new(),
             last_lidar_attitude: None,
+            wheels: config.wheels,
+            forward_speeds: ForwardSpeeds::new(WHEEL_HOLD_NS),
+            last_mid_ns: None,
             points: Vec::new(),
+        }
+    }
+
+    /// Records the wheels' forward speed of a joint state (ignored without a wheel model, when
+    /// never received, `seq == 0`, or not later than the previous one).
+    pub fn add_joint_state(&mut self, joints: &JointState) {
+        let Some(drive) = self.wheels else { return };
+        if joints.header.seq == 0 {
+            return;
+        }
+        let w = joints.wheels.velocity;
+        let (speed, _) = drive.body_velocity(SideSpeeds {
+            right: 0.5 * (w[0] + w[1]),
+            left: 0.5 * (w[2] + w[3]),
+        });
+        self.forward_speeds.push(joints.header.stamp_ns, speed);
+    }
+
+    /// The LiDAR's motion from the middle of the last accepted revolution to `mid_ns` as the
+    /// IMU (`rotation`, LiDAR frame) and the wheels measured it.
+    fn measured_motion(&self, mid_ns: u64, rotation: Option<Rotation3<f64>>) -> MeasuredMotion {
+        let distance = self
+            .last_mid_ns
+            .and_then(|from| self.forward_speeds.distance(from, mid_ns));
+        let translation = distance.map(|d| {
+            // The base moves along its x axis turned by half its rotation (a chord of the arc);
+            // the LiDAR's step is the base's step seen through the mount.
+            let m = &self.lidar_mount;
+            let base_rotation = rotation
+                .map(|r| m.rotation * r * m.rotation.inverse())
+                .unwrap_or_else(Rotation3::identity);
+            let half = base_rotation.powf(0.5);
+            let base_step = Pose::new(half * Vector3::new(d, 0.0, 0.0), base_rotation);
+            m.inverse().compose(&base_step).compose(m).translation
+        });
+        MeasuredMotion {
+            rotation,
+            translation,
         }
     }
 
@@ -158,7 +217,8 @@ impl OdometryCore {
     }
 
     /// The IMU frame's world orientation at `stamp_ns`, slerped between the neighbouring
-    /// readings; `None` if the readings do not cover it.
+    /// readings, or the nearest reading up to the hold before the first or after the last;
+    /// `None` if the readings do not cover it.
     fn imu_attitude(&self, stamp_ns: u64) -> Option<UnitQuaternion<f64>> {
         let k = self.imu.partition_point(|&(t, _)| t < stamp_ns);
         match (k.checked_sub(1).map(|i| self.imu[i]), self.imu.get(k)) {
@@ -168,6 +228,7 @@ impl OdometryCore {
                 Some(qa.try_slerp(&qb, s, 1e-12).unwrap_or(qa))
             }
             (Some((ta, qa)), None) if stamp_ns - ta <= IMU_HOLD_NS => Some(qa),
+            (None, Some(&(tb, qb))) if tb - stamp_ns <= IMU_HOLD_NS => Some(qb),
             _ => None,
         }
     }
@@ -198,14 +259,17 @@ impl OdometryCore {
             .then(|| self.imu_attitude(mid_ns))
             .flatten()
             .map(|q| q.to_rotation_matrix() * self.imu_to_lidar);
-        let prior = match (self.last_lidar_attitude, attitude) {
+        let rotation = match (self.last_lidar_attitude, attitude) {
             (Some(a), Some(b)) => Some(a.inverse() * b),
             _ => None,
         };
+        let measured = self.measured_motion(mid_ns, rotation);
         let estimate = self
             .odometry
-            .process(stamp_ns as f64 * 1e-9, &self.points, prior)?;
+            .process(stamp_ns as f64 * 1e-9, &self.points, measured)?;
         self.last_lidar_attitude = attitude;
+        self.last_mid_ns = Some(mid_ns);
+
         let m = &self.lidar_mount;
         let pose = m.compose(&estimate.pose).compose(&m.inverse());
         let angular = m.rotation * estimate.twist.angular;
@@ -240,6 +304,7 @@ pub struct OdometryNode {
     core: OdometryCore,
     clouds: Subscriber<PointCloud>,
     imu: Subscriber<Imu>,
+    joints: Subscriber<JointState>,
     out: Publisher<rosi_bus::Odometry>,
     log: OdometryLog,
 }
@@ -251,6 +316,7 @@ impl OdometryNode {
             core: OdometryCore::new(config),
             clouds: bus.subscriber()?,
             imu: bus.subscriber()?,
+            joints: bus.subscriber()?,
             out: bus.publisher()?,
             log: OdometryLog::default(),
         })
@@ -261,11 +327,15 @@ impl OdometryNode {
         &self.log
     }
 
-    /// Handles everything queued: first every IMU reading, then every revolution in order,
-    /// publishing an `Odometry` for each estimate. Returns the estimates published.
+    /// Handles everything queued: first every IMU reading and joint state, then every
+    /// revolution in order, publishing an `Odometry` for each estimate. Returns the estimates
+    /// published.
     pub fn step(&mut self) -> Result<Vec<BaseEstimate>, BusError> {
         while let Some(imu) = self.imu.receive()? {
             self.core.add_imu(&imu);
+        }
+        while let Some(joints) = self.joints.receive()? {
+            self.core.add_joint_state(&joints);
         }
         let mut published = Vec::new();
         while let Some(cloud) = self.clouds.receive()? {
@@ -313,12 +383,12 @@ impl OdometryNode {
         }
     }
 
-    /// Runs against the wall clock: waits for IMU readings or revolutions (checking `stop` at
+    /// Runs against the wall clock: waits for IMU readings, joint states or revolutions (checking `stop` at
     /// least every `poll`) and handles them as they come, until `stop` is set. Returns the log.
     pub fn run_free(mut self, stop: &AtomicBool, poll: Duration) -> Result<OdometryLog, BusError> {
         let waiter = Waiter::new()?;
         while !stop.load(Ordering::Relaxed) {
-            let sources: [&dyn Waitable; 2] = [&self.imu, &self.clouds];
+            let sources: [&dyn Waitable; 3] = [&self.imu, &self.joints, &self.clouds];
             if !waiter.wait(&sources, poll)?.is_empty() {
                 self.step()?;
             }
@@ -369,5 +439,55 @@ mod tests {
             core.process(&cloud),
             Err(NoEstimate3::TooFewPoints { valid: 0, .. })
         ));
+    }
+
+    /// The wheels' distance turned into the LiDAR's step through a mount ahead of, above and
+    /// turned against `base_link`, checked against the LiDAR's own displacement on the base's
+    /// arc (a wrong conjugation is off by the lever arm times the turn, about 2 cm here).
+    #[test]
+    fn wheel_distance_becomes_the_lidar_step() {
+        use rosi_kinematics::Pose2;
+        let geometry = RobotGeometry::rosi();
+        let mut config = OdometryNodeConfig::for_geometry(&geometry);
+        config.lidar_mount = Pose::from_xyz_rpy([0.3, 0.1, 0.5], [0.0, 0.05, 0.4]);
+        let mount = config.lidar_mount;
+        let mut core = OdometryCore::new(config);
+        let (v, yaw_rate, dt) = (0.2, 0.5, 0.1);
+        let wheels = SkidSteer::from_geometry(&geometry)
+            .wheel_speeds(v, 0.0)
+            .per_module();
+        for (k, stamp_ns) in [0, 50_000_000, 100_000_000].into_iter().enumerate() {
+            let mut joints = JointState {
+                header: Header {
+                    stamp_ns,
+                    seq: k as u64 + 1,
+                },
+                ..JointState::default()
+            };
+            joints.wheels.velocity = wheels;
+            core.add_joint_state(&joints);
+        }
+        core.last_mid_ns = Some(0);
+        let base_end = Pose2::default().integrate(v, yaw_rate, dt);
+        let base = |p: Pose2| Pose::from_xyz_rpy([p.x, p.y, 0.0], [0.0, 0.0, p.yaw]);
+        let truth = base(Pose2::default())
+            .compose(&mount)
+            .inverse()
+            .compose(&base(base_end).compose(&mount));
+        let measured = core.measured_motion(100_000_000, Some(truth.rotation));
+        let step = measured.translation.expect("covered by the wheels");
+        assert!(
+            (step - truth.translation).norm() < 1e-5,
+            "{step:?} vs {truth:?}"
+        );
+        // Without a wheel model: no translation.
+        let mut config = OdometryNodeConfig::for_geometry(&geometry);
+        config.wheels = None;
+        let mut core = OdometryCore::new(config);
+        let mut joints = JointState::default();
+        joints.header.seq = 1;
+        core.add_joint_state(&joints);
+        core.last_mid_ns = Some(0);
+        assert_eq!(core.measured_motion(0, None).translation, None);
     }
 }

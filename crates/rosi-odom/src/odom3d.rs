@@ -1,18 +1,20 @@
 //! 3D LiDAR odometry on one revolution at a time: drop bad points, deskew with the current
-//! velocity, voxel-downsample, predict with constant velocity (and the IMU's rotation when
-//! given), register against the voxel local map, update the map.
+//! velocity, voxel-downsample, predict with constant velocity (with the IMU's rotation and the
+//! wheel odometry's translation when given), register against the voxel local map, update the
+//! map. Directions the scene leaves free (along a hall, along a rail) are kept at the measured
+//! part of the prior; without a measurement for them the revolution gives no estimate.
 //!
 //! Frames: points are in the sensor frame; the output pose is the sensor's pose in the
 //! odometry frame (the sensor frame of the first scan); the twist is the sensor's body twist
 //! (its own frame). Units m, s, rad.
 
-use nalgebra::{Point3, Rotation3};
+use nalgebra::{Point3, Rotation3, Vector3};
 use rosi_kinematics::{Pose, Twist, rotation_vector};
 
 use crate::deskew::{deskew, motion};
-use crate::icp3d::{AdaptiveThreshold, Icp3dConfig, RegistrationError, register};
+use crate::icp3d::{AdaptiveThreshold, Icp3dConfig, MeasuredPrior, RegistrationError, register};
 use crate::local_map::VoxelMap;
-use crate::voxel::voxel_downsample;
+use crate::voxel::{voxel_downsample, voxel_firsts};
 
 /// One LiDAR return.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,6 +58,15 @@ pub struct Odometry3dConfig {
     pub icp: Icp3dConfig,
     /// Deskew the scans with the current velocity.
     pub deskew: bool,
+    /// Standard deviation of the wheel odometry's translation per revolution: this fraction of
+    /// the distance plus the floor (m). Tracks slip, most while turning and climbing: 10 % and
+    /// 5 mm.
+    pub wheel_sigma: (f64, f64),
+    /// Standard deviation of the IMU's rotation per revolution, rad: 0.002 rad, the noise of
+    /// one orientation reading of the simulated IMU (a gyro-integrated rotation over 0.1 s is
+    /// better). A looser prior let the few points of a step's face turn the yaw by 8 degrees
+    /// over the step scenario.
+    pub imu_sigma: f64,
 }
 
 impl Default for Odometry3dConfig {
@@ -74,6 +85,8 @@ impl Default for Odometry3dConfig {
             min_points: 100,
             icp: Icp3dConfig::default(),
             deskew: true,
+            wheel_sigma: (0.1, 0.005),
+            imu_sigma: 0.002,
         }
     }
 }
@@ -93,6 +106,32 @@ pub struct ScanStats {
     pub correspondences: usize,
     /// ICP iterations.
     pub iterations: usize,
+    /// Directions the geometry left free, carried by the measured prior.
+    pub prior_directions: usize,
+}
+
+/// The sensor's motion since the previous revolution's middle as other sensors measured it,
+/// in the sensor frame of the previous revolution: the rotation from the IMU, the translation
+/// (m) from the wheel odometry. A part given replaces the constant-velocity guess of the
+/// prior and weighs on the registration with its standard deviation
+/// ([`Odometry3dConfig::wheel_sigma`], [`Odometry3dConfig::imu_sigma`]), so it carries the
+/// directions the scan's geometry leaves free.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MeasuredMotion {
+    /// Rotation of the sensor frame (IMU).
+    pub rotation: Option<Rotation3<f64>>,
+    /// Translation of the sensor, m (wheel odometry).
+    pub translation: Option<Vector3<f64>>,
+}
+
+impl MeasuredMotion {
+    /// Only the rotation measured.
+    pub fn rotation(rotation: Rotation3<f64>) -> Self {
+        Self {
+            rotation: Some(rotation),
+            translation: None,
+        }
+    }
 }
 
 /// A scan's estimate.
@@ -174,14 +213,14 @@ impl Odometry3d {
     }
 
     /// Processes one revolution stamped `stamp` (s; point times are relative to it); the
-    /// estimate refers to the middle of the revolution. `imu_rotation`, when given, is the
-    /// sensor's rotation since the previous scan (sensor frame), which replaces the
-    /// constant-velocity rotation of the prior.
+    /// estimate refers to the middle of the revolution. `measured` is the motion since the
+    /// previous accepted revolution as other sensors saw it (default: none, scan matching
+    /// alone).
     pub fn process(
         &mut self,
         stamp: f64,
         points: &[LidarPoint],
-        imu_rotation: Option<Rotation3<f64>>,
+        measured: MeasuredMotion,
     ) -> Result<Estimate3, NoEstimate3> {
         let c = &self.config;
         let mut stats = ScanStats {
@@ -229,9 +268,14 @@ impl Odometry3d {
             Some((previous, _)) => time - previous,
             None => 0.0,
         };
-        for t in &mut times {
-            *t -= t_mid;
-        }
+        // Thin the revolution to the map's resolution first (the first return in every
+        // `min_point_distance` voxel, by its raw position: the motion during a revolution
+        // moves points by a few centimetres), so that deskewing and downsampling handle a
+        // fraction of it.
+        let (valid, times): (Vec<Point3<f64>>, Vec<f64>) =
+            voxel_firsts(&valid, c.min_point_distance)
+                .map(|i| (valid[i], times[i] - t_mid))
+                .unzip();
         let deskewed = if c.deskew {
             deskew(&valid, &times, &self.twist)
         } else {
@@ -240,8 +284,7 @@ impl Odometry3d {
         let source = voxel_downsample(&deskewed, c.registration_voxel);
         stats.registered = source.len();
         let Some((_, last_pose)) = self.last else {
-            self.map
-                .add(&voxel_downsample(&deskewed, c.min_point_distance));
+            self.map.add(&deskewed);
             self.last = Some((time, Pose::identity()));
             return Ok(Estimate3 {
                 time,
@@ -251,8 +294,11 @@ impl Odometry3d {
             });
         };
         let mut step = motion(&self.twist, dt);
-        if let Some(r) = imu_rotation {
+        if let Some(r) = measured.rotation {
             step.rotation = r;
+        }
+        if let Some(t) = measured.translation {
+            step.translation = t;
         }
         let predicted = last_pose.compose(&step);
         let sigma = self.threshold.sigma().min(c.max_sigma);
@@ -263,9 +309,16 @@ impl Odometry3d {
             3.0 * sigma,
             sigma / 3.0,
             &c.icp,
+            MeasuredPrior {
+                translation_sigma: measured
+                    .translation
+                    .map(|t| c.wheel_sigma.0 * t.norm() + c.wheel_sigma.1),
+                rotation_sigma: measured.rotation.map(|_| c.imu_sigma),
+            },
         )?;
         stats.correspondences = reg.correspondences;
         stats.iterations = reg.iterations;
+        stats.prior_directions = reg.prior_directions;
         self.threshold
             .update(&predicted.inverse().compose(&reg.pose));
         let delta = last_pose.inverse().compose(&reg.pose);
@@ -279,7 +332,7 @@ impl Odometry3d {
         } else {
             deskewed
         };
-        let world: Vec<Point3<f64>> = voxel_downsample(&fresh, c.min_point_distance)
+        let world: Vec<Point3<f64>> = fresh
             .iter()
             .map(|p| Point3::from(reg.pose.transform_point(&p.coords)))
             .collect();

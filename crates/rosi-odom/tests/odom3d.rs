@@ -3,7 +3,7 @@
 
 use nalgebra::{Point3, Vector3};
 use rosi_kinematics::Pose;
-use rosi_odom::odom3d::{LidarPoint, NoEstimate3, Odometry3d, Odometry3dConfig};
+use rosi_odom::odom3d::{LidarPoint, MeasuredMotion, NoEstimate3, Odometry3d, Odometry3dConfig};
 use rosi_odom::synthetic::{Hall, Vlp16};
 
 /// Sensor height above the floor: ROSI's base_link (wheels on the floor) plus the VLP-16 mount.
@@ -29,7 +29,9 @@ fn run(speed: f64, scans: usize) -> (f64, f64) {
             )
         };
         let points = lidar.scan(&hall, pose_at, k as u64);
-        let e = odom.process(stamp, &points, None).expect("estimate");
+        let e = odom
+            .process(stamp, &points, MeasuredMotion::default())
+            .expect("estimate");
         assert_eq!(e.stats.non_finite, 0);
         last = Some(e);
     }
@@ -82,9 +84,11 @@ fn bad_points_are_dropped_and_empty_scans_give_no_estimate() {
     };
     points.extend([nan, inf, nan]);
     let mut odom = Odometry3d::new(Odometry3dConfig::default());
-    let e = odom.process(0.0, &points, None).expect("first scan");
+    let e = odom
+        .process(0.0, &points, MeasuredMotion::default())
+        .expect("first scan");
     assert_eq!((e.stats.input, e.stats.non_finite), (n + 3, 3));
-    let r = odom.process(0.1, &[nan; 500], None);
+    let r = odom.process(0.1, &[nan; 500], MeasuredMotion::default());
     assert!(
         matches!(
             r,
@@ -96,7 +100,7 @@ fn bad_points_are_dropped_and_empty_scans_give_no_estimate() {
         "{r:?}"
     );
     assert!(matches!(
-        odom.process(0.1, &[], None),
+        odom.process(0.1, &[], MeasuredMotion::default()),
         Err(NoEstimate3::TooFewPoints { valid: 0, .. })
     ));
     // A lone wall constrains nothing along it: no estimate, not a jump.
@@ -108,9 +112,9 @@ fn bad_points_are_dropped_and_empty_scans_give_no_estimate() {
         })
         .collect();
     let mut odom = Odometry3d::new(Odometry3dConfig::default());
-    odom.process(0.0, &wall, None)
+    odom.process(0.0, &wall, MeasuredMotion::default())
         .expect("first scan starts the map");
-    assert!(odom.process(0.1, &wall, None).is_err());
+    assert!(odom.process(0.1, &wall, MeasuredMotion::default()).is_err());
     assert_eq!(odom.pose(), Some(Pose::identity()));
 }
 
@@ -135,8 +139,14 @@ fn turning_with_the_imu_rotation_prior() {
     for k in 0..scans {
         let stamp = k as f64 * lidar.period;
         let points = lidar.scan(&hall, |t| pose_at(stamp + t), 100 + k as u64);
-        let imu = (k > 0)
-            .then(|| nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), rate * lidar.period));
+        let imu = if k > 0 {
+            MeasuredMotion::rotation(nalgebra::Rotation3::from_axis_angle(
+                &Vector3::z_axis(),
+                rate * lidar.period,
+            ))
+        } else {
+            MeasuredMotion::default()
+        };
         last = Some(odom.process(stamp, &points, imu).expect("estimate"));
     }
     let e = last.expect("scans");
