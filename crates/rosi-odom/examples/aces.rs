@@ -1,6 +1,8 @@
 //! The relations metric of 2D odometry on a Carmen log for both motion priors (the constant
-//! velocity of scan matching alone, and the wheel odometry), beside the wheel odometry itself,
-//! with the time per scan and the reasons of scans without estimate:
+//! velocity of scan matching alone, and the wheel odometry), beside the wheel odometry itself
+//! (as logged, and synchronised with the scans), over all relations and over each half of them
+//! (split by `t1`), with the time per scan, the reasons of scans without estimate, and a check
+//! of the laser latency that needs no ground truth:
 //! `cargo run --release -p rosi-odom --example aces [-- LOG RELATIONS]`.
 //! `rosi-cli odom` runs the default (wheel-odometry prior) and also writes the trajectories.
 
@@ -9,7 +11,10 @@ use std::path::PathBuf;
 use rosi_odom::clf::read_clf;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
-use rosi_odom::run2d::{RelationsSummary, odometry_from_log};
+use rosi_odom::run2d::{
+    LASER_LATENCY_S, RelationsSummary, heading_disagreement, odometry_from_log,
+    synchronised_wheel_odometry,
+};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/radish");
@@ -23,7 +28,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(PathBuf::from)
         .unwrap_or(data.join("aces.relations"));
     let log = read_clf(&log_path)?;
-    let relations = read_relations(&rel_path)?;
+    let mut relations = read_relations(&rel_path)?;
+    relations.sort_by(|a, b| a.t1.total_cmp(&b.t1));
+    let (first, second) = relations.split_at(relations.len() / 2);
+    let synchronised = synchronised_wheel_odometry(&log, LASER_LATENCY_S);
     for prior in [MotionPrior2::ConstantVelocity, MotionPrior2::WheelOdometry] {
         let config = Odometry2dConfig {
             prior,
@@ -32,18 +40,46 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let start = std::time::Instant::now();
         let run = odometry_from_log(&log, &config);
         let elapsed = start.elapsed().as_secs_f64();
-        let mut text = String::new();
-        RelationsSummary::evaluate(&run.scan_matching, &relations)
-            .write(&mut text, "scan matching")?;
-        RelationsSummary::evaluate(&run.wheel_odometry, &relations)
-            .write(&mut text, "wheel odometry")?;
         println!(
-            "{prior:?} prior: {} scans, {} without estimate {:?}, {:.3} ms/scan\n{text}",
+            "{prior:?} prior: {} scans, {} without estimate {:?}, {:.3} ms/scan",
             run.scans,
             run.no_estimate,
             run.no_estimate_reasons,
             1e3 * elapsed / run.scans as f64
         );
+        for (set, rel) in [
+            ("all relations", &relations[..]),
+            ("first half", first),
+            ("second half", second),
+        ] {
+            let mut text = String::new();
+            for (name, trajectory) in [
+                ("scan matching", &run.scan_matching),
+                ("wheel odometry", &run.wheel_odometry),
+                ("wheel, synced", &synchronised),
+            ] {
+                RelationsSummary::evaluate(trajectory, rel).write(&mut text, name)?;
+            }
+            println!(
+                "{set} (t1 {:.0}..{:.0} s):\n{text}",
+                rel[0].t1,
+                rel[rel.len() - 1].t1
+            );
+        }
+        if prior == MotionPrior2::ConstantVelocity {
+            let lags: Vec<String> = (0..=10)
+                .filter_map(|k| {
+                    let lag = 0.02 * f64::from(k);
+                    heading_disagreement(&log, &run.scan_matching, lag)
+                        .map(|d| format!("{lag:.2} s {:.3}", d.to_degrees()))
+                })
+                .collect();
+            println!(
+                "laser latency check (used {LASER_LATENCY_S} s): mean |heading increment of \
+                 scan matching alone - of the wheel odometry lagged by|, deg:\n{}\n",
+                lags.join(", ")
+            );
+        }
     }
     Ok(())
 }

@@ -11,9 +11,10 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
-use rosi_kinematics::Pose2;
+use rosi_kinematics::{Pose2, wrap_angle};
 
 use crate::error::OdomError;
+use crate::se2;
 
 /// One planar laser scan of a Carmen log.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,6 +61,24 @@ pub struct ClfLog {
 }
 
 impl ClfLog {
+    /// The wheel-odometry pose at `time` (s), interpolated between the `ODOM` records around it
+    /// (the increment between them scaled linearly in x, y and heading, in the frame of the
+    /// earlier record); `None` before the first record and from the last one on. Records are taken in time order,
+    /// as logged.
+    ///
+    /// The pose in a `FLASER` line is not this: Carmen's logger attaches the latest `ODOM`
+    /// record received, on average 0.12 s older than the scan in `aces`.
+    pub fn odometry_at(&self, time: f64) -> Option<Pose2> {
+        let k = self.odometry.partition_point(|o| o.time <= time);
+        let (a, b) = (self.odometry.get(k.checked_sub(1)?)?, self.odometry.get(k)?);
+        let f = (time - a.time) / (b.time - a.time);
+        let d = se2::between(&a.pose, &b.pose);
+        Some(se2::compose(
+            &a.pose,
+            &Pose2::new(f * d.x, f * d.y, wrap_angle(f * d.yaw)),
+        ))
+    }
+
     /// The largest range in the log, m: Carmen logs mark "no return" with the sensor's maximum.
     pub fn max_range(&self) -> f64 {
         self.scans
@@ -191,6 +210,23 @@ FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
         assert_eq!(s.odom, Pose2::new(1.0, 2.0, 0.5));
         assert!((s.beam_angle(2) - 0.0).abs() < 1e-12);
         assert_eq!(log.max_range(), 4.0);
+    }
+
+    #[test]
+    fn odometry_is_interpolated_between_records() {
+        let text = "ODOM 0.0 0.0 0.0 0 0 0 10.0 nohost 0\nODOM 1.0 0.0 0.2 0 0 0 11.0 nohost 0\n";
+        let log = parse_clf(text.as_bytes()).expect("valid log");
+        let p = log.odometry_at(10.25).expect("inside");
+        let d = se2::between(&log.odometry[0].pose, &log.odometry[1].pose);
+        let q = Pose2::new(0.25 * d.x, 0.25 * d.y, 0.25 * d.yaw);
+        assert!(
+            (p.x - q.x).abs() < 1e-12 && (p.y - q.y).abs() < 1e-12,
+            "{p:?}"
+        );
+        assert!((p.yaw - 0.05).abs() < 1e-12, "{p:?}");
+        assert_eq!(log.odometry_at(10.0), Some(log.odometry[0].pose));
+        assert_eq!(log.odometry_at(9.9), None);
+        assert_eq!(log.odometry_at(11.0), None);
     }
 
     #[test]

@@ -4,7 +4,9 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use crate::clf::{ClfLog, read_clf};
+use rosi_kinematics::rotation_angle;
+
+use crate::clf::{ClfLog, LaserScan2, read_clf};
 use crate::error::OdomError;
 use crate::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig};
 use crate::relations::{Relation, RelationsReport, evaluate_relations, read_relations};
@@ -15,13 +17,22 @@ use crate::tum::write_tum;
 /// Relations shorter than this are the "short" set of the summary, s.
 pub const SHORT_RELATION_S: f64 = 5.0;
 
+/// Time from the acquisition of a Carmen `FLASER` scan to its timestamp, s: Carmen stamps a scan
+/// when its telegram has been received, and a SICK LMS 2xx telegram of 180 ranges (370 bytes, 10
+/// bits each on the serial line) takes 96 ms at the 38.4 kbaud of these logs (the only rate
+/// that fits the 6-8 scans per second of `aces`; 9.6 kbaud allows 2.6, 500 kbaud 75), plus a
+/// few ms of the mirror's sweep. The `aces` example checks it without ground truth: heading
+/// increments of scan matching alone agree best with the odometry 0.08-0.09 s before the stamps.
+pub const LASER_LATENCY_S: f64 = 0.1;
+
 /// The trajectories of a log: scan matching and the log's wheel odometry, both at the scan
 /// times and both starting at the identity (poses of the robot in its first pose).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LogOdometry {
     /// Scan-matching trajectory (scans with an estimate only).
     pub scan_matching: Trajectory,
-    /// Wheel odometry at the scan times.
+    /// Wheel odometry at the scan times, as logged in the `FLASER` lines (the latest `ODOM`
+    /// record at the scan's stamp); also the matcher's motion prior.
     pub wheel_odometry: Trajectory,
     /// Scans in the log.
     pub scans: usize,
@@ -68,6 +79,43 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
         }
     }
     out
+}
+
+/// The log's wheel odometry at the acquisition time of each scan, its stamp minus
+/// `laser_latency` (s), interpolated between the `ODOM` records ([`ClfLog::odometry_at`]; the
+/// logged pose where the records do not cover that time), starting at the identity: the wheel
+/// odometry synchronised with the scans, a baseline beside [`LogOdometry::wheel_odometry`].
+pub fn synchronised_wheel_odometry(log: &ClfLog, laser_latency: f64) -> Trajectory {
+    let at = |s: &LaserScan2| log.odometry_at(s.time - laser_latency).unwrap_or(s.odom);
+    let mut out = Trajectory::new();
+    let Some(first) = log.scans.first() else {
+        return out;
+    };
+    let origin = se2::inverse(&at(first));
+    for scan in &log.scans {
+        out.push(scan.time, se2::to_pose(&se2::compose(&origin, &at(scan))));
+    }
+    out
+}
+
+/// Mean disagreement of the heading increments between consecutive poses of `trajectory` (a
+/// scan-matching run without wheel odometry) and those of the log's wheel odometry at the
+/// poses' times minus `lag` (s), rad: a check of the laser latency that needs no ground truth
+/// (smallest at the lag of the laser's stamps behind the odometry's). `None` without any pair
+/// of poses inside the odometry's span.
+pub fn heading_disagreement(log: &ClfLog, trajectory: &Trajectory, lag: f64) -> Option<f64> {
+    let errors: Vec<f64> = trajectory
+        .poses()
+        .windows(2)
+        .filter_map(|w| {
+            let a = log.odometry_at(w[0].time - lag)?;
+            let b = log.odometry_at(w[1].time - lag)?;
+            let wheel = se2::to_pose(&se2::between(&a, &b));
+            let scan = w[0].pose.inverse().compose(&w[1].pose);
+            Some(rotation_angle(&(scan.rotation.inverse() * wheel.rotation)))
+        })
+        .collect();
+    (!errors.is_empty()).then(|| errors.iter().sum::<f64>() / errors.len() as f64)
 }
 
 /// Options of [`run_clf_odometry`].
@@ -227,5 +275,61 @@ impl fmt::Display for ClfOdometryReport {
             }
             _ => writeln!(f, "relations      none"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rosi_kinematics::{Pose2, wrap_angle};
+
+    use super::*;
+    use crate::clf::OdomRecord;
+
+    /// A log turning ever faster (heading `t^2` rad), odometry every 0.1 s and scans stamped
+    /// 0.1 s after they were taken; the scan-matching trajectory is the true motion at the
+    /// scans' acquisition times. Linear interpolation of the odometry is off by at most
+    /// `2 * 0.1^2 / 8 = 2.5e-3` rad, a lag error of 0.1 s changes a heading increment by
+    /// `2 * 0.1 * 0.13 = 0.026` rad.
+    #[test]
+    fn synchronisation_and_its_check_find_the_latency() {
+        let turn = |t: f64| Pose2::new(0.0, 0.0, wrap_angle(t * t));
+        let odometry = (0..40)
+            .map(|k| {
+                let time = 0.1 * f64::from(k);
+                OdomRecord {
+                    time,
+                    pose: turn(time),
+                    tv: 0.0,
+                    rv: 2.0 * time,
+                }
+            })
+            .collect();
+        let scans: Vec<LaserScan2> = (0..20)
+            .map(|k| {
+                let time = 0.5 + 0.13 * f64::from(k);
+                LaserScan2 {
+                    time,
+                    ranges: vec![1.0; 4],
+                    angle_min: 0.0,
+                    angle_increment: 0.1,
+                    odom: turn(time),
+                }
+            })
+            .collect();
+        let mut truth = Trajectory::new();
+        for s in &scans {
+            truth.push(s.time, se2::to_pose(&turn(s.time - 0.1)));
+        }
+        let log = ClfLog { scans, odometry };
+        let synced = synchronised_wheel_odometry(&log, 0.1);
+        let last = synced.poses().last().expect("poses").pose;
+        let truth_last = truth.poses()[0]
+            .pose
+            .inverse()
+            .compose(&truth.poses()[19].pose);
+        assert!(rotation_angle(&(last.rotation.inverse() * truth_last.rotation)) < 2.5e-3);
+        let at = |lag| heading_disagreement(&log, &truth, lag).expect("inside");
+        assert!(at(0.1) < 2.5e-3, "{}", at(0.1));
+        assert!(at(0.0) > 0.02 && at(0.2) > 0.02, "{} {}", at(0.0), at(0.2));
     }
 }

@@ -29,6 +29,14 @@ fn radish() -> Option<PathBuf> {
 /// scan matching is about 0.02 m off on those and 0.043 m (wheel odometry 0.063 m) on the rest,
 /// so the ground truth's own along-corridor error is a large part of the figure.
 ///
+/// The logged wheel odometry is the latest `ODOM` record at each scan's stamp, 0.12 s stale on
+/// average; interpolated at the scans' acquisition times (`synchronised_wheel_odometry`) it
+/// reaches 0.0321 m and 0.446 deg on the short relations by itself, which our short translation
+/// does not beat. Those 475 ground-truth relations equal the stale odometry, and almost all the
+/// rest differ from it by steps of a 5 cm grid (0.05, 0.071, 0.1, 0.112, 0.15 m): if the ground
+/// truth rounds to that grid, exact relative poses would score about 0.019 m (the mean distance
+/// of a uniform point to the nearest node of a 5 cm grid).
+///
 /// `cargo run --release -p rosi-odom --example aces` prints every figure.
 #[test]
 fn aces_scan_matching_against_the_targets() {
