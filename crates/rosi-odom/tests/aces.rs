@@ -6,7 +6,10 @@ use std::path::PathBuf;
 use rosi_odom::clf::read_clf;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
-use rosi_odom::run2d::{ClfOdometryOptions, RelationsSummary, odometry_from_log, run_clf_odometry};
+use rosi_odom::run2d::{
+    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, odometry_from_log, run_clf_odometry,
+    synchronised_wheel_odometry,
+};
 
 fn radish() -> Option<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/radish");
@@ -51,9 +54,14 @@ fn aces_scan_matching_against_the_targets() {
     let run = odometry_from_log(&log, &config);
     let ours = RelationsSummary::evaluate(&run.scan_matching, &relations);
     let wheel = RelationsSummary::evaluate(&run.wheel_odometry, &relations);
+    let synced = RelationsSummary::evaluate(
+        &synchronised_wheel_odometry(&log, LASER_LATENCY_S),
+        &relations,
+    );
     let mut text = String::new();
     ours.write(&mut text, "scan matching").expect("format");
     wheel.write(&mut text, "wheel odometry").expect("format");
+    synced.write(&mut text, "wheel, synced").expect("format");
     println!(
         "{} of {} scans without estimate {:?}\n{text}",
         run.no_estimate, run.scans, run.no_estimate_reasons
@@ -72,7 +80,10 @@ fn aces_scan_matching_against_the_targets() {
     assert!(all.translation.mean < 0.17, "{text}");
     assert!(all.rotation.mean.to_degrees() < 1.2, "{text}");
     assert!(short.translation.mean < 0.035, "{text}");
-    // Better than the wheel odometry everywhere.
+    // The synchronised wheel odometry's figures quoted above (0.0321 m, 0.446 deg).
+    assert!(synced.short.translation.mean < 0.033, "{text}");
+    assert!(synced.short.rotation.mean.to_degrees() < 0.45, "{text}");
+    // Better than the logged wheel odometry everywhere.
     for (a, b) in [(short, &wheel.short), (all, &wheel.all)] {
         assert!(a.translation.mean < b.translation.mean, "{text}");
         assert!(a.rotation.mean < b.rotation.mean, "{text}");
