@@ -63,8 +63,8 @@ pub struct ClfLog {
 impl ClfLog {
     /// The wheel-odometry pose at `time` (s), interpolated between the `ODOM` records around it
     /// (the increment between them scaled linearly in x, y and heading, in the frame of the
-    /// earlier record); `None` before the first record and from the last one on. Records are taken in time order,
-    /// as logged.
+    /// earlier record); `None` before the first record and from the last one on. Records are
+    /// taken in time order, as logged.
     ///
     /// The pose in a `FLASER` line is not this: Carmen's logger attaches the latest `ODOM`
     /// record received, on average 0.12 s older than the scan in `aces`.
