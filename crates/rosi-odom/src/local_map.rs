@@ -3,7 +3,7 @@
 //! shape of each voxel (plane, line or volume) for point-to-plane registration.
 
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashMap;
 
 use crate::voxel::{VoxelKey, voxel_key};
 
@@ -29,6 +29,8 @@ pub enum VoxelShape {
 struct Voxel {
     points: Vec<Point3<f64>>,
     shape: VoxelShape,
+    /// Points were added since the shape was last computed (within one [`VoxelMap::add`]).
+    touched: bool,
 }
 
 /// The voxel-hashed local map.
@@ -96,25 +98,30 @@ impl VoxelMap {
 
     /// Adds world points (m) and updates the shapes of the voxels they fall in.
     pub fn add(&mut self, points: &[Point3<f64>]) {
-        let mut touched = FxHashSet::default();
+        let mut touched = Vec::new();
         let d2 = self.min_point_distance * self.min_point_distance;
         for p in points {
             let key = voxel_key(p, self.voxel_size);
             let voxel = self.voxels.entry(key).or_insert_with(|| Voxel {
                 points: Vec::with_capacity(self.max_points_per_voxel),
                 shape: VoxelShape::Unknown,
+                touched: false,
             });
             if voxel.points.len() < self.max_points_per_voxel
                 && voxel.points.iter().all(|q| (q - p).norm_squared() >= d2)
             {
                 voxel.points.push(*p);
-                touched.insert(key);
+                if !voxel.touched {
+                    voxel.touched = true;
+                    touched.push(key);
+                }
             }
         }
         let size = self.voxel_size;
         for key in touched {
             if let Some(v) = self.voxels.get_mut(&key) {
                 v.shape = shape_of(&v.points, size);
+                v.touched = false;
             }
         }
     }
