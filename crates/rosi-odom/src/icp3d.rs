@@ -337,6 +337,20 @@ impl AdaptiveThreshold {
 mod tests {
     use super::*;
 
+    /// The map of the world points `pts` (0.5 m voxels) and every fifth of them as a scan taken
+    /// from the sensor pose `truth`.
+    fn map_and_scan(pts: &[Point3<f64>], truth: &Pose) -> (VoxelMap, Vec<Point3<f64>>) {
+        let mut map = VoxelMap::new(0.5, 200, 0.04);
+        map.add(pts);
+        let inv = truth.inverse();
+        let scan = pts
+            .iter()
+            .step_by(5)
+            .map(|p| Point3::from(inv.transform_point(&p.coords)))
+            .collect();
+        (map, scan)
+    }
+
     #[test]
     fn registers_a_box_room() {
         // Walls and floor of a 6 x 4 x 3 m room sampled every 5 cm.
@@ -359,15 +373,8 @@ mod tests {
                 pts.push(Point3::new(3.0, a, b));
             }
         }
-        let mut map = VoxelMap::new(0.5, 200, 0.04);
-        map.add(&pts);
         let truth = Pose::from_xyz_rpy([0.08, -0.05, 0.02], [0.01, -0.02, 0.04]);
-        let inv = truth.inverse();
-        let scan: Vec<Point3<f64>> = pts
-            .iter()
-            .step_by(5)
-            .map(|p| Point3::from(inv.transform_point(&p.coords)))
-            .collect();
+        let (map, scan) = map_and_scan(&pts, &truth);
         let r = register(
             &map,
             &scan,
@@ -419,15 +426,8 @@ mod tests {
                 pts.push(Point3::new(x, -1.95 + j as f64 * step, 0.0));
             }
         }
-        let mut map = VoxelMap::new(0.5, 200, 0.04);
-        map.add(&pts);
         let truth = Pose::from_xyz_rpy([0.05, -0.05, 0.02], [0.01, -0.01, 0.03]);
-        let inv = truth.inverse();
-        let scan: Vec<Point3<f64>> = pts
-            .iter()
-            .step_by(5)
-            .map(|p| Point3::from(inv.transform_point(&p.coords)))
-            .collect();
+        let (map, scan) = map_and_scan(&pts, &truth);
         let initial = Pose::new(
             truth.translation + Vector3::new(0.1, 0.04, -0.01),
             truth.rotation,

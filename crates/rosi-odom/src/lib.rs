@@ -12,11 +12,12 @@
 //! - Obstacle profile: [`profile`] (laser points in base_link, obstacle estimate) on [`ransac`].
 //! - 3D: [`odom3d`] (the pipeline) on [`deskew`], [`voxel`], [`local_map`] and [`icp3d`];
 //!   [`synthetic`] scans an analytic hall for tests and benches; [`node`] runs it on the bus,
-//!   with the IMU and the wheels ([`wheel`]) for its prior.
+//!   with the IMU and the wheels ([`wheel`]) for its prior, both kept in a [`history`].
 
 pub mod clf;
 pub mod deskew;
 pub mod error;
+pub mod history;
 pub mod icp2d;
 pub mod icp3d;
 pub mod local_map;

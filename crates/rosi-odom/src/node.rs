@@ -36,7 +36,6 @@
 //! # Ok::<(), rosi_bus::BusError>(())
 //! ```
 
-use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
@@ -47,6 +46,7 @@ use rosi_bus::{
 };
 use rosi_kinematics::{Pose, RobotGeometry, SideSpeeds, SkidSteer, Twist};
 
+use crate::history::History;
 use crate::odom3d::{
     LidarPoint, MeasuredMotion, NoEstimate3, Odometry3d, Odometry3dConfig, ScanStats,
 };
@@ -127,7 +127,7 @@ pub struct OdometryCore {
     imu_to_lidar: Rotation3<f64>,
     use_imu: bool,
     /// (stamp ns, orientation of the IMU frame in the world), oldest first.
-    imu: VecDeque<(u64, UnitQuaternion<f64>)>,
+    imu: History<UnitQuaternion<f64>>,
     /// The LiDAR's world orientation (from the IMU) at the middle of the last revolution.
     last_lidar_attitude: Option<Rotation3<f64>>,
     wheels: Option<SkidSteer>,
@@ -145,7 +145,7 @@ impl OdometryCore {
             lidar_mount: config.lidar_mount,
             imu_to_lidar: config.imu_mount.rotation.inverse() * config.lidar_mount.rotation,
             use_imu: config.use_imu,
-            imu: VecDeque::new(),
+            imu: History::new(IMU_HISTORY_NS),
             last_lidar_attitude: None,
             wheels: config.wheels,
             forward_speeds: ForwardSpeeds::new(WHEEL_HOLD_NS),
@@ -197,22 +197,14 @@ impl OdometryCore {
     pub fn add_imu(&mut self, imu: &Imu) {
         let [x, y, z, w] = imu.orientation;
         let stamp = imu.header.stamp_ns;
-        if imu.header.seq == 0 || self.imu.back().is_some_and(|&(t, _)| t >= stamp) {
+        if imu.header.seq == 0 {
             return;
         }
         let Some(q) = UnitQuaternion::try_new(nalgebra::Quaternion::new(w, x, y, z), 1e-9) else {
             return;
         };
-        if !q.coords.iter().all(|c| c.is_finite()) {
-            return;
-        }
-        self.imu.push_back((stamp, q));
-        while self
-            .imu
-            .front()
-            .is_some_and(|&(t, _)| t + IMU_HISTORY_NS < stamp)
-        {
-            self.imu.pop_front();
+        if q.coords.iter().all(|c| c.is_finite()) {
+            self.imu.push(stamp, q);
         }
     }
 
@@ -220,8 +212,9 @@ impl OdometryCore {
     /// readings, or the nearest reading up to the hold before the first or after the last;
     /// `None` if the readings do not cover it.
     fn imu_attitude(&self, stamp_ns: u64) -> Option<UnitQuaternion<f64>> {
-        let k = self.imu.partition_point(|&(t, _)| t < stamp_ns);
-        match (k.checked_sub(1).map(|i| self.imu[i]), self.imu.get(k)) {
+        let imu = self.imu.samples();
+        let k = imu.partition_point(|&(t, _)| t < stamp_ns);
+        match (k.checked_sub(1).map(|i| imu[i]), imu.get(k)) {
             (_, Some(&(t, q))) if t == stamp_ns => Some(q),
             (Some((ta, qa)), Some(&(tb, qb))) => {
                 let s = (stamp_ns - ta) as f64 / (tb - ta) as f64;
@@ -423,7 +416,7 @@ mod tests {
         core.add_imu(&zero);
         zero.orientation = [f64::NAN, 0.0, 0.0, 1.0];
         core.add_imu(&zero);
-        assert_eq!(core.imu.len(), 2);
+        assert_eq!(core.imu.samples().len(), 2);
         let yaw = |t| core.imu_attitude(t).map(|q| q.euler_angles().2);
         assert!((yaw(50_000_000).expect("inside") - 0.1).abs() < 1e-12);
         assert!((yaw(140_000_000).expect("held") - 0.2).abs() < 1e-12);

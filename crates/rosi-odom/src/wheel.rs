@@ -1,15 +1,15 @@
 //! The wheel odometry's travelled distance between two times, from the forward speeds the
 //! encoders gave (the translation part of the 3D odometry's measured prior).
 
-use std::collections::VecDeque;
+use crate::history::History;
 
 /// Speeds older than this before the newest are forgotten, ns.
 const HISTORY_NS: u64 = 2_000_000_000;
 
 /// Forward speeds of `base_link` (m/s) at their stamps (ns), oldest first.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ForwardSpeeds {
-    samples: VecDeque<(u64, f64)>,
+    samples: History<f64>,
     /// A time at most this after the newest sample (or before the oldest) still gets that
     /// sample's speed, ns.
     hold_ns: u64,
@@ -20,7 +20,7 @@ impl ForwardSpeeds {
     /// for `hold_ns` before it (the encoders and the LiDAR are not sampled together).
     pub fn new(hold_ns: u64) -> Self {
         Self {
-            samples: VecDeque::new(),
+            samples: History::new(HISTORY_NS),
             hold_ns,
         }
     }
@@ -28,16 +28,8 @@ impl ForwardSpeeds {
     /// Records `speed` (m/s) at `stamp_ns`; a non-finite speed or a stamp not after the newest
     /// is ignored.
     pub fn push(&mut self, stamp_ns: u64, speed: f64) {
-        if !speed.is_finite() || self.samples.back().is_some_and(|&(t, _)| t >= stamp_ns) {
-            return;
-        }
-        self.samples.push_back((stamp_ns, speed));
-        while self
-            .samples
-            .front()
-            .is_some_and(|&(t, _)| t + HISTORY_NS < stamp_ns)
-        {
-            self.samples.pop_front();
+        if speed.is_finite() {
+            self.samples.push(stamp_ns, speed);
         }
     }
 
@@ -46,7 +38,8 @@ impl ForwardSpeeds {
     /// interval (the oldest at most the hold after `from_ns`, the newest at most the hold
     /// before `to_ns`).
     pub fn distance(&self, from_ns: u64, to_ns: u64) -> Option<f64> {
-        let (&(first, v_first), &(last, _)) = (self.samples.front()?, self.samples.back()?);
+        let samples = self.samples.samples();
+        let (&(first, v_first), &(last, _)) = (samples.front()?, samples.back()?);
         if from_ns > to_ns
             || first > from_ns.saturating_add(self.hold_ns)
             || to_ns > last.saturating_add(self.hold_ns)
@@ -54,18 +47,17 @@ impl ForwardSpeeds {
             return None;
         }
         let speed_at = |t: u64| {
-            let k = self.samples.partition_point(|&(s, _)| s <= t);
-            let Some(&(ta, va)) = k.checked_sub(1).and_then(|i| self.samples.get(i)) else {
+            let k = samples.partition_point(|&(s, _)| s <= t);
+            let Some(&(ta, va)) = k.checked_sub(1).and_then(|i| samples.get(i)) else {
                 return v_first;
             };
-            match self.samples.get(k) {
+            match samples.get(k) {
                 Some(&(tb, vb)) => va + (vb - va) * (t - ta) as f64 / (tb - ta) as f64,
                 None => va,
             }
         };
         // Trapezoids between the interval's ends and every sample inside it.
-        let inside = self
-            .samples
+        let inside = samples
             .iter()
             .map(|&(t, _)| t)
             .filter(|&t| t > from_ns && t < to_ns);
@@ -120,7 +112,7 @@ mod tests {
         w.push(10, 5.0);
         w.push(5, 5.0);
         w.push(20, f64::NAN);
-        assert_eq!(w.samples.len(), 1);
+        assert_eq!(w.samples.samples().len(), 1);
         assert_eq!(ForwardSpeeds::new(0).distance(0, 1), None);
     }
 }
