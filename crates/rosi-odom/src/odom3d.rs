@@ -1,8 +1,9 @@
-//! 3D LiDAR odometry on one revolution at a time: drop bad points, deskew with the current
-//! velocity, voxel-downsample, predict with constant velocity (with the IMU's rotation and the
-//! wheel odometry's translation when given), register against the voxel local map, update the
-//! map. Directions the scene leaves free (along a hall, along a rail) are kept at the measured
-//! part of the prior; without a measurement for them the revolution gives no estimate.
+//! 3D LiDAR odometry on one revolution at a time: drop bad points, thin, deskew with the
+//! current velocity, voxel-downsample, predict with constant velocity (with the IMU's rotation
+//! and the wheel odometry's translation when given), register against the voxel local map,
+//! update the map. The measured parts of the prediction weigh on the registration as a
+//! Gaussian prior and alone carry the directions the scene leaves free (along a hall, along a
+//! rail); without a measurement for those the revolution gives no estimate.
 //!
 //! Frames: points are in the sensor frame; the output pose is the sensor's pose in the
 //! odometry frame (the sensor frame of the first scan); the twist is the sensor's body twist
