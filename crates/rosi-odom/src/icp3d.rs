@@ -14,8 +14,8 @@
 //! [`MeasuredPrior`]), the measurement enters as a Gaussian prior on the pose, weighed against
 //! the points by their standard deviations: the points decide the directions they constrain
 //! well, a weakly constrained direction gets a blend, and in the free ones the points' own
-//! (artefact) information is projected out so that only the measurement speaks. A long hall or a bare floor with one rail then
-//! gives an estimate instead of a slide.
+//! (artefact) information is projected out so that only the measurement speaks. A long hall
+//! or a bare floor with one rail then gives an estimate instead of a slide.
 
 use nalgebra::{Matrix6, Point3, Rotation3, Vector3, Vector6};
 use rosi_kinematics::{Pose, rotation_angle, rotation_vector};

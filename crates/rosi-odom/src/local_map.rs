@@ -144,7 +144,7 @@ impl VoxelMap {
         let lo = voxel_key(&(q - Vector3::repeat(max_distance)), size);
         let hi = voxel_key(&(q + Vector3::repeat(max_distance)), size);
         let own = voxel_key(q, size);
-        // Squared distance from `q` to the box of voxel `key`, m^2.
+        // Squared distance from `q` to the box of voxel `key`, m^2 (0 for `q`'s own).
         let box_distance2 = |key: &VoxelKey| {
             (0..3)
                 .map(|i| {
@@ -162,7 +162,7 @@ impl VoxelMap {
         let mut best: Option<Neighbour> = None;
         let mut best_d2 = max_distance * max_distance;
         for key in std::iter::once(own).chain(others) {
-            if key != own && box_distance2(&key) > best_d2 {
+            if box_distance2(&key) > best_d2 {
                 continue;
             }
             let Some(v) = self.voxels.get(&key) else {
