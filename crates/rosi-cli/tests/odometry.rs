@@ -73,11 +73,7 @@ fn drive_straight(scenario: ScenarioKind, speed: f64, duration: f64, wheels: boo
         if readings.joint_state {
             let joints = sim.joint_state();
             core.add_joint_state(joints);
-            let w = joints.wheels.velocity;
-            let sides = SideSpeeds {
-                right: 0.5 * (w[0] + w[1]),
-                left: 0.5 * (w[2] + w[3]),
-            };
+            let sides = SideSpeeds::from_modules(joints.wheels.velocity);
             speeds.push(joints.header.stamp_ns, drive.body_velocity(sides).0);
         }
         if readings.point_cloud && sim.time_ns() > settle_ns {

@@ -54,6 +54,23 @@ impl SideSpeeds {
     pub fn per_module(&self) -> [f64; 4] {
         ModuleId::ALL.map(|m| if m.is_left() { self.left } else { self.right })
     }
+
+    /// The side speeds of per-module wheel speeds in [`ModuleId::ALL`] order (encoder
+    /// readings): the mean of each side's two modules.
+    pub fn from_modules(speeds: [f64; 4]) -> Self {
+        let side = |left: bool| {
+            ModuleId::ALL
+                .iter()
+                .zip(speeds)
+                .filter(|(m, _)| m.is_left() == left)
+                .map(|(_, w)| 0.5 * w)
+                .sum()
+        };
+        Self {
+            right: side(false),
+            left: side(true),
+        }
+    }
 }
 
 /// Ideal differential drive (eq. 3.33): `v = r (w_r + w_l) / 2`, `omega = r (w_r - w_l) / b`,

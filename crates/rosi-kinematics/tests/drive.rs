@@ -56,6 +56,10 @@ fn skid_steer_uses_rosi_parameters_and_module_sides() {
         turn.per_module(),
         [turn.right, turn.right, turn.left, turn.left]
     );
+    // Encoder readings back to sides: the mean of each side's two modules.
+    assert_eq!(SideSpeeds::from_modules(turn.per_module()), turn);
+    let sides = SideSpeeds::from_modules([1.0, 3.0, -2.0, 4.0]);
+    assert_eq!((sides.right, sides.left), (2.0, 1.0));
     // Skid steering needs a larger speed difference than an ideal drive of the same track.
     let ideal = DifferentialDrive::from_geometry(&g).wheel_speeds(0.0, 0.4);
     assert!(turn.right - turn.left > ideal.right - ideal.left);

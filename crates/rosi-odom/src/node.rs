@@ -161,11 +161,8 @@ impl OdometryCore {
         if joints.header.seq == 0 {
             return;
         }
-        let w = joints.wheels.velocity;
-        let (speed, _) = drive.body_velocity(SideSpeeds {
-            right: 0.5 * (w[0] + w[1]),
-            left: 0.5 * (w[2] + w[3]),
-        });
+        let sides = SideSpeeds::from_modules(joints.wheels.velocity);
+        let (speed, _) = drive.body_velocity(sides);
         self.forward_speeds.push(joints.header.stamp_ns, speed);
     }
 
