@@ -31,6 +31,15 @@ fn climb_pitch(t: f64) -> f64 {
     deg.to_radians()
 }
 
+/// A sequence of `config` with the flipper limits of ROSI's model.
+fn sequence(config: SequenceConfig) -> Sequence {
+    Sequence::new(
+        config,
+        *ProcessModel::rosi(Layout::Single).kinematics().limits(),
+    )
+    .unwrap()
+}
+
 /// Runs the sequence and the PFC together for `seconds` on `pitch(t)` plus noise of `sigma_deg`.
 fn climb(config: SequenceConfig, sigma_deg: f64, seconds: f64) -> (Sequence, Vec<State>) {
     let model = ProcessModel::rosi(Layout::Single);
@@ -102,8 +111,7 @@ fn the_rail_preset_also_completes() {
 }
 
 fn level_noise(config: SequenceConfig, start_angles: f64, seconds: f64) -> usize {
-    let model = ProcessModel::rosi(Layout::Single);
-    let mut seq = Sequence::new(config, *model.kinematics().limits()).unwrap();
+    let mut seq = sequence(config);
     let mut noise = Noise::new(11);
     for k in 0..(seconds / DT) as usize {
         let now = ns(k as f64 * DT);
@@ -150,9 +158,7 @@ fn feed(seq: &mut Sequence, t: &mut f64, pitch_deg: f64, angles: FlipperAngles, 
 
 #[test]
 fn hysteresis_keeps_b_until_clearly_level() {
-    let model = ProcessModel::rosi(Layout::Single);
-    let mut seq =
-        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let mut seq = sequence(SequenceConfig::thesis_step());
     let mut t = 0.0;
     let (up, down) = (FlipperAngles::repeat(-0.4), FlipperAngles::repeat(0.6));
     feed(&mut seq, &mut t, -5.0, up, 1.0);
@@ -170,9 +176,7 @@ fn hysteresis_keeps_b_until_clearly_level() {
 
 #[test]
 fn the_flipper_conditions_read_the_mean_angle_of_unequal_flippers() {
-    let model = ProcessModel::rosi(Layout::Single);
-    let mut seq =
-        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let mut seq = sequence(SequenceConfig::thesis_step());
     let mut t = 0.0;
     let deg = |a: [f64; 4]| FlipperAngles::from(a.map(f64::to_radians));
     feed(&mut seq, &mut t, -5.0, deg([-20.0; 4]), 1.0);
@@ -191,9 +195,7 @@ fn the_flipper_conditions_read_the_mean_angle_of_unequal_flippers() {
 }
 
 fn faulted(mutate: impl Fn(&mut SequenceInput, &mut u64)) -> (Sequence, FaultCause) {
-    let model = ProcessModel::rosi(Layout::Single);
-    let mut seq =
-        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let mut seq = sequence(SequenceConfig::thesis_step());
     let good = |now: u64| SequenceInput {
         stamp_ns: now,
         pitch: 0.0,
@@ -270,9 +272,7 @@ fn a_flipper_resting_on_its_limit_is_not_a_fault() {
 
 #[test]
 fn data_exactly_three_periods_old_is_not_stale() {
-    let model = ProcessModel::rosi(Layout::Single);
-    let mut seq =
-        Sequence::new(SequenceConfig::thesis_step(), *model.kinematics().limits()).unwrap();
+    let mut seq = sequence(SequenceConfig::thesis_step());
     let now = ns(1.0);
     let input = SequenceInput {
         stamp_ns: now - ns(0.15),
@@ -308,11 +308,10 @@ fn feed_rail(seq: &mut Sequence, t: &mut f64, pitch_deg: f64, lift: f64, travell
 
 #[test]
 fn the_rail_preset_creeps_until_lifted_and_descends_only_past_the_edge() {
-    let model = ProcessModel::rosi(Layout::Single);
     let config = SequenceConfig::thesis_rail();
     let creep = config.states.b.creep.expect("the rail preset creeps in B");
     let past = config.descend_after_m.expect("the rail preset gates D");
-    let mut seq = Sequence::new(config.clone(), *model.kinematics().limits()).unwrap();
+    let mut seq = sequence(config.clone());
     let mut t = 0.0;
     // Approach: no speed limit.
     feed_rail(&mut seq, &mut t, 0.0, 0.3, 0.0);
