@@ -22,6 +22,13 @@ fn vec3() -> impl Strategy<Value = Vector3<f64>> {
     prop::array::uniform3(-2.0f64..2.0).prop_map(Vector3::from)
 }
 
+/// Rotation angles to test, rad: `angle` and the two ends of `[0, pi]` approached to
+/// `10^tiny`, where `log(R)` is hardest.
+fn angles_to_pi(angle: f64, tiny: i32) -> [f64; 3] {
+    let near = 10f64.powi(tiny);
+    [angle, near, std::f64::consts::PI - near]
+}
+
 fn pose() -> impl Strategy<Value = Pose> {
     (vec3(), vec3()).prop_map(|(p, r)| Pose::new(p, Rotation3::new(r)))
 }
@@ -74,22 +81,14 @@ proptest! {
         prop_assert!((t.angular - w_num).norm() < 1e-6 * (1.0 + w_num.norm()));
     }
 
+    /// `rotation_angle` and `rotation_vector` invert `Rotation3::new` from 0 to pi.
     #[test]
-    fn rotation_angle_is_accurate_from_zero_to_pi(axis in vec3(), angle in 0.0f64..std::f64::consts::PI, tiny in -12i32..-1) {
+    fn rotation_angle_and_vector_are_accurate_from_zero_to_pi(axis in vec3(), angle in 0.0f64..std::f64::consts::PI, tiny in -12i32..-1) {
         prop_assume!(axis.norm() > 1e-3);
         let k = axis.normalize();
-        for a in [angle, 10f64.powi(tiny), std::f64::consts::PI - 10f64.powi(tiny)] {
+        for a in angles_to_pi(angle, tiny) {
             let r = Rotation3::new(k * a);
             prop_assert!((rotation_angle(&r) - a).abs() < 1e-12 * (1.0 + a), "{a}: {}", rotation_angle(&r));
-        }
-    }
-
-    #[test]
-    fn rotation_vector_inverts_rotation_new_from_zero_to_pi(axis in vec3(), angle in 0.0f64..std::f64::consts::PI, tiny in -12i32..-1) {
-        prop_assume!(axis.norm() > 1e-3);
-        let k = axis.normalize();
-        for a in [angle, 10f64.powi(tiny), std::f64::consts::PI - 10f64.powi(tiny)] {
-            let r = Rotation3::new(k * a);
             let v = rotation_vector(&r);
             // Near pi the axis is recovered to about the square root of the rounding.
             let tol = if a > 3.0 { 1e-6 } else { 1e-12 * (1.0 + a) };
