@@ -1,5 +1,6 @@
 //! 2D scan matching per scan on the first 1000 scans of the real `aces` log (scan-to-local-map
-//! point-to-line ICP with the default wheel-odometry prior, keyframe map updates included).
+//! point-to-line ICP with the default wheel-odometry prior at the scans' acquisition times,
+//! keyframe map updates included).
 //! Skips without the data.
 
 use std::path::PathBuf;
@@ -7,6 +8,7 @@ use std::path::PathBuf;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rosi_odom::clf::read_clf;
 use rosi_odom::odom2d::{Odometry2d, Odometry2dConfig};
+use rosi_odom::run2d::LASER_LATENCY_S;
 
 fn bench(c: &mut Criterion) {
     let path =
@@ -20,6 +22,10 @@ fn bench(c: &mut Criterion) {
         ..Odometry2dConfig::default()
     };
     let scans = &log.scans[..log.scans.len().min(1000)];
+    let odometry: Vec<_> = scans
+        .iter()
+        .map(|s| log.odometry_at(s.time - LASER_LATENCY_S).unwrap_or(s.odom))
+        .collect();
     let mut odom = Odometry2d::new(config.clone());
     let mut k = 0;
     c.bench_function("odom2d_scan_aces", |b| {
@@ -27,15 +33,9 @@ fn bench(c: &mut Criterion) {
             if k % scans.len() == 0 {
                 odom = Odometry2d::new(config.clone());
             }
-            let s = &scans[k % scans.len()];
+            let (s, o) = (&scans[k % scans.len()], odometry[k % scans.len()]);
             k += 1;
-            odom.process(
-                s.time,
-                &s.ranges,
-                s.angle_min,
-                s.angle_increment,
-                Some(s.odom),
-            )
+            odom.process(s.time, &s.ranges, s.angle_min, s.angle_increment, Some(o))
         })
     });
 }

@@ -8,12 +8,12 @@
 
 use std::path::PathBuf;
 
-use rosi_odom::clf::read_clf;
+use rosi_odom::clf::{ClfLog, read_clf};
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
-    LASER_LATENCY_S, RelationsSummary, heading_disagreement, odometry_from_log,
-    synchronised_wheel_odometry,
+    LASER_LATENCY_S, RelationsSummary, calibrate_laser_offset, heading_disagreement,
+    odometry_from_log, synchronised_wheel_odometry,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -32,9 +32,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     relations.sort_by(|a, b| a.t1.total_cmp(&b.t1));
     let (first, second) = relations.split_at(relations.len() / 2);
     let synchronised = synchronised_wheel_odometry(&log, LASER_LATENCY_S);
+    let offset = calibrate_laser_offset(&log, &Odometry2dConfig::default())
+        .ok_or("too few turns to calibrate the laser offset")?;
+    println!(
+        "laser offset calibrated from the log: ({:.4}, {:.4}) m\n",
+        offset.x, offset.y
+    );
     for prior in [MotionPrior2::ConstantVelocity, MotionPrior2::WheelOdometry] {
         let config = Odometry2dConfig {
             prior,
+            laser_offset: offset,
             ..Odometry2dConfig::default()
         };
         let start = std::time::Instant::now();
@@ -64,6 +71,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "{set} (t1 {:.0}..{:.0} s):\n{text}",
                 rel[0].t1,
                 rel[rel.len() - 1].t1
+            );
+        }
+        if prior == MotionPrior2::WheelOdometry {
+            // The same run started 1-4 scans later: how much of the figures is chance.
+            let spread: Vec<String> = (1..=4)
+                .map(|skip| {
+                    let later = ClfLog {
+                        scans: log.scans[skip..].to_vec(),
+                        odometry: log.odometry.clone(),
+                    };
+                    let r = RelationsSummary::evaluate(
+                        &odometry_from_log(&later, &config).scan_matching,
+                        &relations,
+                    );
+                    format!(
+                        "{:.4} m / {:.3} m",
+                        r.short.translation.mean, r.all.translation.mean
+                    )
+                })
+                .collect();
+            println!(
+                "started 1, 2, 3, 4 scans later (short / all translation): {}\n",
+                spread.join(", ")
             );
         }
         if prior == MotionPrior2::ConstantVelocity {

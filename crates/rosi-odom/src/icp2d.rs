@@ -132,15 +132,63 @@ fn local_line(points: &[Point2<f64>]) -> Option<(Point2<f64>, Vector2<f64>)> {
     ))
 }
 
+/// Standard deviations of a predicted planar pose, in the frame of the prediction: a wheeled
+/// robot's odometry is far surer across its heading (it does not slide sideways) than along it
+/// (wheel slip, the timing of the odometry against the scan).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PriorSigma2 {
+    /// Along the predicted heading, m.
+    pub along: f64,
+    /// Across the predicted heading, m.
+    pub across: f64,
+    /// Of the heading, rad.
+    pub heading: f64,
+}
+
+impl PriorSigma2 {
+    /// The same standard deviation `translation` (m) in every direction, and `heading` (rad).
+    pub fn isotropic(translation: f64, heading: f64) -> Self {
+        Self {
+            along: translation,
+            across: translation,
+            heading,
+        }
+    }
+
+    /// The information matrix (inverse covariance) of `(x, y, yaw)` in the world frame for a
+    /// prediction of heading `yaw` (rad), scaled by `scale` (the variance of a point residual,
+    /// m^2, to put it in point-residual units).
+    fn information(&self, yaw: f64, scale: f64) -> Matrix3<f64> {
+        let (s, c) = yaw.sin_cos();
+        let r = Matrix2::new(c, -s, s, c);
+        let local = Matrix2::new(
+            scale / self.along.powi(2),
+            0.0,
+            0.0,
+            scale / self.across.powi(2),
+        );
+        let t = r * local * r.transpose();
+        Matrix3::new(
+            t[(0, 0)],
+            t[(0, 1)],
+            0.0,
+            t[(1, 0)],
+            t[(1, 1)],
+            0.0,
+            0.0,
+            0.0,
+            scale / self.heading.powi(2),
+        )
+    }
+}
+
 /// A Gaussian prior on the pose of the scan: the predicted pose and its standard deviations.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PosePrior2 {
     /// The predicted pose (also the initial guess).
     pub pose: Pose2,
-    /// Standard deviation of each position coordinate, m.
-    pub sigma_translation: f64,
-    /// Standard deviation of the heading, rad.
-    pub sigma_rotation: f64,
+    /// Standard deviations of the prediction.
+    pub sigma: PriorSigma2,
     /// Standard deviation of a point-to-line residual, m: weighs the prior against the points.
     pub sigma_point: f64,
 }
@@ -150,8 +198,7 @@ impl PosePrior2 {
     pub fn initial_guess(pose: Pose2) -> Self {
         Self {
             pose,
-            sigma_translation: f64::INFINITY,
-            sigma_rotation: f64::INFINITY,
+            sigma: PriorSigma2::isotropic(f64::INFINITY, f64::INFINITY),
             sigma_point: 0.01,
         }
     }
@@ -170,74 +217,131 @@ pub struct Match2 {
     pub rms: f64,
 }
 
+/// The point-to-line residuals of a scan at one pose, linearised: the Gauss-Newton normal
+/// equations (prior included) and the robust cost they descend.
+struct Linearisation {
+    /// Normal matrix of the points and the prior.
+    h: Matrix3<f64>,
+    /// Gradient of [`Self::cost`].
+    g: Vector3<f64>,
+    /// Smallest / largest eigenvalue of the points' normal matrix (no prior): how well the
+    /// scene alone fixes the pose.
+    ratio: f64,
+    /// Cauchy cost of the points (a point without correspondence costs as much as one at the
+    /// correspondence distance, so the cost does not drop by losing points) plus the prior's,
+    /// m^2.
+    cost: f64,
+    /// Points with a correspondence.
+    count: usize,
+    /// Sum of their squared residuals, m^2.
+    sum_r2: f64,
+}
+
+/// What [`match_scan`] holds fixed while it linearises: the data, the prior's information in
+/// point-residual units, and the kernel.
+struct Problem<'a> {
+    map: &'a LineMap2,
+    scan: &'a [Point2<f64>],
+    prior: &'a PosePrior2,
+    prior_info: Matrix3<f64>,
+    /// Squared kernel scale, m^2.
+    c2: f64,
+}
+
+impl Problem<'_> {
+    /// Cauchy cost of a residual `r` (m), whose gradient is `w r` with `w = 1 / (1 + r²/c²)`.
+    fn rho(&self, r2: f64) -> f64 {
+        0.5 * self.c2 * (r2 / self.c2).ln_1p()
+    }
+
+    /// Correspondences within `threshold` (m) of `pose`, and the linearisation there.
+    fn linearise(&self, pose: &Pose2, threshold: f64) -> Linearisation {
+        let max_d2 = threshold * threshold;
+        let unmatched = self.rho(max_d2);
+        let mut h = Matrix3::<f64>::zeros();
+        let mut g = Vector3::<f64>::zeros();
+        let (mut cost, mut count, mut sum_r2) = (0.0, 0, 0.0);
+        for p in self.scan {
+            let q = se2::transform(pose, p);
+            let nearest = self.map.tree.nearest_one::<SquaredEuclidean>(&[q.x, q.y]);
+            let line = self.map.lines[nearest.item as usize];
+            let (Some((c, n)), true) = (line, nearest.distance <= max_d2) else {
+                cost += unmatched;
+                continue;
+            };
+            let r = n.dot(&(q - c));
+            // d(R p)/d(yaw) = perp(R p).
+            let rp = q - Vector2::new(pose.x, pose.y);
+            let j = Vector3::new(n.x, n.y, n.x * -rp.y + n.y * rp.x);
+            let w = 1.0 / (1.0 + r * r / self.c2);
+            h += w * j * j.transpose();
+            g += w * r * j;
+            cost += self.rho(r * r);
+            count += 1;
+            sum_r2 += r * r;
+        }
+        let eig = h.symmetric_eigenvalues();
+        let e = Vector3::new(
+            pose.x - self.prior.pose.x,
+            pose.y - self.prior.pose.y,
+            wrap_angle(pose.yaw - self.prior.pose.yaw),
+        );
+        let pulled = self.prior_info * e;
+        Linearisation {
+            h: h + self.prior_info,
+            g: g + pulled,
+            ratio: eig.min() / eig.max(),
+            cost: cost + 0.5 * e.dot(&pulled),
+            count,
+            sum_r2,
+        }
+    }
+}
+
+/// Gauss-Newton iterations at the final correspondence distance without a lower cost after
+/// which [`match_scan`] stops: it is cycling between sets of correspondences.
+const MAX_ITERATIONS_WITHOUT_PROGRESS: usize = 5;
+
 /// Registers `scan` (points in the scan frame, m) to `map`, starting from and regularised by
 /// `prior` (a maximum a posteriori estimate: point-to-line residuals plus the prior).
+///
+/// Nearest-point correspondences make the cost piecewise, and Gauss-Newton can cycle between
+/// two sets of them for ever, its last iterate then falling wherever the iteration limit does.
+/// So once the correspondence distance is final, each iterate's robust cost is evaluated with
+/// the correspondences found again there, the cheapest iterate is the result, and the
+/// iteration stops after [`MAX_ITERATIONS_WITHOUT_PROGRESS`] iterates that are not cheaper.
 pub fn match_scan(
     map: &LineMap2,
     scan: &[Point2<f64>],
     prior: &PosePrior2,
     config: &Icp2dConfig,
 ) -> Result<Match2, MatchError2> {
-    let mut pose = prior.pose;
-    let point_var = prior.sigma_point.powi(2);
-    let prior_info = Vector3::new(
-        point_var / prior.sigma_translation.powi(2),
-        point_var / prior.sigma_translation.powi(2),
-        point_var / prior.sigma_rotation.powi(2),
-    );
-    let mut threshold = config.max_correspondence_distance;
-    let c2 = config.kernel_scale.powi(2);
-    let mut result = Match2 {
-        pose,
-        iterations: 0,
-        correspondences: 0,
-        rms: 0.0,
+    let problem = Problem {
+        map,
+        scan,
+        prior,
+        prior_info: prior
+            .sigma
+            .information(prior.pose.yaw, prior.sigma_point.powi(2)),
+        c2: config.kernel_scale.powi(2),
     };
+    let mut pose = prior.pose;
+    let mut threshold = config.max_correspondence_distance;
+    let mut lin = problem.linearise(&pose, threshold);
+    let mut best: Option<(f64, Match2)> = None;
+    let mut without_progress = 0;
     for iteration in 1..=config.max_iterations {
-        let max_d2 = threshold * threshold;
-        let mut h = Matrix3::<f64>::zeros();
-        let mut g = Vector3::<f64>::zeros();
-        let mut count = 0;
-        let mut sum_r2 = 0.0;
-        for p in scan {
-            let q = se2::transform(&pose, p);
-            let nearest = map.tree.nearest_one::<SquaredEuclidean>(&[q.x, q.y]);
-            if nearest.distance > max_d2 {
-                continue;
-            }
-            let i = nearest.item as usize;
-            let Some((c, n)) = map.lines[i] else { continue };
-            let r = n.dot(&(q - c));
-            // d(R p)/d(yaw) = perp(R p).
-            let rp = q - Vector2::new(pose.x, pose.y);
-            let j = Vector3::new(n.x, n.y, n.x * -rp.y + n.y * rp.x);
-            let w = 1.0 / (1.0 + r * r / c2);
-            h += w * j * j.transpose();
-            g += w * r * j;
-            count += 1;
-            sum_r2 += r * r;
-        }
-        if count < config.min_correspondences {
+        if lin.count < config.min_correspondences {
             return Err(MatchError2::TooFewCorrespondences {
-                found: count,
+                found: lin.count,
                 needed: config.min_correspondences,
             });
         }
-        let eig = h.symmetric_eigenvalues();
-        // The prior, in the same (point residual) units.
-        let e = Vector3::new(
-            pose.x - prior.pose.x,
-            pose.y - prior.pose.y,
-            wrap_angle(pose.yaw - prior.pose.yaw),
-        );
-        h += Matrix3::from_diagonal(&prior_info);
-        g += prior_info.component_mul(&e);
-        let ratio = eig.min() / eig.max();
-        if ratio.is_nan() || ratio <= 1e-9 {
-            return Err(MatchError2::Degenerate { ratio });
+        if lin.ratio.is_nan() || lin.ratio <= 1e-9 {
+            return Err(MatchError2::Degenerate { ratio: lin.ratio });
         }
-        let Some(delta) = h.cholesky().map(|c| c.solve(&-g)) else {
-            return Err(MatchError2::Degenerate { ratio });
+        let Some(delta) = lin.h.cholesky().map(|c| c.solve(&-lin.g)) else {
+            return Err(MatchError2::Degenerate { ratio: lin.ratio });
         };
         // Rotation about the scan origin, then translation: q' = R_d (q - t) + t + d_t.
         pose = Pose2::new(
@@ -245,19 +349,35 @@ pub fn match_scan(
             pose.y + delta.y,
             wrap_angle(pose.yaw + delta.z),
         );
-        result = Match2 {
-            pose,
-            iterations: iteration,
-            correspondences: count,
-            rms: (sum_r2 / count as f64).sqrt(),
-        };
-        let fine = threshold <= config.min_correspondence_distance;
-        if fine && delta.norm() < config.convergence {
+        threshold = (0.5 * threshold).max(config.min_correspondence_distance);
+        lin = problem.linearise(&pose, threshold);
+        if threshold > config.min_correspondence_distance {
+            continue;
+        }
+        if lin.count >= config.min_correspondences
+            && best.as_ref().is_none_or(|(cost, _)| lin.cost < *cost)
+        {
+            let m = Match2 {
+                pose,
+                iterations: iteration,
+                correspondences: lin.count,
+                rms: (lin.sum_r2 / lin.count as f64).sqrt(),
+            };
+            best = Some((lin.cost, m));
+            without_progress = 0;
+        } else {
+            without_progress += 1;
+        }
+        if delta.norm() < config.convergence || without_progress >= MAX_ITERATIONS_WITHOUT_PROGRESS
+        {
             break;
         }
-        threshold = (0.5 * threshold).max(config.min_correspondence_distance);
     }
-    Ok(result)
+    best.map(|(_, m)| m)
+        .ok_or(MatchError2::TooFewCorrespondences {
+            found: lin.count,
+            needed: config.min_correspondences,
+        })
 }
 
 /// Step between the headings tried by [`match_scan_with_heading_search`], rad (2 degrees):
@@ -291,7 +411,10 @@ pub fn match_scan_with_heading_search(
                     prior.pose.y,
                     wrap_angle(prior.pose.yaw + f64::from(k) * HEADING_SEARCH_STEP),
                 ),
-                sigma_rotation: f64::INFINITY,
+                sigma: PriorSigma2 {
+                    heading: f64::INFINITY,
+                    ..prior.sigma
+                },
                 ..*prior
             };
             match_scan(map, scan, &start, config).ok()
@@ -338,6 +461,31 @@ mod tests {
     }
 
     #[test]
+    fn prior_information_follows_the_predicted_heading() {
+        let sigma = PriorSigma2 {
+            along: 0.1,
+            across: 0.01,
+            heading: 0.5,
+        };
+        // Heading along world y: the tight (across) direction is world x.
+        let info = sigma.information(std::f64::consts::FRAC_PI_2, 2.0);
+        assert!(
+            (info[(0, 0)] - 2.0 / 0.01f64.powi(2)).abs() < 1e-6,
+            "{info}"
+        );
+        assert!((info[(1, 1)] - 2.0 / 0.1f64.powi(2)).abs() < 1e-6, "{info}");
+        assert!(info[(0, 1)].abs() < 1e-9 && info[(0, 2)] == 0.0, "{info}");
+        assert!((info[(2, 2)] - 2.0 / 0.25).abs() < 1e-12, "{info}");
+        // At 45 degrees the two directions mix equally.
+        let info = sigma.information(std::f64::consts::FRAC_PI_4, 1.0);
+        assert!((info[(0, 0)] - info[(1, 1)]).abs() < 1e-6, "{info}");
+        assert!(
+            (info[(0, 1)] - 0.5 * (1.0 / 0.01 - 1.0 / 1e-4)).abs() < 1e-6,
+            "{info}"
+        );
+    }
+
+    #[test]
     fn recovers_a_known_offset() {
         let map = LineMap2::new(room(), 5, 0.2).expect("map");
         let truth = Pose2::new(0.12, -0.07, 0.05);
@@ -361,8 +509,7 @@ mod tests {
         let scan = scan_from(&truth);
         let prior = PosePrior2 {
             pose: Pose2::default(),
-            sigma_translation: 0.02,
-            sigma_rotation: 0.02,
+            sigma: PriorSigma2::isotropic(0.02, 0.02),
             sigma_point: 0.015,
         };
         // A 34-degree heading error: from the prior, ICP lands in a local minimum that leaves

@@ -9,11 +9,12 @@
 
 use std::collections::VecDeque;
 
-use nalgebra::Point2;
+use nalgebra::{Point2, Vector2};
 use rosi_kinematics::{Pose2, wrap_angle};
 
 use crate::icp2d::{
-    Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, match_scan_with_heading_search,
+    Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, PriorSigma2,
+    match_scan_with_heading_search,
 };
 use crate::se2;
 
@@ -33,11 +34,17 @@ pub struct Odometry2dConfig {
     pub icp: Icp2dConfig,
     /// Source of the initial guess and prior (default: the wheel odometry).
     pub prior: MotionPrior2,
-    /// Standard deviation of the predicted position per scan (m) and heading (rad) for the
-    /// constant-velocity prior.
-    pub constant_velocity_sigma: (f64, f64),
-    /// The same for the wheel-odometry prior.
-    pub wheel_odometry_sigma: (f64, f64),
+    /// Standard deviations of the constant-velocity prediction per scan.
+    pub constant_velocity_sigma: PriorSigma2,
+    /// Standard deviations of the wheel-odometry prediction per scan. Isotropic by default:
+    /// on `aces` a tighter sideways deviation (2-5 mm) lowered the short-relation error by
+    /// 0.5 mm but raised the long-term heading drift.
+    pub wheel_odometry_sigma: PriorSigma2,
+    /// Position of the laser in the frame whose motion the wheel odometry reports (the robot's
+    /// turning centre), m: in a turn the laser, ahead of that centre, also moves sideways. A
+    /// Carmen log's `robot_frontlaser_offset` may not be the real one;
+    /// [`crate::run2d::calibrate_laser_offset`] measures it from a log.
+    pub laser_offset: Vector2<f64>,
     /// Standard deviation of a range reading, m (weighs the prior against the points).
     pub range_sigma: f64,
     /// Ranges below this are dropped, m.
@@ -69,8 +76,9 @@ impl Default for Odometry2dConfig {
         Self {
             icp: Icp2dConfig::default(),
             prior: MotionPrior2::WheelOdometry,
-            constant_velocity_sigma: (0.2, 0.2),
-            wheel_odometry_sigma: (0.02, 0.02),
+            constant_velocity_sigma: PriorSigma2::isotropic(0.2, 0.2),
+            wheel_odometry_sigma: PriorSigma2::isotropic(0.01, 0.02),
+            laser_offset: Vector2::zeros(),
             range_sigma: 0.015,
             min_range: 0.05,
             max_range: 40.0,
@@ -229,9 +237,11 @@ impl Odometry2d {
                 previous: last_time,
             });
         }
-        let (increment, (sigma_t, sigma_r)) = match (c.prior, last_odom, odom) {
+        let (increment, sigma) = match (c.prior, last_odom, odom) {
             (MotionPrior2::WheelOdometry, Some(a), Some(b)) => {
-                (se2::between(&a, &b), c.wheel_odometry_sigma)
+                let laser = Pose2::new(c.laser_offset.x, c.laser_offset.y, 0.0);
+                let increment = se2::between(&se2::compose(&a, &laser), &se2::compose(&b, &laser));
+                (increment, c.wheel_odometry_sigma)
             }
             _ => match self.velocity {
                 Some((d, d_dt)) => {
@@ -245,8 +255,7 @@ impl Odometry2d {
         let predicted = se2::compose(&self.pose, &increment);
         let prior = PosePrior2 {
             pose: predicted,
-            sigma_translation: sigma_t,
-            sigma_rotation: sigma_r,
+            sigma,
             sigma_point: c.range_sigma,
         };
         self.last = Some((time, odom));
@@ -263,7 +272,7 @@ impl Odometry2d {
                     map,
                     &points,
                     &prior,
-                    increment.yaw.abs() + 3.0 * sigma_r,
+                    increment.yaw.abs() + 3.0 * sigma.heading,
                     &c.icp,
                 )
                 .map_err(NoEstimate2::from),

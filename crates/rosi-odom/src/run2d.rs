@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+use nalgebra::{Matrix2, Vector2};
 use rosi_kinematics::rotation_angle;
 
 use crate::clf::{ClfLog, LaserScan2, read_clf};
@@ -45,7 +46,9 @@ pub struct LogOdometry {
 }
 
 /// Runs 2D odometry over every scan of `log` (no I/O). Ranges equal to the log's maximum are
-/// treated as "no return".
+/// treated as "no return". The wheel-odometry prior is the odometry at each scan's acquisition
+/// time (its stamp minus [`LASER_LATENCY_S`], interpolated between the `ODOM` records), not
+/// the older pose logged in the `FLASER` line.
 pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry {
     let mut config = config.clone();
     config.max_range = config.max_range.min(log.max_range());
@@ -66,7 +69,10 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
             &scan.ranges,
             scan.angle_min,
             scan.angle_increment,
-            Some(scan.odom),
+            Some(
+                log.odometry_at(scan.time - LASER_LATENCY_S)
+                    .unwrap_or(scan.odom),
+            ),
         ) {
             Ok(e) => {
                 out.dropped_non_finite += e.dropped_non_finite;
@@ -98,6 +104,64 @@ pub fn synchronised_wheel_odometry(log: &ClfLog, laser_latency: f64) -> Trajecto
     out
 }
 
+/// Turns of the odometry between two consecutive scans below this are left out of
+/// [`calibrate_laser_offset`], rad (3 degrees): the offset's effect, `turn * offset`, is then
+/// under 3 mm for an offset of 6 cm, below the increments' noise.
+const MIN_CALIBRATION_TURN: f64 = 0.05;
+
+/// The position of the laser in the frame of the wheel odometry (its turning centre), m,
+/// measured from `log` without ground truth: scan matching with the constant-velocity prior
+/// (so that the odometry does not pull the result toward its own frame), then the least-squares
+/// fit of its increments `S` between consecutive scans to the odometry's `O` (at the scans'
+/// acquisition times) conjugated by the offset `l`: `S_t = O_t + (R(O_yaw) - I) l`. Pairs
+/// turning less than 3 degrees carry no information on `l` and are left out, and a second fit
+/// drops the pairs whose residual exceeds three times the first fit's median (failed matches).
+/// `None` with fewer than 20 turning pairs.
+pub fn calibrate_laser_offset(log: &ClfLog, config: &Odometry2dConfig) -> Option<Vector2<f64>> {
+    let scan_only = Odometry2dConfig {
+        prior: MotionPrior2::ConstantVelocity,
+        ..config.clone()
+    };
+    let run = odometry_from_log(log, &scan_only);
+    let pairs: Vec<(Matrix2<f64>, Vector2<f64>)> = run
+        .scan_matching
+        .poses()
+        .windows(2)
+        .filter_map(|w| {
+            let a = log.odometry_at(w[0].time - LASER_LATENCY_S)?;
+            let b = log.odometry_at(w[1].time - LASER_LATENCY_S)?;
+            let odom = se2::between(&a, &b);
+            let scan = w[0].pose.inverse().compose(&w[1].pose);
+            if odom.yaw.abs() < MIN_CALIBRATION_TURN {
+                return None;
+            }
+            let (s, c) = odom.yaw.sin_cos();
+            let a = Matrix2::new(c - 1.0, -s, s, c - 1.0);
+            let r = Vector2::new(scan.translation.x - odom.x, scan.translation.y - odom.y);
+            Some((a, r))
+        })
+        .collect();
+    let fit = |pairs: &[&(Matrix2<f64>, Vector2<f64>)]| -> Option<Vector2<f64>> {
+        if pairs.len() < 20 {
+            return None;
+        }
+        let (ata, atr) = pairs.iter().fold(
+            (Matrix2::zeros(), Vector2::zeros()),
+            |(ata, atr), (a, r)| (ata + a.transpose() * a, atr + a.transpose() * r),
+        );
+        ata.cholesky().map(|c| c.solve(&atr))
+    };
+    let first = fit(&pairs.iter().collect::<Vec<_>>())?;
+    let mut residuals: Vec<f64> = pairs.iter().map(|(a, r)| (r - a * first).norm()).collect();
+    residuals.sort_by(f64::total_cmp);
+    let limit = 3.0 * residuals[residuals.len() / 2];
+    let kept: Vec<_> = pairs
+        .iter()
+        .filter(|(a, r)| (r - a * first).norm() <= limit)
+        .collect();
+    fit(&kept)
+}
+
 /// Mean disagreement of the heading increments between consecutive poses of `trajectory` (a
 /// scan-matching run without wheel odometry) and those of the log's wheel odometry at the
 /// poses' times minus `lag` (s), rad: a check of the laser latency that needs no ground truth
@@ -125,6 +189,9 @@ pub struct ClfOdometryOptions {
     pub config: Odometry2dConfig,
     /// Ground-truth relations; `None` uses `<log stem>.relations` beside the log if it exists.
     pub relations: Option<PathBuf>,
+    /// Use `config.laser_offset` as given; by default (false) the wheel-odometry prior's laser
+    /// offset is measured from the log first ([`calibrate_laser_offset`]).
+    pub keep_laser_offset: bool,
 }
 
 /// The relations metric over the short relations and over all of them.
@@ -171,6 +238,8 @@ pub struct ClfOdometryReport {
     pub input: PathBuf,
     /// The motion prior used.
     pub prior: MotionPrior2,
+    /// The laser offset used by the wheel-odometry prior (calibrated unless kept), m.
+    pub laser_offset: Vector2<f64>,
     /// Scans in the log.
     pub scans: usize,
     /// Scans that gave no estimate.
@@ -220,7 +289,14 @@ pub fn run_clf_odometry(
         .clone()
         .or_else(|| default_relations(input));
     let relations = relations_path.as_deref().map(read_relations).transpose()?;
-    let result = odometry_from_log(&log, &options.config);
+    let mut config = options.config.clone();
+    if config.prior == MotionPrior2::WheelOdometry
+        && !options.keep_laser_offset
+        && let Some(offset) = calibrate_laser_offset(&log, &config)
+    {
+        config.laser_offset = offset;
+    }
+    let result = odometry_from_log(&log, &config);
     std::fs::create_dir_all(out_dir).map_err(|e| OdomError::io(out_dir, e))?;
     let write = |name: &str, t: &Trajectory| -> Result<PathBuf, OdomError> {
         let path = out_dir.join(name);
@@ -231,6 +307,7 @@ pub fn run_clf_odometry(
     let report = ClfOdometryReport {
         input: input.to_path_buf(),
         prior: options.config.prior,
+        laser_offset: config.laser_offset,
         scans: result.scans,
         no_estimate: result.no_estimate,
         no_estimate_reasons: result.no_estimate_reasons.clone(),
@@ -255,6 +332,11 @@ impl fmt::Display for ClfOdometryReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "log            {}", self.input.display())?;
         writeln!(f, "motion prior   {:?}", self.prior)?;
+        writeln!(
+            f,
+            "laser offset   ({:.4}, {:.4}) m in the odometry frame",
+            self.laser_offset.x, self.laser_offset.y
+        )?;
         writeln!(
             f,
             "scans          {} ({} without estimate {:?}, {} non-finite ranges dropped)",

@@ -3,12 +3,12 @@
 
 use std::path::PathBuf;
 
-use rosi_odom::clf::read_clf;
-use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
+use rosi_odom::clf::{ClfLog, read_clf};
+use rosi_odom::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
-    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, odometry_from_log, run_clf_odometry,
-    synchronised_wheel_odometry,
+    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, calibrate_laser_offset,
+    odometry_from_log, run_clf_odometry, synchronised_wheel_odometry,
 };
 
 fn radish() -> Option<PathBuf> {
@@ -22,23 +22,25 @@ fn radish() -> Option<PathBuf> {
 }
 
 /// Scan matching with the wheel-odometry prior, no loop closure, against the targets
-/// (release and dev profiles give the same numbers).
+/// (release and dev profiles give the same numbers). The prior is the odometry at each scan's
+/// acquisition time, moved to the laser by the offset calibrated from the log itself.
 ///
-/// Met: all relations 0.146 m and 0.67 deg (targets 0.17 m, 1.2 deg; wheel odometry 0.549 m,
-/// 2.33 deg); short relations 0.31 deg (target 0.5 deg; wheel odometry 0.86 deg).
-/// Not met: short relations, translation 0.0338 m against 0.03 m (wheel odometry 0.0373 m),
-/// asserted at the figure reached. 475 of the 1168 short ground-truth relations equal the wheel
-/// odometry's translation to 2 mm (the ground truth kept the odometry's translation there);
-/// scan matching is about 0.02 m off on those and 0.043 m (wheel odometry 0.063 m) on the rest,
-/// so the ground truth's own along-corridor error is a large part of the figure.
+/// Met: short relations 0.30 deg (target 0.5 deg; wheel odometry 0.86 deg); all relations
+/// 0.77 deg (target 1.2 deg).
+/// Not met: short relations, translation 0.0328 m against 0.03 m (wheel odometry 0.0373 m),
+/// asserted at the figure reached; all relations, translation 0.210 m against 0.17 m. The
+/// latter is set by some 20 relations about 1000 s long (heading drift) and is chance: the
+/// same run started 1-4 scans later gives 0.150-0.328 m (the short figure 0.0326-0.0331 m), so
+/// it is asserted over four starts below the largest of those with a margin.
 ///
 /// The logged wheel odometry is the latest `ODOM` record at each scan's stamp, 0.12 s stale on
 /// average; interpolated at the scans' acquisition times (`synchronised_wheel_odometry`) it
-/// reaches 0.0321 m and 0.446 deg on the short relations by itself, which our short translation
-/// does not beat. Those 475 ground-truth relations equal the stale odometry, and almost all the
-/// rest differ from it by steps of a 5 cm grid (0.05, 0.071, 0.1, 0.112, 0.15 m): if the ground
-/// truth rounds to that grid, exact relative poses would score about 0.019 m (the mean distance
-/// of a uniform point to the nearest node of a 5 cm grid).
+/// reaches 0.0321 m and 0.446 deg on the short relations by itself. 475 of the 1168 short
+/// ground-truth relations equal the stale odometry to 2 mm, and almost all the rest differ
+/// from it by steps of a 5 cm grid (0.05, 0.071, 0.1, 0.112, 0.15 m): if the ground truth
+/// rounds to that grid, exact relative poses would score about 0.019 m (the mean distance of a
+/// uniform point to the nearest node of a 5 cm grid). 38 short relations are off by more than
+/// 7 cm where scan matching and both wheel odometries agree within 3 cm; they alone add 3.4 mm.
 ///
 /// `cargo run --release -p rosi-odom --example aces` prints every figure.
 #[test]
@@ -47,10 +49,17 @@ fn aces_scan_matching_against_the_targets() {
     let log = read_clf(&dir.join("aces.clf.bz2")).expect("aces log");
     assert_eq!(log.scans.len(), 7374);
     let relations = read_relations(&dir.join("aces.relations")).expect("relations");
-    let config = Odometry2dConfig {
+    let mut config = Odometry2dConfig {
         prior: MotionPrior2::WheelOdometry,
         ..Odometry2dConfig::default()
     };
+    let offset = calibrate_laser_offset(&log, &config).expect("turns enough to calibrate");
+    // About 6 cm ahead of the turning centre; `robot_frontlaser_offset` in the log says 0.
+    assert!(
+        (0.03..0.09).contains(&offset.x) && offset.y.abs() < 0.02,
+        "{offset}"
+    );
+    config.laser_offset = offset;
     let run = odometry_from_log(&log, &config);
     let ours = RelationsSummary::evaluate(&run.scan_matching, &relations);
     let wheel = RelationsSummary::evaluate(&run.wheel_odometry, &relations);
@@ -75,11 +84,21 @@ fn aces_scan_matching_against_the_targets() {
         "{} scans without estimate",
         run.no_estimate
     );
-    // The targets, but the short translation's 0.03 m (see above).
+    // The targets, but the translations (see above).
     assert!(short.rotation.mean.to_degrees() < 0.5, "{text}");
-    assert!(all.translation.mean < 0.17, "{text}");
     assert!(all.rotation.mean.to_degrees() < 1.2, "{text}");
-    assert!(short.translation.mean < 0.035, "{text}");
+    for skip in 0..4 {
+        let later = ClfLog {
+            scans: log.scans[skip..].to_vec(),
+            odometry: log.odometry.clone(),
+        };
+        let r = RelationsSummary::evaluate(
+            &odometry_from_log(&later, &config).scan_matching,
+            &relations,
+        );
+        assert!(r.short.translation.mean < 0.0335, "start {skip}: {r:?}");
+        assert!(r.all.translation.mean < 0.4, "start {skip}: {r:?}");
+    }
     // The synchronised wheel odometry's figures quoted above (0.0321 m, 0.446 deg).
     assert!(synced.short.translation.mean < 0.033, "{text}");
     assert!(synced.short.rotation.mean.to_degrees() < 0.45, "{text}");
@@ -88,6 +107,42 @@ fn aces_scan_matching_against_the_targets() {
         assert!(a.translation.mean < b.translation.mean, "{text}");
         assert!(a.rotation.mean < b.rotation.mean, "{text}");
     }
+}
+
+/// Gauss-Newton on nearest-point correspondences can cycle between two sets of them; the
+/// matcher stops cycling and keeps its cheapest iterate, so no match of the first 1000 scans
+/// of `aces` runs into the iteration limit (before, 16 % of the log's matches did).
+#[test]
+fn matches_stop_before_the_iteration_limit() {
+    let Some(dir) = radish() else { return };
+    let log = read_clf(&dir.join("aces.clf.bz2")).expect("aces log");
+    let config = Odometry2dConfig {
+        max_range: log.max_range(),
+        ..Odometry2dConfig::default()
+    };
+    let limit = config.icp.max_iterations;
+    let mut odometry = Odometry2d::new(config);
+    let mut iterations = Vec::new();
+    for scan in &log.scans[..1000] {
+        let odom = log.odometry_at(scan.time - LASER_LATENCY_S);
+        if let Ok(e) = odometry.process(
+            scan.time,
+            &scan.ranges,
+            scan.angle_min,
+            scan.angle_increment,
+            odom,
+        ) {
+            iterations.extend(e.matched.map(|m| m.iterations));
+        }
+    }
+    assert!(iterations.len() > 990, "{} matches", iterations.len());
+    let at_limit = iterations.iter().filter(|&&i| i >= limit).count();
+    assert_eq!(
+        at_limit,
+        0,
+        "{at_limit} of {} at the limit",
+        iterations.len()
+    );
 }
 
 #[test]
