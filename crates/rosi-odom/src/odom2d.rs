@@ -59,9 +59,12 @@ pub struct Odometry2dConfig {
     /// ... or after this much turning, rad: 0.2 rad (11 degrees) keeps about 94 % of a
     /// 180-degree field of view overlapping.
     pub keyframe_angle: f64,
-    /// Keyframes kept in the local map: 4 at [`Self::keyframe_distance`] apart span about 3 m
-    /// of travel, so a wall is seen from several viewpoints (denser and less noisy than one
-    /// scan at 1 degree beam spacing) while the map's own drift stays that of a few links.
+    /// Keyframes kept in the local map: 8 at [`Self::keyframe_distance`] apart span about 7 m
+    /// of travel (fewer in turns), so a wall is seen from several viewpoints (denser and less
+    /// noisy than one scan at 1 degree beam spacing) and a new keyframe is registered to a map
+    /// older than its last few links. On `aces`, 4 keyframes gave 0.15-0.33 m over all
+    /// relations in five runs started a scan apart, 8 gave 0.125-0.149 m (short relations
+    /// 0.0328 and 0.0333 m).
     pub keyframes: usize,
     /// Map points closer than this to an already kept map point are dropped, m.
     pub map_resolution: f64,
@@ -84,7 +87,7 @@ impl Default for Odometry2dConfig {
             max_range: 40.0,
             keyframe_distance: 1.0,
             keyframe_angle: 0.2,
-            keyframes: 4,
+            keyframes: 8,
             map_resolution: 0.03,
             normal_neighbours: 6,
             normal_radius: 0.4,

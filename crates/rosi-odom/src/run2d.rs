@@ -9,7 +9,8 @@ use rosi_kinematics::rotation_angle;
 
 use crate::clf::{ClfLog, LaserScan2, read_clf};
 use crate::error::OdomError;
-use crate::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig};
+use crate::icp2d::{LineMap2, PosePrior2, match_scan};
+use crate::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig, scan_to_points};
 use crate::relations::{Relation, RelationsReport, evaluate_relations, read_relations};
 use crate::se2;
 use crate::trajectory::Trajectory;
@@ -110,35 +111,51 @@ pub fn synchronised_wheel_odometry(log: &ClfLog, laser_latency: f64) -> Trajecto
 const MIN_CALIBRATION_TURN: f64 = 0.05;
 
 /// The position of the laser in the frame of the wheel odometry (its turning centre), m,
-/// measured from `log` without ground truth: scan matching with the constant-velocity prior
-/// (so that the odometry does not pull the result toward its own frame), then the least-squares
-/// fit of its increments `S` between consecutive scans to the odometry's `O` (at the scans'
-/// acquisition times) conjugated by the offset `l`: `S_t = O_t + (R(O_yaw) - I) l`. Pairs
-/// turning less than 3 degrees carry no information on `l` and are left out, and a second fit
-/// drops the pairs whose residual exceeds three times the first fit's median (failed matches).
-/// `None` with fewer than 20 turning pairs.
+/// measured from `log` without ground truth: each scan is matched to the one before it alone
+/// (no map, no prior, so that neither a map's drift nor the odometry pulls the result), from the
+/// odometry's increment, and the increments `S` are fitted by least squares to the odometry's
+/// `O` (at the scans' acquisition times) conjugated by the offset `l`:
+/// `S_t = O_t + (R(O_yaw) - I) l`. Pairs turning less than 3 degrees carry no information on
+/// `l` and are left out, and a second fit drops the pairs whose residual exceeds three times
+/// the first fit's median (failed matches). `None` with fewer than 20 turning pairs.
 pub fn calibrate_laser_offset(log: &ClfLog, config: &Odometry2dConfig) -> Option<Vector2<f64>> {
-    let scan_only = Odometry2dConfig {
-        prior: MotionPrior2::ConstantVelocity,
-        ..config.clone()
+    let max_range = config.max_range.min(log.max_range());
+    let points = |s: &LaserScan2| {
+        scan_to_points(
+            &s.ranges,
+            s.angle_min,
+            s.angle_increment,
+            config.min_range,
+            max_range,
+        )
+        .0
     };
-    let run = odometry_from_log(log, &scan_only);
-    let pairs: Vec<(Matrix2<f64>, Vector2<f64>)> = run
-        .scan_matching
-        .poses()
+    let pairs: Vec<(Matrix2<f64>, Vector2<f64>)> = log
+        .scans
         .windows(2)
         .filter_map(|w| {
             let a = log.odometry_at(w[0].time - LASER_LATENCY_S)?;
             let b = log.odometry_at(w[1].time - LASER_LATENCY_S)?;
             let odom = se2::between(&a, &b);
-            let scan = w[0].pose.inverse().compose(&w[1].pose);
             if odom.yaw.abs() < MIN_CALIBRATION_TURN {
                 return None;
             }
+            let map = LineMap2::new(
+                points(&w[0]),
+                config.normal_neighbours,
+                config.normal_radius,
+            )?;
+            let scan = match_scan(
+                &map,
+                &points(&w[1]),
+                &PosePrior2::initial_guess(odom),
+                &config.icp,
+            )
+            .ok()?
+            .pose;
             let (s, c) = odom.yaw.sin_cos();
             let a = Matrix2::new(c - 1.0, -s, s, c - 1.0);
-            let r = Vector2::new(scan.translation.x - odom.x, scan.translation.y - odom.y);
-            Some((a, r))
+            Some((a, Vector2::new(scan.x - odom.x, scan.y - odom.y)))
         })
         .collect();
     let fit = |pairs: &[&(Matrix2<f64>, Vector2<f64>)]| -> Option<Vector2<f64>> {

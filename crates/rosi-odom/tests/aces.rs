@@ -25,13 +25,12 @@ fn radish() -> Option<PathBuf> {
 /// (release and dev profiles give the same numbers). The prior is the odometry at each scan's
 /// acquisition time, moved to the laser by the offset calibrated from the log itself.
 ///
-/// Met: short relations 0.30 deg (target 0.5 deg; wheel odometry 0.86 deg); all relations
-/// 0.77 deg (target 1.2 deg).
-/// Not met: short relations, translation 0.0328 m against 0.03 m (wheel odometry 0.0373 m),
-/// asserted at the figure reached; all relations, translation 0.210 m against 0.17 m. The
-/// latter is set by some 20 relations about 1000 s long (heading drift) and is chance: the
-/// same run started 1-4 scans later gives 0.150-0.328 m (the short figure 0.0326-0.0331 m), so
-/// it is asserted over four starts below the largest of those with a margin.
+/// Met: short relations 0.31 deg (target 0.5 deg; wheel odometry 0.86 deg); all relations
+/// 0.147 m and 0.63 deg (targets 0.17 m, 1.2 deg; wheel odometry 0.549 m, 2.33 deg), and below
+/// 0.17 m in each of the four runs started a scan apart, asserted below (0.119-0.147 m; with 4
+/// keyframes instead of 8 the figure was chance, 0.15-0.33 m).
+/// Not met: short relations, translation 0.0330 m against 0.03 m (wheel odometry 0.0373 m;
+/// 0.0330-0.0332 m in the four starts), asserted at the figure reached.
 ///
 /// The logged wheel odometry is the latest `ODOM` record at each scan's stamp, 0.12 s stale on
 /// average; interpolated at the scans' acquisition times (`synchronised_wheel_odometry`) it
@@ -84,7 +83,7 @@ fn aces_scan_matching_against_the_targets() {
         "{} scans without estimate",
         run.no_estimate
     );
-    // The targets, but the translations (see above).
+    // The targets, but the short translation (see above).
     assert!(short.rotation.mean.to_degrees() < 0.5, "{text}");
     assert!(all.rotation.mean.to_degrees() < 1.2, "{text}");
     for skip in 0..4 {
@@ -97,7 +96,7 @@ fn aces_scan_matching_against_the_targets() {
             &relations,
         );
         assert!(r.short.translation.mean < 0.0335, "start {skip}: {r:?}");
-        assert!(r.all.translation.mean < 0.4, "start {skip}: {r:?}");
+        assert!(r.all.translation.mean < 0.17, "start {skip}: {r:?}");
     }
     // The synchronised wheel odometry's figures quoted above (0.0321 m, 0.446 deg).
     assert!(synced.short.translation.mean < 0.033, "{text}");
