@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rosi_odom::clf::read_clf;
 use rosi_odom::odom2d::{Odometry2d, Odometry2dConfig};
-use rosi_odom::run2d::LASER_LATENCY_S;
+use rosi_odom::run2d::{LASER_LATENCY_S, acquisition_odometry};
 
 fn bench(c: &mut Criterion) {
     let path =
@@ -22,10 +22,7 @@ fn bench(c: &mut Criterion) {
         ..Odometry2dConfig::default()
     };
     let scans = &log.scans[..log.scans.len().min(1000)];
-    let odometry: Vec<_> = scans
-        .iter()
-        .map(|s| log.odometry_at(s.time - LASER_LATENCY_S).unwrap_or(s.odom))
-        .collect();
+    let (odometry, _) = acquisition_odometry(&log, LASER_LATENCY_S);
     let mut odom = Odometry2d::new(config.clone());
     let mut k = 0;
     c.bench_function("odom2d_scan_aces", |b| {

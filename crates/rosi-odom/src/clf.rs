@@ -63,8 +63,9 @@ pub struct ClfLog {
 impl ClfLog {
     /// The wheel-odometry pose at `time` (s), interpolated between the `ODOM` records around it
     /// (the increment between them scaled linearly in x, y and heading, in the frame of the
-    /// earlier record); `None` before the first record and from the last one on. Records are
-    /// taken in time order, as logged.
+    /// earlier record); `None` before the first record and from the last one on. Meaningful
+    /// only where the records' stamps do not decrease ([`Self::odometry_in_time_order`]): `intel`'s
+    /// step back by about 0.26 s once a second.
     ///
     /// The pose in a `FLASER` line is not this: Carmen's logger attaches the latest `ODOM`
     /// record received, on average 0.12 s older than the scan in `aces`.
@@ -77,6 +78,13 @@ impl ClfLog {
             &a.pose,
             &Pose2::new(f * d.x, f * d.y, wrap_angle(f * d.yaw)),
         ))
+    }
+
+    /// Whether the `ODOM` records' stamps never decrease, so that [`Self::odometry_at`] can
+    /// interpolate between them (`aces` repeats one stamp; the interpolation never takes a pair
+    /// of equal stamps, as it needs `a.time <= time < b.time`).
+    pub fn odometry_in_time_order(&self) -> bool {
+        self.odometry.windows(2).all(|w| w[0].time <= w[1].time)
     }
 
     /// The largest range in the log, m: Carmen logs mark "no return" with the sensor's maximum.
@@ -227,6 +235,18 @@ FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
         assert_eq!(log.odometry_at(10.0), Some(log.odometry[0].pose));
         assert_eq!(log.odometry_at(9.9), None);
         assert_eq!(log.odometry_at(11.0), None);
+        assert!(log.odometry_in_time_order());
+    }
+
+    #[test]
+    fn a_repeated_stamp_is_in_order_a_step_back_is_not() {
+        let record = |t: f64| format!("ODOM 0 0 0 0 0 0 {t} nohost 0\n");
+        let parse = |stamps: &[f64]| {
+            let text: String = stamps.iter().map(|&t| record(t)).collect();
+            parse_clf(text.as_bytes()).expect("valid log")
+        };
+        assert!(parse(&[1.0, 2.0, 2.0, 3.0]).odometry_in_time_order());
+        assert!(!parse(&[1.0, 2.0, 1.74, 3.0]).odometry_in_time_order());
     }
 
     #[test]

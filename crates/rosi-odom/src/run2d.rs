@@ -5,7 +5,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix2, Vector2};
-use rosi_kinematics::rotation_angle;
+use rosi_kinematics::{Pose2, rotation_angle};
 
 use crate::clf::{ClfLog, LaserScan2, read_clf};
 use crate::error::OdomError;
@@ -44,12 +44,35 @@ pub struct LogOdometry {
     pub no_estimate_reasons: BTreeMap<&'static str, usize>,
     /// Non-finite ranges dropped.
     pub dropped_non_finite: usize,
+    /// Whether the wheel-odometry prior was the odometry at the scans' acquisition times
+    /// (`false`: the poses logged in the `FLASER` lines, the `ODOM` stamps being out of order).
+    pub synchronised_prior: bool,
+}
+
+/// The wheel-odometry pose at each scan's acquisition time, its stamp minus `laser_latency`
+/// (s), interpolated between the `ODOM` records ([`ClfLog::odometry_at`]; the logged pose where
+/// the records do not cover that time), and whether it is that: where the records' stamps do
+/// not increase ([`ClfLog::odometry_in_time_order`]) the poses logged in the `FLASER` lines
+/// are returned, with `false`.
+pub fn acquisition_odometry(log: &ClfLog, laser_latency: f64) -> (Vec<Pose2>, bool) {
+    let in_order = log.odometry_in_time_order();
+    let poses = log
+        .scans
+        .iter()
+        .map(|s| {
+            in_order
+                .then(|| log.odometry_at(s.time - laser_latency))
+                .flatten()
+                .unwrap_or(s.odom)
+        })
+        .collect();
+    (poses, in_order)
 }
 
 /// Runs 2D odometry over every scan of `log` (no I/O). Ranges equal to the log's maximum are
 /// treated as "no return". The wheel-odometry prior is the odometry at each scan's acquisition
-/// time (its stamp minus [`LASER_LATENCY_S`], interpolated between the `ODOM` records), not
-/// the older pose logged in the `FLASER` line.
+/// time ([`acquisition_odometry`] with [`LASER_LATENCY_S`]), not the older pose logged in the
+/// `FLASER` line, unless the log's `ODOM` stamps are out of order.
 pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry {
     let mut config = config.clone();
     config.max_range = config.max_range.min(log.max_range());
@@ -62,7 +85,9 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
         return out;
     };
     let origin = se2::inverse(&first.odom);
-    for scan in &log.scans {
+    let (prior, synchronised) = acquisition_odometry(log, LASER_LATENCY_S);
+    out.synchronised_prior = synchronised;
+    for (scan, prior) in log.scans.iter().zip(prior) {
         out.wheel_odometry
             .push(scan.time, se2::to_pose(&se2::compose(&origin, &scan.odom)));
         match odom.process(
@@ -70,10 +95,7 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
             &scan.ranges,
             scan.angle_min,
             scan.angle_increment,
-            Some(
-                log.odometry_at(scan.time - LASER_LATENCY_S)
-                    .unwrap_or(scan.odom),
-            ),
+            Some(prior),
         ) {
             Ok(e) => {
                 out.dropped_non_finite += e.dropped_non_finite;
@@ -88,19 +110,18 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
     out
 }
 
-/// The log's wheel odometry at the acquisition time of each scan, its stamp minus
-/// `laser_latency` (s), interpolated between the `ODOM` records ([`ClfLog::odometry_at`]; the
-/// logged pose where the records do not cover that time), starting at the identity: the wheel
-/// odometry synchronised with the scans, a baseline beside [`LogOdometry::wheel_odometry`].
+/// The log's wheel odometry at the acquisition time of each scan ([`acquisition_odometry`]),
+/// starting at the identity: the wheel odometry synchronised with the scans, a baseline beside
+/// [`LogOdometry::wheel_odometry`].
 pub fn synchronised_wheel_odometry(log: &ClfLog, laser_latency: f64) -> Trajectory {
-    let at = |s: &LaserScan2| log.odometry_at(s.time - laser_latency).unwrap_or(s.odom);
+    let (poses, _) = acquisition_odometry(log, laser_latency);
     let mut out = Trajectory::new();
-    let Some(first) = log.scans.first() else {
+    let Some(first) = poses.first() else {
         return out;
     };
-    let origin = se2::inverse(&at(first));
-    for scan in &log.scans {
-        out.push(scan.time, se2::to_pose(&se2::compose(&origin, &at(scan))));
+    let origin = se2::inverse(first);
+    for (scan, pose) in log.scans.iter().zip(&poses) {
+        out.push(scan.time, se2::to_pose(&se2::compose(&origin, pose)));
     }
     out
 }
@@ -114,7 +135,7 @@ const MIN_CALIBRATION_TURN: f64 = 0.05;
 /// measured from `log` without ground truth: each scan is matched to the one before it alone
 /// (no map, no prior, so that neither a map's drift nor the odometry pulls the result), from the
 /// odometry's increment, and the increments `S` are fitted by least squares to the odometry's
-/// `O` (at the scans' acquisition times) conjugated by the offset `l`:
+/// `O` (at the scans' acquisition times, [`acquisition_odometry`]) conjugated by the offset `l`:
 /// `S_t = O_t + (R(O_yaw) - I) l`. Pairs turning less than 3 degrees carry no information on
 /// `l` and are left out, and a second fit drops the pairs whose residual exceeds three times
 /// the first fit's median (failed matches). `None` with fewer than 20 turning pairs.
@@ -130,13 +151,13 @@ pub fn calibrate_laser_offset(log: &ClfLog, config: &Odometry2dConfig) -> Option
         )
         .0
     };
+    let (odometry, _) = acquisition_odometry(log, LASER_LATENCY_S);
     let pairs: Vec<(Matrix2<f64>, Vector2<f64>)> = log
         .scans
         .windows(2)
-        .filter_map(|w| {
-            let a = log.odometry_at(w[0].time - LASER_LATENCY_S)?;
-            let b = log.odometry_at(w[1].time - LASER_LATENCY_S)?;
-            let odom = se2::between(&a, &b);
+        .zip(odometry.windows(2))
+        .filter_map(|(w, o)| {
+            let odom = se2::between(&o[0], &o[1]);
             if odom.yaw.abs() < MIN_CALIBRATION_TURN {
                 return None;
             }
@@ -183,8 +204,11 @@ pub fn calibrate_laser_offset(log: &ClfLog, config: &Odometry2dConfig) -> Option
 /// scan-matching run without wheel odometry) and those of the log's wheel odometry at the
 /// poses' times minus `lag` (s), rad: a check of the laser latency that needs no ground truth
 /// (smallest at the lag of the laser's stamps behind the odometry's). `None` without any pair
-/// of poses inside the odometry's span.
+/// of poses inside the odometry's span, or where the `ODOM` stamps are out of order.
 pub fn heading_disagreement(log: &ClfLog, trajectory: &Trajectory, lag: f64) -> Option<f64> {
+    if !log.odometry_in_time_order() {
+        return None;
+    }
     let errors: Vec<f64> = trajectory
         .poses()
         .windows(2)
@@ -257,6 +281,9 @@ pub struct ClfOdometryReport {
     pub prior: MotionPrior2,
     /// The laser offset used by the wheel-odometry prior (calibrated unless kept), m.
     pub laser_offset: Vector2<f64>,
+    /// Whether that prior was the odometry at the scans' acquisition times
+    /// ([`LogOdometry::synchronised_prior`]).
+    pub synchronised_prior: bool,
     /// Scans in the log.
     pub scans: usize,
     /// Scans that gave no estimate.
@@ -325,6 +352,7 @@ pub fn run_clf_odometry(
         input: input.to_path_buf(),
         prior: options.config.prior,
         laser_offset: config.laser_offset,
+        synchronised_prior: result.synchronised_prior,
         scans: result.scans,
         no_estimate: result.no_estimate,
         no_estimate_reasons: result.no_estimate_reasons.clone(),
@@ -348,7 +376,16 @@ pub fn run_clf_odometry(
 impl fmt::Display for ClfOdometryReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "log            {}", self.input.display())?;
-        writeln!(f, "motion prior   {:?}", self.prior)?;
+        writeln!(
+            f,
+            "motion prior   {:?} ({})",
+            self.prior,
+            if self.synchronised_prior {
+                "wheel odometry at the scans' acquisition times"
+            } else {
+                "wheel odometry as logged with the scans: ODOM stamps out of order"
+            }
+        )?;
         writeln!(
             f,
             "laser offset   ({:.4}, {:.4}) m in the odometry frame",
@@ -383,6 +420,35 @@ mod tests {
 
     use super::*;
     use crate::clf::OdomRecord;
+
+    #[test]
+    fn odometry_out_of_order_falls_back_to_the_logged_poses() {
+        let record = |time: f64, x: f64| OdomRecord {
+            time,
+            pose: Pose2::new(x, 0.0, 0.0),
+            tv: 0.0,
+            rv: 0.0,
+        };
+        let scan = |time: f64, x: f64| LaserScan2 {
+            time,
+            ranges: vec![1.0; 4],
+            angle_min: 0.0,
+            angle_increment: 0.1,
+            odom: Pose2::new(x, 0.0, 0.0),
+        };
+        let mut log = ClfLog {
+            scans: vec![scan(1.15, 0.5), scan(1.75, 0.7)],
+            odometry: vec![record(1.0, 0.0), record(2.0, 1.0)],
+        };
+        let (poses, synchronised) = acquisition_odometry(&log, 0.1);
+        assert!(synchronised);
+        assert!((poses[0].x - 0.05).abs() < 1e-12 && (poses[1].x - 0.65).abs() < 1e-12);
+        log.odometry.insert(1, record(0.9, 0.4));
+        let (poses, synchronised) = acquisition_odometry(&log, 0.1);
+        assert!(!synchronised);
+        assert_eq!((poses[0].x, poses[1].x), (0.5, 0.7));
+        assert_eq!(heading_disagreement(&log, &Trajectory::new(), 0.1), None);
+    }
 
     /// A log turning ever faster (heading `t^2` rad), odometry every 0.1 s and scans stamped
     /// 0.1 s after they were taken; the scan-matching trajectory is the true motion at the

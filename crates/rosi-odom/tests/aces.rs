@@ -7,8 +7,8 @@ use rosi_odom::clf::{ClfLog, read_clf};
 use rosi_odom::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
-    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, calibrate_laser_offset,
-    odometry_from_log, run_clf_odometry, synchronised_wheel_odometry,
+    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, acquisition_odometry,
+    calibrate_laser_offset, odometry_from_log, run_clf_odometry, synchronised_wheel_odometry,
 };
 
 fn radish() -> Option<PathBuf> {
@@ -122,14 +122,15 @@ fn matches_stop_before_the_iteration_limit() {
     let limit = config.icp.max_iterations;
     let mut odometry = Odometry2d::new(config);
     let mut iterations = Vec::new();
-    for scan in &log.scans[..1000] {
-        let odom = log.odometry_at(scan.time - LASER_LATENCY_S);
+    let (prior, synchronised) = acquisition_odometry(&log, LASER_LATENCY_S);
+    assert!(synchronised);
+    for (scan, odom) in log.scans[..1000].iter().zip(prior) {
         if let Ok(e) = odometry.process(
             scan.time,
             &scan.ranges,
             scan.angle_min,
             scan.angle_increment,
-            odom,
+            Some(odom),
         ) {
             iterations.extend(e.matched.map(|m| m.iterations));
         }
@@ -142,6 +143,29 @@ fn matches_stop_before_the_iteration_limit() {
         "{at_limit} of {} at the limit",
         iterations.len()
     );
+}
+
+/// `intel` (no ground truth) steps its `ODOM` stamps back by about 0.26 s once a second, so
+/// the prior is the odometry logged with the scans; interpolating those records instead made
+/// 110-134 jumps over 0.3 m between consecutive poses and ended 38-47 m from the start. The
+/// robot ends its tour where it began (scan matching with 4 keyframes, the earlier default,
+/// ended 0.9 m from the start; the logged wheel odometry ends 62 m away).
+#[test]
+fn intel_runs_on_the_logged_odometry() {
+    let Some(dir) = radish() else { return };
+    let log = read_clf(&dir.join("intel.clf.bz2")).expect("intel log");
+    assert!(!log.odometry_in_time_order());
+    let run = odometry_from_log(&log, &Odometry2dConfig::default());
+    assert!(!run.synchronised_prior);
+    let poses = run.scan_matching.poses();
+    let jumps = poses
+        .windows(2)
+        .filter(|w| (w[1].pose.translation - w[0].pose.translation).norm() > 0.3)
+        .count();
+    // 23 now, each across a gap of "time not increasing" scans or a failed match.
+    assert!(jumps < 40, "{jumps} jumps");
+    let end = poses.last().expect("poses").pose.translation;
+    assert!(end.norm() < 2.0, "ends {end} from the start");
 }
 
 #[test]
