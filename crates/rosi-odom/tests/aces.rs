@@ -146,8 +146,9 @@ fn matches_stop_before_the_iteration_limit() {
 }
 
 /// `intel` (no ground truth) steps its `ODOM` stamps back by about 0.26 s once a second, so
-/// the prior is the odometry logged with the scans; interpolating those records instead made
-/// 110-134 jumps over 0.3 m between consecutive poses and ended 38-47 m from the start. The
+/// the prior is the odometry logged with the scans; interpolating those records instead (at the
+/// 0.1 s latency, with 4 or 8 keyframes) made 125-134 jumps over 0.3 m between consecutive
+/// poses and ended 38-47 m from the start. The
 /// robot ends its tour where it began (scan matching with 4 keyframes, the earlier default,
 /// ended 0.9 m from the start; the logged wheel odometry ends 62 m away).
 #[test]
