@@ -8,12 +8,12 @@
 
 use std::path::PathBuf;
 
-use rosi_odom::clf::{ClfLog, read_clf};
+use rosi_odom::clf::read_clf;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
     LASER_LATENCY_S, RelationsSummary, calibrate_laser_offset, heading_disagreement,
-    odometry_from_log, synchronised_wheel_odometry,
+    odometry_from_log, relations_started_later, synchronised_wheel_odometry,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -77,14 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             // The same run started 1-4 scans later: how much of the figures is chance.
             let spread: Vec<String> = (1..=4)
                 .map(|skip| {
-                    let later = ClfLog {
-                        scans: log.scans[skip..].to_vec(),
-                        odometry: log.odometry.clone(),
-                    };
-                    let r = RelationsSummary::evaluate(
-                        &odometry_from_log(&later, &config).scan_matching,
-                        &relations,
-                    );
+                    let r = relations_started_later(&log, &config, &relations, skip);
                     format!(
                         "{:.4} m / {:.3} m",
                         r.short.translation.mean, r.all.translation.mean

@@ -110,6 +110,23 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
     out
 }
 
+/// The relations metric of [`odometry_from_log`] on `log` started `skip` scans later (its
+/// `ODOM` records all kept). Such a run differs from the full one in little more than the
+/// rounding of its poses, so the spread of a figure over a few starts shows how much of it is
+/// chance.
+pub fn relations_started_later(
+    log: &ClfLog,
+    config: &Odometry2dConfig,
+    relations: &[Relation],
+    skip: usize,
+) -> RelationsSummary {
+    let later = ClfLog {
+        scans: log.scans.get(skip..).unwrap_or_default().to_vec(),
+        odometry: log.odometry.clone(),
+    };
+    RelationsSummary::evaluate(&odometry_from_log(&later, config).scan_matching, relations)
+}
+
 /// The log's wheel odometry at the acquisition time of each scan ([`acquisition_odometry`]),
 /// starting at the identity: the wheel odometry synchronised with the scans, a baseline beside
 /// [`LogOdometry::wheel_odometry`].

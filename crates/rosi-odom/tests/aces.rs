@@ -3,12 +3,13 @@
 
 use std::path::PathBuf;
 
-use rosi_odom::clf::{ClfLog, read_clf};
+use rosi_odom::clf::read_clf;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
     ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, acquisition_odometry,
-    calibrate_laser_offset, odometry_from_log, run_clf_odometry, synchronised_wheel_odometry,
+    calibrate_laser_offset, odometry_from_log, relations_started_later, run_clf_odometry,
+    synchronised_wheel_odometry,
 };
 
 fn radish() -> Option<PathBuf> {
@@ -38,8 +39,8 @@ fn radish() -> Option<PathBuf> {
 /// ground-truth relations equal the stale odometry to 2 mm, and almost all the rest differ
 /// from it by steps of a 5 cm grid (0.05, 0.071, 0.1, 0.112, 0.15 m): if the ground truth
 /// rounds to that grid, exact relative poses would score about 0.019 m (the mean distance of a
-/// uniform point to the nearest node of a 5 cm grid). 38 short relations are off by more than
-/// 7 cm where scan matching and both wheel odometries agree within 3 cm; they alone add 3.4 mm.
+/// uniform point to the nearest node of a 5 cm grid). 49 short relations are off by more than
+/// 7 cm where scan matching and both wheel odometries agree within 3 cm; they alone add 4.2 mm.
 ///
 /// `cargo run --release -p rosi-odom --example aces` prints every figure.
 #[test]
@@ -87,14 +88,7 @@ fn aces_scan_matching_against_the_targets() {
     assert!(short.rotation.mean.to_degrees() < 0.5, "{text}");
     assert!(all.rotation.mean.to_degrees() < 1.2, "{text}");
     for skip in 0..4 {
-        let later = ClfLog {
-            scans: log.scans[skip..].to_vec(),
-            odometry: log.odometry.clone(),
-        };
-        let r = RelationsSummary::evaluate(
-            &odometry_from_log(&later, &config).scan_matching,
-            &relations,
-        );
+        let r = relations_started_later(&log, &config, &relations, skip);
         assert!(r.short.translation.mean < 0.0335, "start {skip}: {r:?}");
         assert!(r.all.translation.mean < 0.17, "start {skip}: {r:?}");
     }
