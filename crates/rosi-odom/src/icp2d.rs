@@ -332,6 +332,10 @@ pub fn match_scan(
     let mut without_progress = 0;
     for iteration in 1..=config.max_iterations {
         if lin.count < config.min_correspondences {
+            // Drifting off the map after a good iterate: keep that one.
+            if best.is_some() {
+                break;
+            }
             return Err(MatchError2::TooFewCorrespondences {
                 found: lin.count,
                 needed: config.min_correspondences,
@@ -351,7 +355,9 @@ pub fn match_scan(
         );
         threshold = (0.5 * threshold).max(config.min_correspondence_distance);
         lin = problem.linearise(&pose, threshold);
-        if threshold > config.min_correspondence_distance {
+        // The costs are comparable once the distance is final (or at the last iteration, so
+        // that a limit reached before then still gives its iterate).
+        if threshold > config.min_correspondence_distance && iteration < config.max_iterations {
             continue;
         }
         if lin.count >= config.min_correspondences
@@ -500,6 +506,22 @@ mod tests {
         assert!((m.pose.x - truth.x).abs() < 2e-3, "{m:?}");
         assert!((m.pose.y - truth.y).abs() < 2e-3, "{m:?}");
         assert!((m.pose.yaw - truth.yaw).abs() < 1e-3, "{m:?}");
+        // An iteration limit reached before the correspondence distance is final still gives
+        // the last iterate, one Gauss-Newton step closer.
+        let one = Icp2dConfig {
+            max_iterations: 1,
+            ..Icp2dConfig::default()
+        };
+        let m = match_scan(
+            &map,
+            &scan,
+            &PosePrior2::initial_guess(Pose2::default()),
+            &one,
+        )
+        .expect("one step");
+        assert_eq!(m.iterations, 1);
+        let error = |p: &Pose2| (p.x - truth.x).hypot(p.y - truth.y);
+        assert!(error(&m.pose) < 0.5 * error(&Pose2::default()), "{m:?}");
     }
 
     #[test]

@@ -26,12 +26,12 @@ fn radish() -> Option<PathBuf> {
 /// (release and dev profiles give the same numbers). The prior is the odometry at each scan's
 /// acquisition time, moved to the laser by the offset calibrated from the log itself.
 ///
-/// Met: short relations 0.31 deg (target 0.5 deg; wheel odometry 0.86 deg); all relations
-/// 0.147 m and 0.63 deg (targets 0.17 m, 1.2 deg; wheel odometry 0.549 m, 2.33 deg), and below
-/// 0.17 m in each of the four runs started a scan apart, asserted below (0.119-0.147 m; with 4
+/// Met: short relations 0.30 deg (target 0.5 deg; wheel odometry 0.86 deg); all relations
+/// 0.125 m and 0.62 deg (targets 0.17 m, 1.2 deg; wheel odometry 0.549 m, 2.33 deg), and below
+/// 0.17 m in each of the four runs started a scan apart, asserted below (0.119-0.139 m; with 4
 /// keyframes instead of 8 the figure was chance, 0.15-0.33 m).
 /// Not met: short relations, translation 0.0330 m against 0.03 m (wheel odometry 0.0373 m;
-/// 0.0330-0.0332 m in the four starts), asserted at the figure reached.
+/// 0.0330-0.0333 m in the four starts), asserted at the figure reached.
 ///
 /// The logged wheel odometry is the latest `ODOM` record at each scan's stamp, 0.12 s stale on
 /// average; interpolated at the scans' acquisition times (`synchronised_wheel_odometry`) it
