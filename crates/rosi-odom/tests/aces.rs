@@ -89,7 +89,7 @@ fn aces_scan_matching_against_the_targets() {
     assert!(all.rotation.mean.to_degrees() < 1.2, "{text}");
     for skip in 0..4 {
         let r = relations_started_later(&log, &config, &relations, skip);
-        assert!(r.short.translation.mean < 0.0335, "start {skip}: {r:?}");
+        assert!(r.short.translation.mean < 0.034, "start {skip}: {r:?}");
         assert!(r.all.translation.mean < 0.17, "start {skip}: {r:?}");
     }
     // The synchronised wheel odometry's figures quoted above (0.0321 m, 0.446 deg).
