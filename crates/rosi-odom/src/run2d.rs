@@ -24,7 +24,7 @@ pub const SHORT_RELATION_S: f64 = 5.0;
 /// bits each on the serial line) takes 96 ms at the 38.4 kbaud of these logs (the only rate
 /// that fits the 6-8 scans per second of `aces`; 9.6 kbaud allows 2.6, 500 kbaud 75), plus a
 /// few ms of the mirror's sweep. The `aces` example checks it without ground truth: heading
-/// increments of scan matching alone agree best with the odometry 0.08-0.09 s before the stamps.
+/// increments of scan matching alone agree best with the odometry 0.08-0.10 s before the stamps.
 pub const LASER_LATENCY_S: f64 = 0.1;
 
 /// The trajectories of a log: scan matching and the log's wheel odometry, both at the scan
@@ -34,7 +34,8 @@ pub struct LogOdometry {
     /// Scan-matching trajectory (scans with an estimate only).
     pub scan_matching: Trajectory,
     /// Wheel odometry at the scan times, as logged in the `FLASER` lines (the latest `ODOM`
-    /// record at the scan's stamp); also the matcher's motion prior.
+    /// record at the scan's stamp); the matcher's motion prior only where the `ODOM` stamps are
+    /// out of order ([`Self::synchronised_prior`]).
     pub wheel_odometry: Trajectory,
     /// Scans in the log.
     pub scans: usize,
