@@ -309,7 +309,7 @@ const MAX_ITERATIONS_WITHOUT_PROGRESS: usize = 5;
 /// two sets of them for ever, its last iterate then falling wherever the iteration limit does.
 /// So once the correspondence distance is final, each iterate's robust cost is evaluated with
 /// the correspondences found again there, the cheapest iterate is the result, and the
-/// iteration stops after [`MAX_ITERATIONS_WITHOUT_PROGRESS`] iterates that are not cheaper.
+/// iteration stops after five iterates in a row that are not cheaper.
 pub fn match_scan(
     map: &LineMap2,
     scan: &[Point2<f64>],
