@@ -208,12 +208,14 @@ pub fn calibrate_laser_offset(log: &ClfLog, config: &Odometry2dConfig) -> Option
         ata.cholesky().map(|c| c.solve(&atr))
     };
     let first = fit(&pairs.iter().collect::<Vec<_>>())?;
-    let mut residuals: Vec<f64> = pairs.iter().map(|(a, r)| (r - a * first).norm()).collect();
-    residuals.sort_by(f64::total_cmp);
-    let limit = 3.0 * residuals[residuals.len() / 2];
+    let residuals: Vec<f64> = pairs.iter().map(|(a, r)| (r - a * first).norm()).collect();
+    let mut sorted = residuals.clone();
+    sorted.sort_by(f64::total_cmp);
+    let limit = 3.0 * sorted[sorted.len() / 2];
     let kept: Vec<_> = pairs
         .iter()
-        .filter(|(a, r)| (r - a * first).norm() <= limit)
+        .zip(&residuals)
+        .filter_map(|(pair, &residual)| (residual <= limit).then_some(pair))
         .collect();
     fit(&kept)
 }
