@@ -87,8 +87,8 @@ fn aces_scan_matching_against_the_targets() {
     // The targets, but the short translation (see above).
     assert!(short.rotation.mean.to_degrees() < 0.5, "{text}");
     assert!(all.rotation.mean.to_degrees() < 1.2, "{text}");
-    for skip in 0..4 {
-        let r = relations_started_later(&log, &config, &relations, skip);
+    let later = (1..4).map(|skip| relations_started_later(&log, &config, &relations, skip));
+    for (skip, r) in std::iter::once(ours).chain(later).enumerate() {
         assert!(r.short.translation.mean < 0.034, "start {skip}: {r:?}");
         assert!(r.all.translation.mean < 0.17, "start {skip}: {r:?}");
     }
@@ -110,7 +110,7 @@ fn matches_stop_before_the_iteration_limit() {
     let Some(dir) = radish() else { return };
     let log = read_clf(&dir.join("aces.clf.bz2")).expect("aces log");
     let config = Odometry2dConfig {
-        max_range: log.max_range(),
+        max_range: log.max_range().min(Odometry2dConfig::default().max_range),
         ..Odometry2dConfig::default()
     };
     let limit = config.icp.max_iterations;
@@ -142,9 +142,9 @@ fn matches_stop_before_the_iteration_limit() {
 /// `intel` (no ground truth) steps its `ODOM` stamps back by about 0.26 s once a second, so
 /// the prior is the odometry logged with the scans; interpolating those records instead (at the
 /// 0.1 s latency, with 4 or 8 keyframes) made 125-134 jumps over 0.3 m between consecutive
-/// poses and ended 38-47 m from the start. The
-/// robot ends its tour where it began (scan matching with 4 keyframes, the earlier default,
-/// ended 0.9 m from the start; the logged wheel odometry ends 62 m away).
+/// poses and ended 38-47 m from the start. The robot ends its tour where it began (scan
+/// matching with 4 keyframes, the earlier default, ended 0.9 m from the start; the logged wheel
+/// odometry ends 62 m away).
 #[test]
 fn intel_runs_on_the_logged_odometry() {
     let Some(dir) = radish() else { return };
