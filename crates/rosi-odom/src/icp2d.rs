@@ -209,11 +209,12 @@ impl PosePrior2 {
 pub struct Match2 {
     /// Pose of the scan frame in the map (world) frame.
     pub pose: Pose2,
-    /// Gauss-Newton iterations run.
+    /// The Gauss-Newton iteration that gave [`Self::pose`] (the cheapest iterate; more may
+    /// have run after it).
     pub iterations: usize,
-    /// Correspondences in the last iteration.
+    /// Correspondences at [`Self::pose`].
     pub correspondences: usize,
-    /// Root-mean-square point-to-line residual of the last iteration, m.
+    /// Root-mean-square point-to-line residual at [`Self::pose`], m.
     pub rms: f64,
 }
 

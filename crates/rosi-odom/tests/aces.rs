@@ -103,8 +103,10 @@ fn aces_scan_matching_against_the_targets() {
 }
 
 /// Gauss-Newton on nearest-point correspondences can cycle between two sets of them; the
-/// matcher stops cycling and keeps its cheapest iterate, so no match of the first 1000 scans
-/// of `aces` runs into the iteration limit (before, 16 % of the log's matches did).
+/// matcher stops cycling and keeps its cheapest iterate, so in no match of the first 1000 scans
+/// of `aces` is the pose the iterate at the iteration limit (`Match2::iterations` is the
+/// iteration of the pose; before, 16 % of the log's matches ended at the limit). One of those
+/// 999 matches does run all 40 iterations, its cheapest iterate earlier.
 #[test]
 fn matches_stop_before_the_iteration_limit() {
     let Some(dir) = radish() else { return };
