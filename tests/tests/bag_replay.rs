@@ -10,7 +10,9 @@
 #![allow(clippy::unwrap_used, clippy::panic)]
 
 use rosi_bag::{Bag, BagTopic};
-use rosi_bus::{ControllerStatus, Imu, JointState, Odometry, PointCloud};
+use rosi_bus::{
+    ControllerStatus, FlipperCommand, Imu, JointState, Odometry, PointCloud, TractionCommand,
+};
 use rosi_cli::record::{RUN_METADATA, RecordedRun};
 use rosi_cli::replay::{ReplayOptions, replay};
 use rosi_cli::sim::odometry::OdometrySetup;
@@ -18,6 +20,7 @@ use rosi_cli::sim::run::run_recording;
 use rosi_cli::sim::{ControllerKind, RunConfig};
 use rosi_kinematics::RobotGeometry;
 use rosi_sim::ScenarioKind;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -67,17 +70,47 @@ fn rail_bag() -> &'static RailBag {
     })
 }
 
+/// The commands and controller status of the bag at `path`: per topic, each message's log
+/// time and CDR payload.
+fn outputs_of(path: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
+    let mut outputs: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
+    for msg in Bag::open(path).unwrap().messages() {
+        let msg = msg.unwrap();
+        if msg.is::<FlipperCommand>() || msg.is::<TractionCommand>() || msg.is::<ControllerStatus>()
+        {
+            let topic = msg.channel.topic.clone();
+            outputs
+                .entry(topic)
+                .or_default()
+                .push((msg.log_time, msg.data));
+        }
+    }
+    outputs
+}
+
 #[test]
 fn the_rail_bag_replays_bit_for_bit() {
     let bag = rail_bag();
     let dir = tempfile::tempdir().unwrap();
+    // Without --compare the replay takes its clock from the bag's index, not from a first
+    // pass through it: its recording holds the very commands of the run.
     let again = dir.path().join("replayed.mcap");
-    let report = replay(&ReplayOptions {
-        compare: true,
+    let indexed = replay(&ReplayOptions {
         record: Some(again.clone()),
         ..ReplayOptions::fast(&bag.path)
     })
     .unwrap();
+    assert_eq!(indexed.recording.as_ref().unwrap().lost(), 0);
+    let recorded = outputs_of(&bag.path);
+    assert_eq!(recorded.len(), 3);
+    assert_eq!(outputs_of(&again), recorded);
+    let report = replay(&ReplayOptions {
+        compare: true,
+        ..ReplayOptions::fast(&bag.path)
+    })
+    .unwrap();
+    assert_eq!(report.ticks, indexed.ticks);
+    assert_eq!(report.published, indexed.published);
     eprint!("{report}");
     assert!(
         report
@@ -93,8 +126,6 @@ fn the_rail_bag_replays_bit_for_bit() {
     }
     assert!(report.identical());
     // The replay's own bag replays to the same commands again.
-    let recording = report.recording.as_ref().unwrap();
-    assert_eq!(recording.lost(), 0);
     let second = replay(&ReplayOptions {
         compare: true,
         ..ReplayOptions::fast(&again)
@@ -106,6 +137,35 @@ fn the_rail_bag_replays_bit_for_bit() {
         report.duration_s / report.wall_s,
         report.duration_s,
         report.wall_s
+    );
+}
+
+#[test]
+fn a_bag_without_an_index_replays_the_same() {
+    let bag = rail_bag();
+    // The footer's summary start set to 0: a finished bag that says it has no summary, so
+    // the replay reads it through before its first tick.
+    let mut bytes = std::fs::read(&bag.path).unwrap();
+    // The footer ends the file before the 8-byte end magic: summary start (u64), summary
+    // offset start (u64), CRC (u32).
+    let summary_start = bytes.len() - 8 - 20;
+    bytes[summary_start..summary_start + 8].copy_from_slice(&0u64.to_le_bytes());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("no-index.mcap");
+    std::fs::write(&path, bytes).unwrap();
+    assert_eq!(Bag::open(&path).unwrap().index().unwrap(), None);
+    let report = replay(&ReplayOptions {
+        compare: true,
+        ..ReplayOptions::fast(&path)
+    })
+    .unwrap();
+    let ticks = Bag::open(&bag.path).unwrap().info().unwrap();
+    assert_eq!(report.ticks, ticks.topic("/clock").unwrap().count);
+    assert_eq!(report.comparisons.len(), 3);
+    assert!(report.identical(), "{report}");
+    assert!(
+        report.comparisons.iter().all(|c| c.matched > 200),
+        "{report}"
     );
 }
 

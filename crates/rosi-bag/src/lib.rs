@@ -8,7 +8,8 @@
 //! - [`convert`] maps each bus topic to its ROS 2 message and back, losslessly (see there for
 //!   the topics, the types and how each bus field is carried).
 //! - [`Bag`] reads bags, this crate's or ROS 2 tools', with an error that names the file, the
-//!   chunk or the topic at fault ([`BagError`]).
+//!   chunk or the topic at fault ([`BagError`]); [`Bag::index`] reads a finished bag's
+//!   channels, message times and metadata from its summary, without decompressing it.
 //! - [`recorder`] is the recorder node: every bus topic into a bag, as a lock-step participant
 //!   in simulation (nothing is lost) or free-running on the robot.
 //!
@@ -25,12 +26,14 @@
 pub mod convert;
 pub mod custom_msgs;
 mod error;
+mod index;
 mod reader;
 pub mod recorder;
 mod writer;
 
 pub use convert::{BagTopic, ConvertError, Qos};
 pub use error::BagError;
+pub use index::{BagIndex, IndexedChannel};
 pub use reader::{
     Bag, BagInfo, BagMessage, ChannelInfo, MAX_CHUNK_SIZE, Messages, TopicInfo, check_channel,
 };

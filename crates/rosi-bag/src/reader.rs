@@ -7,30 +7,19 @@
 
 use crate::convert::{BagTopic, ChannelMetadata};
 use crate::error::BagError;
-use mcap::records::{self, Record};
+use mcap::records::{self, Record, op};
 use rosi_driver::msg::{RosMessage, decode};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// The MCAP magic, at the start and at the end of a finished file.
-const MAGIC: &[u8] = mcap::MAGIC;
+pub(crate) const MAGIC: &[u8] = mcap::MAGIC;
 /// The largest uncompressed chunk this reader accepts, bytes (rosbag2 writes chunks of
 /// 768 KiB, this crate of 1 MiB); a larger size is taken for damage rather than allocated.
 pub const MAX_CHUNK_SIZE: u64 = 256 * 1024 * 1024;
 /// Opcode and length that precede every record body, bytes.
-const RECORD_PREFIX: usize = 9;
-
-/// MCAP opcodes this reader acts on (the others are skipped unparsed).
-mod op {
-    pub const FOOTER: u8 = 0x02;
-    pub const SCHEMA: u8 = 0x03;
-    pub const CHANNEL: u8 = 0x04;
-    pub const MESSAGE: u8 = 0x05;
-    pub const CHUNK: u8 = 0x06;
-    pub const METADATA: u8 = 0x0C;
-    pub const DATA_END: u8 = 0x0F;
-}
+pub(crate) const RECORD_PREFIX: usize = 9;
 
 /// A topic of the bag as its channel record describes it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -180,6 +169,11 @@ impl Bag {
     /// The size of the file, bytes.
     pub fn size(&self) -> u64 {
         self.bytes.len() as u64
+    }
+
+    /// The file's bytes.
+    pub(crate) fn bytes(&self) -> &[u8] {
+        &self.bytes
     }
 
     /// The messages in file order, each chunk checked (CRC, decompression, records) as it is
@@ -360,7 +354,7 @@ fn guarded<T>(f: impl FnOnce() -> Result<T, String>) -> Result<T, String> {
 }
 
 /// The record at `pos` of `buf`: its opcode and body; `None` if `buf` ends inside it.
-fn record_at(buf: &[u8], pos: usize) -> Option<(u8, &[u8])> {
+pub(crate) fn record_at(buf: &[u8], pos: usize) -> Option<(u8, &[u8])> {
     let prefix = buf.get(pos..pos.checked_add(RECORD_PREFIX)?)?;
     let mut len = [0u8; 8];
     len.copy_from_slice(&prefix[1..]);
@@ -369,8 +363,8 @@ fn record_at(buf: &[u8], pos: usize) -> Option<(u8, &[u8])> {
     Some((prefix[0], buf.get(start..end)?))
 }
 
-/// Parses a schema, channel, message or metadata record body.
-fn parse(opcode: u8, body: &[u8]) -> Result<Record<'static>, String> {
+/// Parses a record body.
+pub(crate) fn parse(opcode: u8, body: &[u8]) -> Result<Record<'static>, String> {
     guarded(|| {
         mcap::parse_record(opcode, body)
             .map(Record::into_owned)
@@ -426,6 +420,11 @@ impl Messages<'_> {
         &self.metadata
     }
 
+    /// The channel `id` as defined so far.
+    pub(crate) fn channel(&self, id: u16) -> Option<&Arc<ChannelInfo>> {
+        self.channels.get(&id)
+    }
+
     fn corrupted(&self, what: &'static str, offset: usize, reason: String) -> BagError {
         BagError::Corrupted {
             path: self.path.to_path_buf(),
@@ -435,8 +434,9 @@ impl Messages<'_> {
         }
     }
 
-    /// Handles one schema, channel or message record (top level or inside a chunk).
-    fn take(&mut self, record: Record<'_>) -> Result<(), String> {
+    /// Handles one schema, channel or message record (top level, inside a chunk, or in the
+    /// summary); other records are ignored.
+    pub(crate) fn take(&mut self, record: Record<'_>) -> Result<(), String> {
         match record {
             Record::Schema { header, data } => {
                 if header.id == 0 {

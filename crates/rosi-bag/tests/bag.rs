@@ -9,6 +9,7 @@ use rosi_bus::{
     Clock, CloudPoint, ControllerStatus, FlipperCommand, GroundTruth, Header, Imu, JointArray,
     JointState, LaserScan, Odometry, PointCloud, PoseMsg, TractionCommand, TwistMsg,
 };
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// Points of the clouds of the round-trip bags (several chunks in 40 messages).
@@ -458,6 +459,134 @@ fn an_unknown_schema_and_a_missing_topic_are_named() {
     assert!(matches!(err, BagError::NotMcap { .. }), "{err}");
 }
 
+/// Per topic, the log times of its messages as a full read finds them, sorted.
+fn times_read(bag: &Bag) -> BTreeMap<String, Vec<u64>> {
+    let mut times: BTreeMap<String, Vec<u64>> = BTreeMap::new();
+    for msg in bag.messages() {
+        let msg = msg.unwrap();
+        times
+            .entry(msg.channel.topic.clone())
+            .or_default()
+            .push(msg.log_time);
+    }
+    times.values_mut().for_each(|t| t.sort_unstable());
+    times
+}
+
+/// The messages and the metadata of `bag` written again by the MCAP crate with `options`.
+fn rewritten(bag: &Bag, options: mcap::WriteOptions) -> Bag {
+    let mut file = std::io::Cursor::new(Vec::new());
+    let mut writer = options.create(&mut file).unwrap();
+    let mut ids = BTreeMap::new();
+    for msg in bag.messages() {
+        let msg = msg.unwrap();
+        let c = &msg.channel;
+        let id = *ids.entry(c.topic.clone()).or_insert_with(|| {
+            let schema = writer
+                .add_schema(&c.schema_name, &c.schema_encoding, c.schema_text.as_bytes())
+                .unwrap();
+            writer
+                .add_channel(schema, &c.topic, &c.message_encoding, &c.metadata)
+                .unwrap()
+        });
+        let header = mcap::records::MessageHeader {
+            channel_id: id,
+            sequence: msg.sequence,
+            log_time: msg.log_time,
+            publish_time: msg.publish_time,
+        };
+        writer.write_to_known_channel(&header, &msg.data).unwrap();
+    }
+    for (name, metadata) in bag.info().unwrap().metadata {
+        let metadata = mcap::records::Metadata { name, metadata };
+        writer.write_metadata(&metadata).unwrap();
+    }
+    writer.finish().unwrap();
+    drop(writer);
+    open_bytes(&file.into_inner(), false).unwrap()
+}
+
+#[test]
+fn the_index_holds_what_a_full_read_finds() {
+    let (_dir, path) = bag_file(40, BIG);
+    let bag = Bag::open(&path).unwrap();
+    let info = bag.info().unwrap();
+    let index = bag
+        .index()
+        .unwrap()
+        .expect("a bag of this crate has an index");
+    assert!(index.chunks >= 3, "several chunks: {}", index.chunks);
+    assert_eq!(index.chunks, info.chunks);
+    assert_eq!(index.metadata, info.metadata);
+    let indexed: BTreeMap<String, Vec<u64>> = index
+        .channels
+        .iter()
+        .map(|c| (c.channel.topic.clone(), c.log_times.clone()))
+        .collect();
+    assert_eq!(indexed, times_read(&bag));
+    // The channels are those the messages carry (types, encodings, QoS).
+    let first = bag.messages().next().unwrap().unwrap();
+    let same = index
+        .channels
+        .iter()
+        .find(|c| c.channel.topic == first.channel.topic);
+    assert_eq!(*same.unwrap().channel, *first.channel);
+}
+
+#[test]
+fn a_bag_without_a_complete_index_has_none() {
+    let (_dir, path) = bag_file(40, BIG);
+    let bag = Bag::open(&path).unwrap();
+    // Unfinished: no summary.
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = open_bytes(&bytes[..bytes.len() / 2], true).unwrap();
+    assert_eq!(cut.index().unwrap(), None);
+    // Messages outside chunks: the statistics count messages no message index lists.
+    let unchunked = rewritten(&bag, mcap::WriteOptions::new().use_chunks(false));
+    assert_eq!(times_read(&unchunked), times_read(&bag));
+    assert_eq!(unchunked.index().unwrap(), None);
+    // Chunked but without message indexes, or without statistics.
+    for options in [
+        mcap::WriteOptions::new().emit_message_indexes(false),
+        mcap::WriteOptions::new().emit_statistics(false),
+        mcap::WriteOptions::new().emit_summary_records(false),
+    ] {
+        assert_eq!(rewritten(&bag, options).index().unwrap(), None);
+    }
+    // Written again whole by the MCAP crate: the same index.
+    let again = rewritten(&bag, mcap::WriteOptions::new());
+    let (a, b) = (
+        again.index().unwrap().unwrap(),
+        bag.index().unwrap().unwrap(),
+    );
+    let times = |i: &rosi_bag::BagIndex| -> Vec<Vec<u64>> {
+        i.channels.iter().map(|c| c.log_times.clone()).collect()
+    };
+    assert_eq!(times(&a), times(&b));
+    assert_eq!(a.metadata, b.metadata);
+}
+
+#[test]
+fn a_damaged_index_is_named() {
+    let (_dir, path) = bag_file(40, BIG);
+    let mut bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let (&channel, &at) = summary.chunk_indexes[1]
+        .message_index_offsets
+        .iter()
+        .next()
+        .unwrap();
+    bytes[at as usize] = mcap::records::op::MESSAGE;
+    let err = open_bytes(&bytes, false).unwrap().index().unwrap_err();
+    match &err {
+        BagError::Corrupted { what, offset, .. } => {
+            assert_eq!(*what, "message index");
+            assert_eq!(*offset, at, "channel {channel}");
+        }
+        other => panic!("expected a corrupted message index, got {other}"),
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 1024, ..ProptestConfig::default() })]
 
@@ -485,6 +614,7 @@ proptest! {
             if let Ok(bag) = open_bytes(&bytes, recovering) {
                 let _ = read_everything(&bag);
                 let _ = bag.info();
+                let _ = bag.index();
             }
         }
     }

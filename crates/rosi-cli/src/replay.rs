@@ -16,9 +16,11 @@
 //! Times are rebased so that the first tick is at 0 (as in `sim`, whose bags are unchanged by
 //! it); recomputed outputs are matched to recorded ones by stamp.
 //!
-//! The bag is read twice: once through before the first tick, for its run description (a
-//! metadata record at its end), its clock, which inputs it has, and (with `--compare`) the
-//! recorded outputs; then its inputs are read again as the ticks reach them. So the replay
+//! Before the first tick the replay needs the bag's run description (a metadata record),
+//! its clock and which inputs it has: a finished bag's index gives them without
+//! decompressing it ([`Bag::index`]); a bag without one (unfinished, or of a writer that
+//! wrote no message indexes) is read through for them first. The inputs, and with
+//! `--compare` the recorded outputs, are then read as the ticks reach them. So the replay
 //! holds the bag's compressed bytes but not its decompressed inputs, which for VLP-16 clouds
 //! are several times larger.
 
@@ -278,60 +280,71 @@ fn publish<T: BagTopic>(
     Ok(())
 }
 
-/// A recorded input as it is published: a cloud comes decoded (and rebased).
-enum Input {
-    Message(BagMessage),
+/// A message of the bag as the replay uses it: an input to publish (a cloud comes decoded and
+/// rebased), or a recorded output to compare.
+enum Recorded {
+    Input(BagMessage),
     Cloud(Box<PointCloud>),
+    Output(BagMessage),
 }
 
-/// Inputs read ahead of the one being published: about a second of a bag's 20 Hz joints,
-/// IMU and ground truth, with the clouds among them.
-const INPUTS_AHEAD: usize = 64;
+/// Messages read ahead of the one being used: about a second of a bag's 20 Hz joints, IMU
+/// and ground truth, with the clouds among them.
+const READ_AHEAD: usize = 64;
 
-/// The recorded inputs in file order, read from the bag as the replay reaches them, not
-/// collected before the first tick (decompressed, a bag of VLP-16 clouds is several times its
-/// size). A thread of their own reads them and decodes the clouds, so decoding a revolution
-/// (about half a millisecond) overlaps the participants' work on the previous tick instead of
-/// adding to it; what is published, and in which order, is unchanged.
-struct InputReader {
-    /// Inputs with their log times (ns); `None` after the last.
-    read: Receiver<Result<Option<(u64, Input)>, BagError>>,
-    /// The next input, read but not yet due.
-    pending: Option<(u64, Input)>,
-    /// Whether the reader has sent its last input.
+/// The recorded inputs (and outputs, if asked for) in file order, read from the bag as the
+/// replay reaches them, not collected before the first tick (decompressed, a bag of VLP-16
+/// clouds is several times its size). A thread of their own reads them and decodes the
+/// clouds, so decoding a revolution (about half a millisecond) overlaps the participants'
+/// work on the previous tick instead of adding to it; what is published, and in which order,
+/// is unchanged.
+struct Reader {
+    /// Messages with their log times (ns); `None` after the last.
+    read: Receiver<Result<Option<(u64, Recorded)>, BagError>>,
+    /// The next message, read but not yet due.
+    pending: Option<(u64, Recorded)>,
+    /// Whether the reader has sent its last message.
     finished: bool,
     /// Clouds published, for the reader to fill again.
     spare: Sender<Box<PointCloud>>,
+    /// The rebasing of the inputs' stamps, ns.
+    offset: u64,
 }
 
-impl InputReader {
-    /// Starts reading the inputs of `bag` on a thread of `scope`, clouds rebased by `offset`
-    /// ns; it stops after the last input, at the bag's first unreadable message, or when this
-    /// is dropped.
-    fn start<'scope>(scope: &'scope Scope<'scope, '_>, bag: &'scope Bag, offset: u64) -> Self {
-        let (send, read) = mpsc::sync_channel(INPUTS_AHEAD);
+impl Reader {
+    /// Starts reading the inputs of `bag`, and its recorded outputs if `outputs`, on a thread
+    /// of `scope`, clouds rebased by `offset` ns; it stops after the last message, at the
+    /// bag's first unreadable one, or when this is dropped.
+    fn start<'scope>(
+        scope: &'scope Scope<'scope, '_>,
+        bag: &'scope Bag,
+        offset: u64,
+        outputs: bool,
+    ) -> Self {
+        let (send, read) = mpsc::sync_channel(READ_AHEAD);
         let (spare, spares) = mpsc::channel::<Box<PointCloud>>();
         scope.spawn(move || {
             for msg in bag.messages() {
-                let input = msg.and_then(|msg| {
-                    if Inputs::input_topic(&msg)?.is_none() {
-                        return Ok(None);
+                let recorded = msg.and_then(|msg| {
+                    if Inputs::input_topic(&msg.channel)?.is_none() {
+                        let output = outputs && is_output(&msg.channel);
+                        return Ok(output.then_some((msg.log_time, Recorded::Output(msg))));
                     }
                     if !msg.is::<PointCloud>() {
-                        return Ok(Some((msg.log_time, Input::Message(msg))));
+                        return Ok(Some((msg.log_time, Recorded::Input(msg))));
                     }
                     let mut cloud = spares
                         .try_recv()
                         .unwrap_or_else(|_| PointCloud::new_boxed());
                     decode_rebased(&msg, offset, &mut *cloud)?;
-                    Ok(Some((msg.log_time, Input::Cloud(cloud))))
+                    Ok(Some((msg.log_time, Recorded::Cloud(cloud))))
                 });
-                let input = match input {
+                let recorded = match recorded {
                     Ok(None) => continue,
-                    input => input,
+                    recorded => recorded,
                 };
-                let failed = input.is_err();
-                if send.send(input).is_err() || failed {
+                let failed = recorded.is_err();
+                if send.send(recorded).is_err() || failed {
                     // The replay stopped early, or the bag cannot be read on.
                     return;
                 }
@@ -343,21 +356,22 @@ impl InputReader {
             pending: None,
             finished: false,
             spare,
+            offset,
         }
     }
 
-    /// The next input if it is logged at or before `time` (ns): in file order, so the replay
-    /// stops at the first one logged later.
-    fn next_due(&mut self, time: u64) -> Result<Option<Input>, ReplayError> {
+    /// The next message if it is logged at or before `time` (ns): in file order, so the
+    /// replay stops at the first one logged later.
+    fn next_due(&mut self, time: u64) -> Result<Option<Recorded>, ReplayError> {
         if self.pending.is_none() && !self.finished {
             self.pending = match self.read.recv() {
-                Ok(input) => input?,
+                Ok(recorded) => recorded?,
                 Err(_) => return Err(ReplayError::ReaderPanic),
             };
             self.finished = self.pending.is_none();
         }
         Ok(match self.pending.take() {
-            Some((log_time, input)) if log_time <= time => Some(input),
+            Some((log_time, recorded)) if log_time <= time => Some(recorded),
             not_due => {
                 self.pending = not_due;
                 None
@@ -365,12 +379,27 @@ impl InputReader {
         })
     }
 
-    /// Gives a published cloud back to the reader to fill again.
-    fn recycle(&self, input: Input) {
-        if let Input::Cloud(cloud) = input {
-            // The reader may have finished: then the cloud is not needed any more.
-            let _ = self.spare.send(cloud);
+    /// Publishes the inputs logged up to `time` (ns) with `inputs` if given, and gives the
+    /// recorded outputs among them to `outputs`.
+    fn take_due(
+        &mut self,
+        time: u64,
+        mut inputs: Option<&mut Inputs>,
+        outputs: &mut Outputs,
+    ) -> Result<(), ReplayError> {
+        while let Some(recorded) = self.next_due(time)? {
+            match (&recorded, inputs.as_deref_mut()) {
+                (Recorded::Input(msg), Some(inputs)) => inputs.publish(msg, self.offset)?,
+                (Recorded::Cloud(cloud), Some(inputs)) => inputs.publish_cloud(cloud)?,
+                (Recorded::Output(msg), _) => outputs.offer(msg)?,
+                (Recorded::Input(_) | Recorded::Cloud(_), None) => {}
+            }
+            if let Recorded::Cloud(cloud) = recorded {
+                // The reader may have finished: then the cloud is not needed any more.
+                let _ = self.spare.send(cloud);
+            }
         }
+        Ok(())
     }
 }
 
@@ -386,14 +415,13 @@ impl Inputs {
         })
     }
 
-    /// The input topic of `msg`, its channel checked to have that topic's type; `None` if it
-    /// is not on an input topic.
-    fn input_topic(msg: &BagMessage) -> Result<Option<&'static str>, BagError> {
+    /// The input topic of `channel`, checked to have that topic's type; `None` if it is not an
+    /// input topic.
+    fn input_topic(channel: &ChannelInfo) -> Result<Option<&'static str>, BagError> {
         fn checked<T: BagTopic>(channel: &ChannelInfo) -> Result<Option<&'static str>, BagError> {
             check_channel::<T::Ros>(channel)?;
             Ok(Some(T::ROS_TOPIC))
         }
-        let channel = &msg.channel;
         match channel.topic.as_str() {
             JointState::ROS_TOPIC => checked::<JointState>(channel),
             Imu::ROS_TOPIC => checked::<Imu>(channel),
@@ -404,16 +432,15 @@ impl Inputs {
         }
     }
 
-    /// Publishes `input`, rebased by `offset` ns (a cloud comes rebased).
-    fn publish(&mut self, input: &Input, offset: u64) -> Result<(), ReplayError> {
-        let msg = match input {
-            Input::Cloud(cloud) => {
-                self.cloud.publish(cloud)?;
-                *self.published.entry(PointCloud::ROS_TOPIC).or_default() += 1;
-                return Ok(());
-            }
-            Input::Message(msg) => msg,
-        };
+    /// Publishes a decoded (and rebased) cloud.
+    fn publish_cloud(&mut self, cloud: &PointCloud) -> Result<(), ReplayError> {
+        self.cloud.publish(cloud)?;
+        *self.published.entry(PointCloud::ROS_TOPIC).or_default() += 1;
+        Ok(())
+    }
+
+    /// Publishes the input `msg` (not a cloud), rebased by `offset` ns.
+    fn publish(&mut self, msg: &BagMessage, offset: u64) -> Result<(), ReplayError> {
         let topic = match msg.channel.topic.as_str() {
             JointState::ROS_TOPIC => {
                 publish(&mut self.joints, msg, offset)?;
@@ -489,10 +516,13 @@ fn difference(a: f64, b: f64) -> f64 {
     }
 }
 
-/// One output topic: the recorded values by stamp, and the subscriber of the recomputed.
+/// One output topic: the recorded and the recomputed values not yet matched, by stamp (ns, the
+/// bag's), and the subscriber of the recomputed. A pair is compared when its second half
+/// arrives, whichever it is: the recorded outputs are read as the replay goes, and may come
+/// before or after the ticks that recompute them.
 struct Compared<T: Output> {
     recorded: BTreeMap<u64, Vec<f64>>,
-    recorded_count: u64,
+    recomputed: BTreeMap<u64, Vec<f64>>,
     subscriber: Subscriber<T>,
     result: TopicComparison,
 }
@@ -501,7 +531,7 @@ impl<T: Output> Compared<T> {
     fn new(bus: &Bus) -> Result<Self, BusError> {
         Ok(Self {
             recorded: BTreeMap::new(),
-            recorded_count: 0,
+            recomputed: BTreeMap::new(),
             subscriber: bus.subscriber()?,
             result: TopicComparison {
                 topic: T::ROS_TOPIC,
@@ -514,50 +544,61 @@ impl<T: Output> Compared<T> {
         })
     }
 
-    /// Keeps `msg` if it is a recorded message of this topic.
+    /// Takes `msg` if it is a recorded message of this topic.
     fn offer(&mut self, msg: &BagMessage) -> Result<bool, BagError> {
         if !msg.is::<T>() {
             return Ok(false);
         }
         let value: T = msg.decode()?;
-        self.recorded
-            .insert(value.header().stamp_ns, value.values());
-        self.recorded_count += 1;
+        let stamp = value.header().stamp_ns;
+        self.result.recorded += 1;
+        match self.recomputed.remove(&stamp) {
+            Some(recomputed) => self.compare(&recomputed, &value.values()),
+            None => {
+                self.recorded.insert(stamp, value.values());
+            }
+        }
         Ok(true)
     }
 
-    /// Compares every recomputed message queued, rebased back by `offset` ns.
+    /// Takes every recomputed message queued, rebased back by `offset` ns.
     fn compare_queued(&mut self, offset: u64) -> Result<(), BusError> {
         while let Some(msg) = self.subscriber.receive()? {
             self.result.recomputed += 1;
-            let Some(recorded) = self.recorded.get(&(msg.header().stamp_ns + offset)) else {
-                continue;
-            };
-            self.result.matched += 1;
-            let values = msg.values();
-            let diff = if values.len() == recorded.len() {
-                values
-                    .iter()
-                    .zip(recorded)
-                    .map(|(&a, &b)| difference(a, b))
-                    .fold(0.0, f64::max)
-            } else {
-                f64::INFINITY
-            };
-            if values
-                .iter()
-                .zip(recorded)
-                .any(|(a, b)| a.to_bits() != b.to_bits())
-            {
-                self.result.differing += 1;
+            let stamp = msg.header().stamp_ns + offset;
+            match self.recorded.remove(&stamp) {
+                Some(recorded) => self.compare(&msg.values(), &recorded),
+                None => {
+                    self.recomputed.insert(stamp, msg.values());
+                }
             }
-            self.result.max_difference = self.result.max_difference.max(diff);
         }
         Ok(())
     }
 
-    fn finish(mut self) -> TopicComparison {
-        self.result.recorded = self.recorded_count;
+    /// Compares a recomputed message with the recorded one of its stamp.
+    fn compare(&mut self, values: &[f64], recorded: &[f64]) {
+        self.result.matched += 1;
+        let diff = if values.len() == recorded.len() {
+            values
+                .iter()
+                .zip(recorded)
+                .map(|(&a, &b)| difference(a, b))
+                .fold(0.0, f64::max)
+        } else {
+            f64::INFINITY
+        };
+        if values
+            .iter()
+            .zip(recorded)
+            .any(|(a, b)| a.to_bits() != b.to_bits())
+        {
+            self.result.differing += 1;
+        }
+        self.result.max_difference = self.result.max_difference.max(diff);
+    }
+
+    fn finish(self) -> TopicComparison {
         self.result
     }
 }
@@ -627,9 +668,9 @@ struct Survey {
 }
 
 impl Survey {
-    /// Reads `bag` through, checking the type of every input and clock channel, and offers
-    /// each recorded output to `outputs` if there are any.
-    fn of(bag: &Bag, mut outputs: Option<&mut Outputs>) -> Result<Self, BagError> {
+    /// Surveys `bag`: from its index if it has one, else by reading it through. Either way
+    /// the type of every input and clock channel is checked.
+    fn of(bag: &Bag) -> Result<Self, BagError> {
         let mut survey = Self {
             clock: Vec::new(),
             present: BTreeSet::new(),
@@ -637,42 +678,57 @@ impl Survey {
             ignored: BTreeMap::new(),
             description: None,
         };
-        let mut messages = bag.messages();
-        for msg in messages.by_ref() {
-            let msg = msg?;
-            if msg.is::<rosi_bus::Clock>() {
-                check_channel::<<rosi_bus::Clock as BagTopic>::Ros>(&msg.channel)?;
-                survey.clock.push(msg.log_time);
-            } else if let Some(topic) = Inputs::input_topic(&msg)? {
-                survey.present.insert(topic);
-                let t = msg.log_time;
-                survey.input_span = Some(
-                    survey
-                        .input_span
-                        .map_or((t, t), |(a, b)| (a.min(t), b.max(t))),
-                );
-            } else if is_output(&msg) {
-                if let Some(outputs) = outputs.as_deref_mut() {
-                    outputs.offer(&msg)?;
+        let metadata = match bag.index()? {
+            Some(index) => {
+                for indexed in &index.channels {
+                    for &t in &indexed.log_times {
+                        survey.note(&indexed.channel, t)?;
+                    }
                 }
-            } else {
-                survey
-                    .ignored
-                    .insert(msg.channel.topic.clone(), msg.channel.schema_name.clone());
+                index.metadata
             }
-        }
-        survey.description = messages
-            .metadata()
-            .iter()
-            .find_map(|(name, metadata)| (name == RUN_METADATA).then(|| metadata.clone()));
+            None => {
+                let mut messages = bag.messages();
+                for msg in messages.by_ref() {
+                    let msg = msg?;
+                    survey.note(&msg.channel, msg.log_time)?;
+                }
+                messages.metadata().to_vec()
+            }
+        };
+        survey.description = metadata
+            .into_iter()
+            .find_map(|(name, metadata)| (name == RUN_METADATA).then_some(metadata));
         Ok(survey)
+    }
+
+    /// Notes a message of `channel` logged at `log_time` (ns).
+    fn note(&mut self, channel: &ChannelInfo, log_time: u64) -> Result<(), BagError> {
+        if channel.topic == rosi_bus::Clock::ROS_TOPIC {
+            check_channel::<<rosi_bus::Clock as BagTopic>::Ros>(channel)?;
+            self.clock.push(log_time);
+        } else if let Some(topic) = Inputs::input_topic(channel)? {
+            self.present.insert(topic);
+            let t = log_time;
+            self.input_span = Some(
+                self.input_span
+                    .map_or((t, t), |(a, b)| (a.min(t), b.max(t))),
+            );
+        } else if !is_output(channel) {
+            self.ignored
+                .insert(channel.topic.clone(), channel.schema_name.clone());
+        }
+        Ok(())
     }
 }
 
-/// The tick times of the replay, ns: the bag's clock, or every `period_ns` over the inputs'
-/// span `input_span` until the first at or after its end (so that every input is published).
-fn tick_times(clock: Vec<u64>, input_span: Option<(u64, u64)>, period_ns: u64) -> Vec<u64> {
+/// The tick times of the replay, ns, ascending: the bag's clock, or every `period_ns` over
+/// the inputs' span `input_span` until the first at or after its end (so that every input is
+/// published).
+fn tick_times(mut clock: Vec<u64>, input_span: Option<(u64, u64)>, period_ns: u64) -> Vec<u64> {
     if !clock.is_empty() {
+        clock.sort_unstable();
+        clock.dedup();
         return clock;
     }
     let Some((first, last)) = input_span else {
@@ -692,7 +748,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let bus = Bus::open(&prefix, "replay")?;
     let mut publishers = Inputs::new(&bus)?;
     let mut outputs = Outputs::new(&bus)?;
-    let survey = Survey::of(&bag, options.compare.then_some(&mut outputs))?;
+    let survey = Survey::of(&bag)?;
     let description = survey.description.as_ref();
     let run =
         RecordedRun::from_metadata(description, options.fallback_scenario).map_err(|reason| {
@@ -742,15 +798,12 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         .then(|| odometry::spawn(&prefix, RecordedRun::odometry_config(), BUS_TIMEOUT));
     let participants = crate::record::participants(recording.as_ref(), odometry.as_ref());
     let result = std::thread::scope(|scope| -> Result<(), ReplayError> {
-        let mut inputs = InputReader::start(scope, &bag, offset);
+        let mut reader = Reader::start(scope, &bag, offset, options.compare);
         let mut owner = ClockOwner::lock_step(&bus, &participants, step_ns, BUS_TIMEOUT)?;
         owner.wait_for_participants()?;
         let start = Instant::now();
         for &t in &ticks {
-            while let Some(input) = inputs.next_due(t)? {
-                publishers.publish(&input, offset)?;
-                inputs.recycle(input);
-            }
+            reader.take_due(t, Some(&mut publishers), &mut outputs)?;
             if let Pacing::Rate(rate) = options.pacing {
                 let due = Duration::from_secs_f64((t - offset) as f64 * 1e-9 / rate);
                 if let Some(wait) = due.checked_sub(start.elapsed()) {
@@ -759,6 +812,11 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
             }
             owner.tick()?;
             outputs.compare_queued(offset)?;
+        }
+        if options.compare {
+            // The recorded outputs after the last tick's inputs; the inputs logged after the
+            // last tick are not published, as without `--compare`.
+            reader.take_due(u64::MAX, None, &mut outputs)?;
         }
         Ok(())
     });
@@ -792,10 +850,13 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     })
 }
 
-/// Whether `msg` is on an output topic (recomputed by the replay, so not replayed).
-fn is_output(msg: &BagMessage) -> bool {
-    msg.is::<FlipperCommand>()
-        || msg.is::<TractionCommand>()
-        || msg.is::<ControllerStatus>()
-        || msg.is::<Odometry>()
+/// Whether `channel` is an output topic (recomputed by the replay, so not replayed).
+fn is_output(channel: &ChannelInfo) -> bool {
+    [
+        FlipperCommand::ROS_TOPIC,
+        TractionCommand::ROS_TOPIC,
+        ControllerStatus::ROS_TOPIC,
+        Odometry::ROS_TOPIC,
+    ]
+    .contains(&channel.topic.as_str())
 }
