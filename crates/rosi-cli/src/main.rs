@@ -58,6 +58,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    end_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Model { urdf } => model(urdf).map(|()| true),
@@ -78,6 +79,19 @@ fn main() -> ExitCode {
             eprintln!("rosi-cli: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// Gives SIGPIPE back its default action, ending the process, as for any Unix tool: so that
+/// `rosi-cli bag info x.mcap | head -3` ends quietly when `head` closes the pipe, where
+/// `println!` would panic (the Rust runtime ignores SIGPIPE, which turns it into an error on
+/// every write). Every report is printed after its run has finished and left the bus; the bus
+/// and DDS use datagram sockets, which do not raise SIGPIPE.
+fn end_on_broken_pipe() {
+    // SAFETY: called first in `main`, before any other thread exists; `SIG_DFL` is a valid
+    // disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
