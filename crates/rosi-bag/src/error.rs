@@ -16,6 +16,12 @@ pub enum BagError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// A bag is to be written where a file exists already: bags are never overwritten.
+    #[error("{path} exists already; a bag is never overwritten (remove it or choose another name)")]
+    Exists {
+        /// The file.
+        path: PathBuf,
+    },
     /// The file does not start with the MCAP magic.
     #[error("{path}: not an MCAP file (no MCAP magic at the start)")]
     NotMcap {

@@ -41,12 +41,16 @@ impl<W: Write + Seek> core::fmt::Debug for BagWriter<W> {
 }
 
 impl BagWriter {
-    /// Creates (or truncates) the bag `path`.
+    /// Creates the bag `path`, which must not exist: a recording, or the only copy of a
+    /// crashed one given to [`recover`], is never overwritten ([`BagError::Exists`]).
     pub fn create(path: impl AsRef<Path>) -> Result<Self, BagError> {
         let path = path.as_ref().to_path_buf();
-        let file = File::create(&path).map_err(|source| BagError::Io {
-            path: path.clone(),
-            source,
+        let file = File::create_new(&path).map_err(|source| match source.kind() {
+            std::io::ErrorKind::AlreadyExists => BagError::Exists { path: path.clone() },
+            _ => BagError::Io {
+                path: path.clone(),
+                source,
+            },
         })?;
         Self::new(BufWriter::new(file), path)
     }

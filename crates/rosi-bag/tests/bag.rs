@@ -409,6 +409,22 @@ fn a_truncated_file_is_refused_and_recovered_up_to_its_last_chunk() {
 }
 
 #[test]
+fn a_bag_is_never_overwritten() {
+    let (_dir, path) = bag_file(3, 10);
+    let before = std::fs::read(&path).unwrap();
+    let err = BagWriter::create(&path).unwrap_err();
+    assert!(
+        matches!(&err, BagError::Exists { path: p } if *p == path),
+        "{err}"
+    );
+    assert!(err.to_string().contains("never overwritten"), "{err}");
+    // Recovering a bag into itself would lose it if the rewrite failed half way.
+    let err = rosi_bag::recover(&path, &path).unwrap_err();
+    assert!(matches!(err, BagError::Exists { .. }), "{err}");
+    assert_eq!(std::fs::read(&path).unwrap(), before);
+}
+
+#[test]
 fn a_corrupted_chunk_is_named() {
     let (_dir, path) = bag_file(40, BIG);
     let mut bytes = std::fs::read(&path).unwrap();

@@ -132,6 +132,13 @@ pub enum SimCommandError {
 
 /// Runs `rosi-cli sim`; returns whether the run succeeded.
 pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
+    if let Some(dir) = &args.out {
+        // Before the run, so that a run is not lost to an output folder it cannot write.
+        create_folder(dir).map_err(|source| SimCommandError::Output {
+            path: dir.clone(),
+            source,
+        })?;
+    }
     let config = args
         .config
         .as_ref()
@@ -204,7 +211,6 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
             let path = path.to_path_buf();
             move |source| SimCommandError::Output { path, source }
         };
-        std::fs::create_dir_all(dir).map_err(output(dir))?;
         let csv = dir.join("trace.csv");
         trace::write_csv(&csv, &outcome.samples).map_err(output(&csv))?;
         if let Some(odometry) = &report.odometry {
@@ -279,4 +285,15 @@ impl Progress {
             bar.finish_and_clear();
         }
     }
+}
+
+/// Creates the folder `dir` if needed; a file of that name is an error that says so.
+fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            "a file, not a folder",
+        ));
+    }
+    std::fs::create_dir_all(dir)
 }

@@ -112,3 +112,41 @@ fn a_closed_stdout_ends_the_process_quietly() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn an_existing_bag_or_a_file_for_a_folder_is_refused() {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-taken-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("taken");
+    std::fs::write(&path, "keep me").expect("write");
+    let file = path.to_str().expect("UTF-8 path");
+    for (args, says) in [
+        (
+            vec!["sim", "--scenario", "rail", "--record", file],
+            "never overwritten",
+        ),
+        (
+            vec!["sim", "--scenario", "rail", "--out", file],
+            "a file, not a folder",
+        ),
+        (
+            vec!["odom", "--input", "none.clf", "--out", file],
+            "a file, not a folder",
+        ),
+    ] {
+        let out = rosi_cli(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.starts_with("rosi-cli: ") && stderr.contains(says),
+            "{stderr}"
+        );
+        assert!(
+            out.stdout.is_empty(),
+            "no run: {}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+    }
+    assert_eq!(std::fs::read_to_string(file).expect("read"), "keep me");
+    std::fs::remove_dir_all(&dir).ok();
+}

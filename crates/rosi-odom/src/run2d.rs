@@ -361,6 +361,10 @@ pub fn run_clf_odometry(
     out_dir: &Path,
     options: &ClfOdometryOptions,
 ) -> Result<ClfOdometryReport, OdomError> {
+    if out_dir.is_file() {
+        let source = std::io::Error::new(std::io::ErrorKind::AlreadyExists, "a file, not a folder");
+        return Err(OdomError::io(out_dir, source));
+    }
     let log = read_clf(input)?;
     if log.scans.is_empty() {
         return Err(OdomError::NoScans);
