@@ -114,6 +114,11 @@ pub struct Registration {
     pub correspondences: usize,
     /// Directions the geometry left free (in the last iteration), carried by the prior.
     pub prior_directions: usize,
+    /// Covariance of the pose from the points and the prior (the inverse of the last
+    /// iteration's system): translation (m) then rotation vector (rad), in the update's
+    /// coordinates (map axes, about the sensor). Where the points constrain a direction well
+    /// it is far below the prior's; in a free direction it is the prior's.
+    pub covariance: Matrix6<f64>,
 }
 
 /// Registers `points` (scan frame, m) to `map` from `initial`, with correspondences up to
@@ -140,6 +145,7 @@ pub fn register(
         iterations: 0,
         correspondences: 0,
         prior_directions: 0,
+        covariance: Matrix6::zeros(),
     };
     let mut previous = Vector6::zeros();
     // Each point's plane (point index, centroid, unit normal), searched again after a step
@@ -208,9 +214,11 @@ pub fn register(
         }
         let system = point_information * h + information;
         let rhs = -(point_information * g + information * residual);
-        let Some(mut delta) = system.cholesky().map(|c| c.solve(&rhs)) else {
+        let Some(cholesky) = system.cholesky() else {
             return Err(RegistrationError::Degenerate { ratio: 0.0 });
         };
+        let mut delta = cholesky.solve(&rhs);
+        result.covariance = cholesky.inverse();
         // A correspondence flipping between two map points makes the steps alternate: stop
         // half way between the two poses of the cycle.
         let cycling = (delta + previous).norm() < config.convergence;
@@ -457,5 +465,14 @@ mod tests {
         assert!((t.y - truth.translation.y).abs() < 3e-3, "{r:?}");
         assert!((t.z - truth.translation.z).abs() < 3e-3, "{r:?}");
         assert!(r.pose.rotation.angle_to(&truth.rotation) < 2e-3, "{r:?}");
+        // Along the corridor the estimate is the prior's, its variance too; across it and
+        // vertically the walls and the floor know far better.
+        let variance = r.covariance.diagonal();
+        assert!(
+            (variance[0] / 0.01f64.powi(2) - 1.0).abs() < 1e-6,
+            "{variance}"
+        );
+        assert!(variance[1] < 1e-2 * 0.01f64.powi(2), "{variance}");
+        assert!(variance[2] < 1e-2 * 0.01f64.powi(2), "{variance}");
     }
 }

@@ -35,5 +35,6 @@ pub mod trajectory;
 pub mod tum;
 pub mod voxel;
 pub mod wheel;
+pub mod wheel_scale;
 
 pub use error::OdomError;

@@ -16,6 +16,7 @@ use crate::deskew::{deskew, motion};
 use crate::icp3d::{AdaptiveThreshold, Icp3dConfig, MeasuredPrior, RegistrationError, register};
 use crate::local_map::VoxelMap;
 use crate::voxel::{voxel_downsample, voxel_firsts};
+use crate::wheel_scale::{WheelScale, WheelScaleConfig};
 
 /// One LiDAR return.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,6 +69,9 @@ pub struct Odometry3dConfig {
     /// better). A looser prior let the few points of a step's face turn the yaw by 8 degrees
     /// over the step scenario.
     pub imu_sigma: f64,
+    /// Calibrate the wheel odometry's scale online where the points fix the motion along it
+    /// ([`crate::wheel_scale`]); `None` takes the wheel translation as given.
+    pub wheel_scale: Option<WheelScaleConfig>,
 }
 
 impl Default for Odometry3dConfig {
@@ -88,6 +92,7 @@ impl Default for Odometry3dConfig {
             deskew: true,
             wheel_sigma: (0.1, 0.005),
             imu_sigma: 0.002,
+            wheel_scale: Some(WheelScaleConfig::default()),
         }
     }
 }
@@ -144,6 +149,8 @@ pub struct Estimate3 {
     pub pose: Pose,
     /// Sensor body twist (linear m/s and angular rad/s, sensor frame).
     pub twist: Twist,
+    /// The factor applied to this revolution's wheel translation (1 without calibration).
+    pub wheel_scale: f64,
     /// What was done.
     pub stats: ScanStats,
 }
@@ -186,6 +193,7 @@ pub struct Odometry3d {
     threshold: AdaptiveThreshold,
     last: Option<(f64, Pose)>,
     twist: Twist,
+    wheel_scale: Option<WheelScale>,
 }
 
 impl Odometry3d {
@@ -203,6 +211,7 @@ impl Odometry3d {
                 config.min_motion,
                 config.max_range,
             ),
+            wheel_scale: config.wheel_scale.clone().map(WheelScale::new),
             config,
             last: None,
             twist: Twist::default(),
@@ -300,6 +309,7 @@ impl Odometry3d {
                 time,
                 pose: Pose::identity(),
                 twist: Twist::default(),
+                wheel_scale: self.current_wheel_scale(),
                 stats,
             });
         };
@@ -307,11 +317,14 @@ impl Odometry3d {
         if let Some(r) = measured.rotation {
             step.rotation = r;
         }
-        if let Some(t) = measured.translation {
+        let wheel_scale = self.current_wheel_scale();
+        let wheels = measured.translation.map(|t| wheel_scale * t);
+        if let Some(t) = wheels {
             step.translation = t;
         }
         let predicted = last_pose.compose(&step);
         let sigma = self.threshold.sigma().min(c.max_sigma);
+        let wheel_sigma = wheels.map(|t| c.wheel_sigma.0 * t.norm() + c.wheel_sigma.1);
         let reg = register(
             &self.map,
             &source,
@@ -320,12 +333,21 @@ impl Odometry3d {
             sigma / 3.0,
             &c.icp,
             MeasuredPrior {
-                translation_sigma: measured
-                    .translation
-                    .map(|t| c.wheel_sigma.0 * t.norm() + c.wheel_sigma.1),
+                translation_sigma: wheel_sigma,
                 rotation_sigma: measured.rotation.map(|_| c.imu_sigma),
             },
         )?;
+        if let (Some(scale), Some(t), Some(sigma)) =
+            (&mut self.wheel_scale, measured.translation, wheel_sigma)
+        {
+            // In the update's coordinates (map axes), as the covariance.
+            scale.update(
+                &(last_pose.rotation * t),
+                &(reg.pose.translation - last_pose.translation),
+                &reg.covariance.fixed_view::<3, 3>(0, 0).into_owned(),
+                sigma * sigma,
+            );
+        }
         stats.correspondences = reg.correspondences;
         stats.iterations = reg.iterations;
         stats.prior_directions = reg.prior_directions;
@@ -354,7 +376,13 @@ impl Odometry3d {
             time,
             pose: reg.pose,
             twist: self.twist,
+            wheel_scale,
             stats,
         })
+    }
+
+    /// The factor for the wheel translation now: the calibration's, or 1 without one.
+    pub fn current_wheel_scale(&self) -> f64 {
+        self.wheel_scale.as_ref().map_or(1.0, WheelScale::scale)
     }
 }
