@@ -175,10 +175,14 @@ fn the_rail_bag_with_odometry_replays_bit_for_bit() {
     let path = dir.path().join("rail-odom.mcap");
     // A coarse VLP-16 (1 deg, 5,760 rays a revolution) keeps the run and the registrations
     // cheap in the dev profile; the node is the same at any resolution.
-    let setup = OdometrySetup {
+    // Parameters other than the defaults: the bag describes them, and the replay runs them.
+    let mut setup = OdometrySetup {
         azimuth_resolution_deg: 1.0,
         ..OdometrySetup::for_geometry(&RobotGeometry::rosi())
     };
+    setup.node.odometry.registration_voxel = 0.6;
+    setup.node.odometry.wheel_scale.window = 1.0 / 3.0;
+    let parameters = setup.node.odometry.clone();
     let config = RunConfig {
         record: Some(path.clone()),
         odometry: Some(setup),
@@ -196,6 +200,8 @@ fn the_rail_bag_with_odometry_replays_bit_for_bit() {
             .odometry
     );
     assert_eq!(meta["lidar_azimuth_resolution_deg"], "1.0");
+    let described = RecordedRun::from_metadata(Some(meta), ScenarioKind::Flat).unwrap();
+    assert_eq!(described.odometry_parameters, parameters);
     let clouds = info.topic(PointCloud::ROS_TOPIC).unwrap().count;
     assert!(clouds > 200, "{clouds} clouds");
     // The rail scenario is a plane with one rail across it: most revolutions leave the

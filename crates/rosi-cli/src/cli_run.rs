@@ -4,6 +4,8 @@ use crate::cli_sim::ControllerArg;
 use clap::{Args, ValueEnum};
 use rosi_cli::live::{self, LiveError, Preset, RunOptions};
 use rosi_driver::{Profile, ProfileError};
+use rosi_odom::config3d::OdomConfigError;
+use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -51,6 +53,10 @@ pub struct RunArgs {
     /// SIGTERM after the final zero speeds; see `rosi-cli bag info` and `rosi-cli replay`).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// The odometry's parameters (TOML; see rosi_odom::config3d), recorded in the bag's run
+    /// description.
+    #[arg(long)]
+    odom_config: Option<PathBuf>,
 }
 
 /// Why `run` could not run.
@@ -66,6 +72,14 @@ pub enum RunCommandError {
         path: PathBuf,
         /// What is wrong with it.
         source: ConfigError,
+    },
+    /// The odometry's parameter file could not be used.
+    #[error("{path}: {source}")]
+    OdometryConfig {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: OdomConfigError,
     },
     /// The signal handler could not be installed.
     #[error("cannot handle SIGINT/SIGTERM: {0}")]
@@ -89,6 +103,17 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
             })
         })
         .transpose()?;
+    let odometry = args
+        .odom_config
+        .as_ref()
+        .map(|path| {
+            Odometry3dConfig::from_file(path).map_err(|source| RunCommandError::OdometryConfig {
+                path: path.clone(),
+                source,
+            })
+        })
+        .transpose()?
+        .unwrap_or_default();
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
     ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))?;
@@ -98,6 +123,7 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
         speed: args.speed,
         config,
         record: args.record.clone(),
+        odometry,
     };
     let summary = live::run(&profile, &options, &stop)?;
     let c = summary.controller;

@@ -1,9 +1,11 @@
 //! The `sim` subcommand: arguments, output and exit status.
 
 use clap::{Args, ValueEnum};
+use rosi_cli::sim::odometry::OdometrySetup;
 use rosi_cli::sim::{
     ControllerKind, RunConfig, RunError, plots, ros2, run::run_recording, sweep, trace,
 };
+use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
 use rosi_sim::ScenarioKind;
 use std::path::PathBuf;
@@ -98,6 +100,10 @@ pub struct SimArgs {
     /// errors against the ground truth; with --out, write odometry.tum and ground_truth.tum.
     #[arg(long, conflicts_with_all = ["sweep", "ros2"])]
     odom: bool,
+    /// The odometry's parameters (TOML; see rosi_odom::config3d), recorded in the bag's run
+    /// description; implies --odom.
+    #[arg(long, conflicts_with_all = ["sweep", "ros2"])]
+    odom_config: Option<PathBuf>,
     /// The robot profile of --ros2 (default: the shipped ROSI profile).
     #[arg(long, requires = "ros2")]
     profile: Option<PathBuf>,
@@ -121,6 +127,14 @@ pub enum SimCommandError {
         path: PathBuf,
         /// The I/O error.
         source: std::io::Error,
+    },
+    /// The odometry's parameter file could not be used.
+    #[error("{path}: {source}")]
+    OdometryConfig {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: rosi_odom::config3d::OdomConfigError,
     },
     /// A plot could not be written.
     #[error(transparent)]
@@ -155,11 +169,7 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         config,
         height: args.height,
         record: args.record.clone(),
-        odometry: args.odom.then(|| {
-            rosi_cli::sim::odometry::OdometrySetup::for_geometry(
-                &rosi_kinematics::RobotGeometry::rosi(),
-            )
-        }),
+        odometry: odometry_setup(args)?,
         ..RunConfig::new(args.scenario.into(), args.controller.into())
     };
     let wall = std::time::Instant::now();
@@ -296,4 +306,24 @@ fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
         ));
     }
     std::fs::create_dir_all(dir)
+}
+
+/// The odometry node of `--odom` or `--odom-config`: ROSI's, with the file's parameters.
+fn odometry_setup(args: &SimArgs) -> Result<Option<OdometrySetup>, SimCommandError> {
+    let parameters = args
+        .odom_config
+        .as_ref()
+        .map(|path| {
+            Odometry3dConfig::from_file(path).map_err(|source| SimCommandError::OdometryConfig {
+                path: path.clone(),
+                source,
+            })
+        })
+        .transpose()?;
+    if !args.odom && parameters.is_none() {
+        return Ok(None);
+    }
+    let mut setup = OdometrySetup::for_geometry(&rosi_kinematics::RobotGeometry::rosi());
+    setup.node.odometry = parameters.unwrap_or_default();
+    Ok(Some(setup))
 }

@@ -12,6 +12,7 @@ use rosi_bag::{BagError, BagWriter};
 use rosi_bus::Bus;
 use rosi_kinematics::RobotGeometry;
 use rosi_odom::node::OdometryNodeConfig;
+use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::Config;
 use rosi_sim::ScenarioKind;
 use std::collections::BTreeMap;
@@ -168,15 +169,16 @@ pub fn participants(
 
 /// The description of `config` for the bag: [`RecordedRun::metadata`], the seed and, with
 /// the odometry, the azimuth step of the simulated VLP-16 (which shapes the recorded clouds,
-/// not the node). The odometry node must have the configuration a bag implies
-/// ([`RecordedRun::odometry_config`]): a replay could not rebuild another.
+/// not the node). The odometry node must be one a bag describes
+/// ([`RecordedRun::odometry_node`]: ROSI's mounts and priors, any parameters), else a replay
+/// could not rebuild it.
 pub fn run_metadata(config: &RunConfig) -> Result<BTreeMap<String, String>, RecordingError> {
     if let Some(setup) = &config.odometry
-        && setup.node != RecordedRun::odometry_config()
+        && setup.node != RecordedRun::odometry_node(setup.node.odometry.clone())
     {
         return Err(RecordingError::Describe(
-            "the odometry node's configuration is not the robot's default \
-             (OdometryNodeConfig::for_geometry), which is the only one a bag describes"
+            "the odometry node's mounts or priors are not the robot's \
+             (OdometryNodeConfig::for_geometry), the only ones a bag describes"
                 .to_owned(),
         ));
     }
@@ -186,6 +188,11 @@ pub fn run_metadata(config: &RunConfig) -> Result<BTreeMap<String, String>, Reco
         speed: config.speed(),
         config: config.controller_config(),
         odometry: config.odometry.is_some(),
+        odometry_parameters: config
+            .odometry
+            .as_ref()
+            .map(|setup| setup.node.odometry.clone())
+            .unwrap_or_default(),
     };
     let mut metadata = run.metadata()?;
     metadata.insert("seed".to_owned(), config.seed.to_string());
@@ -211,6 +218,8 @@ pub struct RecordedRun {
     pub config: Config,
     /// Whether the odometry node ran (with [`RecordedRun::odometry_config`]).
     pub odometry: bool,
+    /// The odometry's parameters (the defaults for a bag that does not say).
+    pub odometry_parameters: Odometry3dConfig,
 }
 
 impl RecordedRun {
@@ -228,6 +237,7 @@ impl RecordedRun {
                 speed: config.speed(),
                 config: config.controller_config(),
                 odometry: false,
+                odometry_parameters: Odometry3dConfig::default(),
             });
         };
         let get = |key: &str| {
@@ -250,34 +260,55 @@ impl RecordedRun {
             .get("odometry")
             .map_or(Ok(false), |v| v.parse())
             .map_err(|e| format!("odometry: {e}"))?;
+        // Bags recorded before the odometry's parameters were described ran the defaults.
+        let odometry_parameters = meta
+            .get("odometry_config")
+            .map_or(Ok(Odometry3dConfig::default()), |text| {
+                Odometry3dConfig::from_toml_str(text)
+            })
+            .map_err(|e| format!("odometry_config: {e}"))?;
         Ok(Self {
             scenario,
             controller,
             speed,
             config,
             odometry,
+            odometry_parameters,
         })
     }
 
     /// The description for a bag: scenario, controller, speed (m/s), the whole controller
-    /// configuration (TOML), each value exact, and whether the odometry ran.
+    /// configuration (TOML), each value exact, whether the odometry ran and its parameters
+    /// (TOML, exact).
     pub fn metadata(&self) -> Result<BTreeMap<String, String>, RecordingError> {
-        let controller =
-            toml::to_string(&self.config).map_err(|e| RecordingError::Describe(e.to_string()))?;
+        let describe = |e: &dyn std::fmt::Display| RecordingError::Describe(e.to_string());
+        let controller = toml::to_string(&self.config).map_err(|e| describe(&e))?;
+        let odometry = self
+            .odometry_parameters
+            .to_toml()
+            .map_err(|e| describe(&e))?;
         Ok(BTreeMap::from([
             ("scenario".to_owned(), self.scenario.name().to_owned()),
             ("controller".to_owned(), self.controller.name().to_owned()),
             ("speed_m_s".to_owned(), format!("{:?}", self.speed)),
             ("controller_config".to_owned(), controller),
             ("odometry".to_owned(), self.odometry.to_string()),
+            ("odometry_config".to_owned(), odometry),
         ]))
     }
 
-    /// The odometry node's configuration of every recorded run (`sim --odom`, `run`): the
-    /// sensor mounts of ROSI's URDF and the default parameters. The same node runs in a
-    /// replay.
-    pub fn odometry_config() -> OdometryNodeConfig {
-        OdometryNodeConfig::for_geometry(&RobotGeometry::rosi())
+    /// The odometry node of every recorded run (`sim --odom`, `run`) with the parameters
+    /// `odometry`: the sensor mounts of ROSI's URDF, the IMU and wheel priors.
+    pub fn odometry_node(odometry: Odometry3dConfig) -> OdometryNodeConfig {
+        OdometryNodeConfig {
+            odometry,
+            ..OdometryNodeConfig::for_geometry(&RobotGeometry::rosi())
+        }
+    }
+
+    /// The odometry node of this run; the same node runs in a replay.
+    pub fn odometry_config(&self) -> OdometryNodeConfig {
+        Self::odometry_node(self.odometry_parameters.clone())
     }
 
     /// The drive of the run; the inspection route needs the simulated hall, which a bag does

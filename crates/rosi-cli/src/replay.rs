@@ -795,7 +795,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         controller::run_node(&bus, core, BUS_TIMEOUT)
     });
     let odometry = (options.odometry && present.contains(PointCloud::ROS_TOPIC))
-        .then(|| odometry::spawn(&prefix, RecordedRun::odometry_config(), BUS_TIMEOUT));
+        .then(|| odometry::spawn(&prefix, run.odometry_config(), BUS_TIMEOUT));
     let participants = crate::record::participants(recording.as_ref(), odometry.as_ref());
     let result = std::thread::scope(|scope| -> Result<(), ReplayError> {
         let mut reader = Reader::start(scope, &bag, offset, options.compare);

@@ -114,7 +114,7 @@ fn a_closed_stdout_ends_the_process_quietly() {
 }
 
 #[test]
-fn an_existing_bag_or_a_file_for_a_folder_is_refused() {
+fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
     let dir = std::env::temp_dir().join(format!("rosi-cli-taken-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("taken");
@@ -132,6 +132,11 @@ fn an_existing_bag_or_a_file_for_a_folder_is_refused() {
         (
             vec!["odom", "--input", "none.clf", "--out", file],
             "a file, not a folder",
+        ),
+        // Not TOML: the parameter file is named.
+        (
+            vec!["sim", "--scenario", "rail", "--odom-config", file],
+            "cannot parse the odometry parameters",
         ),
     ] {
         let out = rosi_cli(&args);

@@ -23,7 +23,8 @@ use rosi_kinematics::{Pose, rotation_angle, rotation_vector};
 use crate::local_map::{VoxelMap, VoxelShape};
 
 /// Parameters of [`register`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Icp3dConfig {
     /// Most Gauss-Newton iterations.
     pub max_iterations: usize,

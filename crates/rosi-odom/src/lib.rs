@@ -15,6 +15,7 @@
 //!   with the IMU and the wheels ([`wheel`]) for its prior, both kept in a [`history`].
 
 pub mod clf;
+pub mod config3d;
 pub mod deskew;
 pub mod error;
 pub mod history;

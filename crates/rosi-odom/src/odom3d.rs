@@ -30,7 +30,8 @@ pub struct LidarPoint {
 }
 
 /// Parameters of [`Odometry3d`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Odometry3dConfig {
     /// Edge of the map voxels, m.
     pub voxel_size: f64,
@@ -56,8 +57,6 @@ pub struct Odometry3dConfig {
     pub min_motion: f64,
     /// Fewest valid returns of a scan.
     pub min_points: usize,
-    /// Registration parameters.
-    pub icp: Icp3dConfig,
     /// Deskew the scans with the current velocity.
     pub deskew: bool,
     /// Standard deviation of the wheel odometry's translation per revolution: this fraction of
@@ -69,9 +68,11 @@ pub struct Odometry3dConfig {
     /// better). A looser prior let the few points of a step's face turn the yaw by 8 degrees
     /// over the step scenario.
     pub imu_sigma: f64,
-    /// Calibrate the wheel odometry's scale online where the points fix the motion along it
-    /// ([`crate::wheel_scale`]); `None` takes the wheel translation as given.
-    pub wheel_scale: Option<WheelScaleConfig>,
+    /// The online calibration of the wheel odometry's scale, where the points fix the motion
+    /// along it ([`crate::wheel_scale`]).
+    pub wheel_scale: WheelScaleConfig,
+    /// Registration parameters.
+    pub icp: Icp3dConfig,
 }
 
 impl Default for Odometry3dConfig {
@@ -92,7 +93,7 @@ impl Default for Odometry3dConfig {
             deskew: true,
             wheel_sigma: (0.1, 0.005),
             imu_sigma: 0.002,
-            wheel_scale: Some(WheelScaleConfig::default()),
+            wheel_scale: WheelScaleConfig::default(),
         }
     }
 }
@@ -211,7 +212,8 @@ impl Odometry3d {
                 config.min_motion,
                 config.max_range,
             ),
-            wheel_scale: config.wheel_scale.clone().map(WheelScale::new),
+            wheel_scale: (config.wheel_scale.enabled)
+                .then(|| WheelScale::new(config.wheel_scale.clone())),
             config,
             last: None,
             twist: Twist::default(),

@@ -20,8 +20,11 @@
 use nalgebra::{Matrix3, Vector3};
 
 /// Parameters of [`WheelScale`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct WheelScaleConfig {
+    /// Calibrate; without, the wheel translation is taken as given.
+    pub enabled: bool,
     /// Distance travelled over which a sample fades to 1/e, m.
     pub window: f64,
     /// Least share of the estimate along the wheels' translation that the points determine
@@ -41,6 +44,7 @@ pub struct WheelScaleConfig {
 impl Default for WheelScaleConfig {
     fn default() -> Self {
         Self {
+            enabled: true,
             window: 5.0,
             min_share: 0.5,
             min_translation: 0.005,

@@ -5,6 +5,7 @@ use nalgebra::{Point3, Vector3};
 use rosi_kinematics::Pose;
 use rosi_odom::odom3d::{LidarPoint, MeasuredMotion, NoEstimate3, Odometry3d, Odometry3dConfig};
 use rosi_odom::synthetic::{Hall, Vlp16};
+use rosi_odom::wheel_scale::WheelScaleConfig;
 
 /// Sensor height above the floor: ROSI's base_link (wheels on the floor) plus the VLP-16 mount.
 fn sensor_height() -> f64 {
@@ -142,7 +143,10 @@ fn pillars_then_bare_hall(calibrate: bool) -> (f64, f64, f64) {
     hall.interior.max.x = 200.0;
     let config = Odometry3dConfig {
         max_range: 15.0,
-        wheel_scale: calibrate.then(Default::default),
+        wheel_scale: WheelScaleConfig {
+            enabled: calibrate,
+            ..WheelScaleConfig::default()
+        },
         ..Odometry3dConfig::default()
     };
     let mut odom = Odometry3d::new(config);

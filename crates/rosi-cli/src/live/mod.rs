@@ -27,7 +27,8 @@ use rosi_bag::recorder::RecordSummary;
 use rosi_bus::{Bus, BusError, unique_prefix};
 use rosi_driver::{Bridge, BridgeError, BridgeStats, Profile};
 use rosi_kinematics::RobotGeometry;
-use rosi_odom::node::{OdometryLog, OdometryNode};
+use rosi_odom::node::{OdometryLog, OdometryNode, OdometryNodeConfig};
+use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError, SequenceConfig};
 use rosi_sim::ScenarioKind;
 use std::path::PathBuf;
@@ -83,6 +84,8 @@ pub struct RunOptions {
     pub config: Option<Config>,
     /// Record every bus topic into this MCAP bag.
     pub record: Option<PathBuf>,
+    /// The odometry's parameters.
+    pub odometry: Odometry3dConfig,
 }
 
 /// Why `rosi-cli run` could not run or stopped on an error.
@@ -167,6 +170,7 @@ pub fn run(
                 speed,
                 config: config.clone(),
                 odometry: true,
+                odometry_parameters: options.odometry.clone(),
             };
             record::create_bag(path, run.metadata()?)
         })
@@ -183,7 +187,8 @@ pub fn run(
         let recording = writer
             .map(|writer| FreeRecording::start(scope, &prefix, writer, &recorder_stop))
             .transpose()?;
-        let nodes = run_nodes(profile, &prefix, controller, period, stop);
+        let odometry = RecordedRun::odometry_node(options.odometry.clone());
+        let nodes = run_nodes(profile, &prefix, controller, odometry, period, stop);
         // The controller and the odometry ended, their last messages sent: the recorder
         // writes what is queued and finishes the bag.
         recorder_stop.store(true, Ordering::SeqCst);
@@ -202,6 +207,7 @@ fn run_nodes(
     profile: &Profile,
     prefix: &str,
     controller: FreeRunning,
+    odometry: OdometryNodeConfig,
     period: Duration,
     stop: &AtomicBool,
 ) -> Result<RunSummary, LiveError> {
@@ -210,7 +216,7 @@ fn run_nodes(
     let (result, odometry) = std::thread::scope(|scope| {
         let odometry = scope.spawn(|| {
             let bus = Bus::open(prefix, "odometry")?;
-            OdometryNode::new(&bus, RecordedRun::odometry_config())?.run_free(stop, ODOMETRY_POLL)
+            OdometryNode::new(&bus, odometry)?.run_free(stop, ODOMETRY_POLL)
         });
         let result = Bus::open(prefix, "controller")
             .and_then(|bus| controller::run_node(&bus, controller, period, stop));
