@@ -1,13 +1,13 @@
 //! The `run` subcommand: arguments, signals, output and exit status.
 
-use crate::cli_sim::ControllerArg;
+use crate::cli_sim::{ControllerArg, read_file_arg};
 use clap::{Args, ValueEnum};
 use rosi_cli::live::{self, LiveError, Preset, RunOptions};
 use rosi_driver::{Profile, ProfileError};
 use rosi_odom::config3d::OdomConfigError;
 use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -93,27 +93,16 @@ pub enum RunCommandError {
 pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
     rosi_driver::logging::init_stderr(log::Level::Info);
     let profile = Profile::load(&args.profile)?;
-    let config = args
-        .config
-        .as_ref()
-        .map(|path| {
-            Config::from_file(path).map_err(|source| RunCommandError::Config {
-                path: path.clone(),
-                source,
-            })
-        })
-        .transpose()?;
-    let odometry = args
-        .odom_config
-        .as_ref()
-        .map(|path| {
-            Odometry3dConfig::from_file(path).map_err(|source| RunCommandError::OdometryConfig {
-                path: path.clone(),
-                source,
-            })
-        })
-        .transpose()?
-        .unwrap_or_default();
+    let config = read_file_arg(
+        args.config.as_deref(),
+        |p| Config::from_file(p),
+        |path, source| RunCommandError::Config { path, source },
+    )?;
+    let read = |p: &Path| Odometry3dConfig::from_file(p);
+    let odometry = read_file_arg(args.odom_config.as_deref(), read, |path, source| {
+        RunCommandError::OdometryConfig { path, source }
+    })?
+    .unwrap_or_default();
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
     ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))?;

@@ -8,7 +8,7 @@ use rosi_cli::sim::{
 use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
 use rosi_sim::ScenarioKind;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The scenarios on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -153,16 +153,11 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
             source,
         })?;
     }
-    let config = args
-        .config
-        .as_ref()
-        .map(|path| {
-            Config::from_file(path).map_err(|source| SimCommandError::Config {
-                path: path.clone(),
-                source,
-            })
-        })
-        .transpose()?;
+    let config = read_file_arg(
+        args.config.as_deref(),
+        |p| Config::from_file(p),
+        |path, source| SimCommandError::Config { path, source },
+    )?;
     let run_config = RunConfig {
         seed: args.seed,
         speed: args.speed,
@@ -310,20 +305,25 @@ fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
 
 /// The odometry node of `--odom` or `--odom-config`: ROSI's, with the file's parameters.
 fn odometry_setup(args: &SimArgs) -> Result<Option<OdometrySetup>, SimCommandError> {
-    let parameters = args
-        .odom_config
-        .as_ref()
-        .map(|path| {
-            Odometry3dConfig::from_file(path).map_err(|source| SimCommandError::OdometryConfig {
-                path: path.clone(),
-                source,
-            })
-        })
-        .transpose()?;
+    let read = |p: &Path| Odometry3dConfig::from_file(p);
+    let parameters = read_file_arg(args.odom_config.as_deref(), read, |path, source| {
+        SimCommandError::OdometryConfig { path, source }
+    })?;
     if !args.odom && parameters.is_none() {
         return Ok(None);
     }
     let mut setup = OdometrySetup::for_geometry(&rosi_kinematics::RobotGeometry::rosi());
     setup.node.odometry = parameters.unwrap_or_default();
     Ok(Some(setup))
+}
+
+/// Reads the file of an optional argument with `read`; its error, with the file's name, is
+/// the command's error `wrap` makes.
+pub fn read_file_arg<T, E, W>(
+    path: Option<&Path>,
+    read: impl FnOnce(&Path) -> Result<T, E>,
+    wrap: impl FnOnce(PathBuf, E) -> W,
+) -> Result<Option<T>, W> {
+    path.map(|path| read(path).map_err(|source| wrap(path.to_path_buf(), source)))
+        .transpose()
 }
