@@ -714,7 +714,7 @@ impl Survey {
                 self.input_span
                     .map_or((t, t), |(a, b)| (a.min(t), b.max(t))),
             );
-        } else if !is_output(channel) {
+        } else if !is_output(channel) && !self.ignored.contains_key(&channel.topic) {
             self.ignored
                 .insert(channel.topic.clone(), channel.schema_name.clone());
         }
