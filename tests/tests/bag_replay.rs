@@ -141,7 +141,7 @@ fn the_rail_bag_replays_bit_for_bit() {
 }
 
 #[test]
-fn a_bag_without_an_index_replays_the_same() {
+fn a_bag_without_an_index_or_with_a_damaged_one_replays_the_same() {
     let bag = rail_bag();
     // The footer's summary start set to 0: a finished bag that says it has no summary, so
     // the replay reads it through before its first tick.
@@ -152,21 +152,27 @@ fn a_bag_without_an_index_replays_the_same() {
     bytes[summary_start..summary_start + 8].copy_from_slice(&0u64.to_le_bytes());
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("no-index.mcap");
-    std::fs::write(&path, bytes).unwrap();
+    std::fs::write(&path, &bytes).unwrap();
     assert_eq!(Bag::open(&path).unwrap().index().unwrap(), None);
-    let report = replay(&ReplayOptions {
-        compare: true,
-        ..ReplayOptions::fast(&path)
-    })
-    .unwrap();
+    // The summary start pointing into a chunk: a damaged index, which the replay leaves for
+    // the messages themselves.
+    bytes[summary_start..summary_start + 8].copy_from_slice(&1000u64.to_le_bytes());
+    let damaged = dir.path().join("damaged-index.mcap");
+    std::fs::write(&damaged, &bytes).unwrap();
+    assert!(Bag::open(&damaged).unwrap().index().is_err());
     let ticks = Bag::open(&bag.path).unwrap().info().unwrap();
-    assert_eq!(report.ticks, ticks.topic("/clock").unwrap().count);
-    assert_eq!(report.comparisons.len(), 3);
-    assert!(report.identical(), "{report}");
-    assert!(
-        report.comparisons.iter().all(|c| c.matched > 200),
-        "{report}"
-    );
+    for path in [path, damaged] {
+        let report = replay(&ReplayOptions {
+            compare: true,
+            ..ReplayOptions::fast(&path)
+        })
+        .unwrap();
+        assert_eq!(report.ticks, ticks.topic("/clock").unwrap().count);
+        assert_eq!(report.comparisons.len(), 3);
+        assert!(report.identical(), "{report}");
+        let matched = report.comparisons.iter().all(|c| c.matched > 200);
+        assert!(matched, "{report}");
+    }
 }
 
 #[test]

@@ -18,8 +18,8 @@
 //!
 //! Before the first tick the replay needs the bag's run description (a metadata record),
 //! its clock and which inputs it has: a finished bag's index gives them without
-//! decompressing it ([`Bag::index`]); a bag without one (unfinished, or of a writer that
-//! wrote no message indexes) is read through for them first. The inputs, and with
+//! decompressing it ([`Bag::index`]); a bag without one (of a writer that wrote no message
+//! indexes), or with a damaged one, is read through for them first. The inputs, and with
 //! `--compare` the recorded outputs, are then read as the ticks reach them. So the replay
 //! holds the bag's compressed bytes but not its decompressed inputs, which for VLP-16 clouds
 //! are several times larger.
@@ -668,8 +668,9 @@ struct Survey {
 }
 
 impl Survey {
-    /// Surveys `bag`: from its index if it has one, else by reading it through. Either way
-    /// the type of every input and clock channel is checked.
+    /// Surveys `bag`: from its index if it has one, else by reading it through (also when the
+    /// index is damaged: the messages are what is replayed, and reading them checks every
+    /// chunk). Either way the type of every input and clock channel is checked.
     fn of(bag: &Bag) -> Result<Self, BagError> {
         let mut survey = Self {
             clock: Vec::new(),
@@ -678,7 +679,7 @@ impl Survey {
             ignored: BTreeMap::new(),
             description: None,
         };
-        let metadata = match bag.index()? {
+        let metadata = match bag.index().ok().flatten() {
             Some(index) => {
                 for indexed in &index.channels {
                     for &t in &indexed.log_times {
