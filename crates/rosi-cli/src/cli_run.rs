@@ -130,6 +130,9 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
         "odometry: {} revolutions, {} estimates, {} non-finite points dropped",
         o.revolutions, o.estimates, o.non_finite_points
     );
+    if let Some(scale) = o.wheel_scale {
+        println!("odometry: wheel scale {scale:.4} at the end");
+    }
     if let Some(recording) = &summary.recording {
         print!("{recording}");
     }

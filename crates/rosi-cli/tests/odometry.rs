@@ -215,4 +215,10 @@ fn inspection_run_rpe_below_1_percent_and_final_error_below_half_a_percent() {
     assert_eq!(odom.estimates, odom.revolutions, "{odom:?}");
     assert!(odom.rpe_1m_percent < 1.0, "{odom:?}");
     assert!(odom.final_error_percent < 0.5, "{odom:?}");
+    // The hall's walls and pillars fix the motion along the track, so the wheel scale is
+    // learnt: the simulated tracks do not slip, and the skid-steer model's lambda (0.965)
+    // makes the wheels read short: the scale goes to about 1/0.965 = 1.036 (measured 1.032,
+    // here and at full resolution).
+    let scale = odom.wheel_scale.expect("a wheel scale");
+    assert!((1.015..1.05).contains(&scale), "{scale}");
 }

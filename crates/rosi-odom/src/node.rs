@@ -103,6 +103,9 @@ pub struct BaseEstimate {
     pub pose: Pose,
     /// `base_link`'s twist, in `base_link` (m/s, rad/s).
     pub twist: Twist,
+    /// The factor the odometry applied to the wheel translation ([`crate::wheel_scale`]; 1
+    /// without calibration).
+    pub wheel_scale: f64,
     /// What the odometry did with the revolution.
     pub stats: ScanStats,
 }
@@ -268,6 +271,7 @@ impl OdometryCore {
             stamp_ns: mid_ns,
             pose,
             twist: Twist::new(linear, angular),
+            wheel_scale: estimate.wheel_scale,
             stats: estimate.stats,
         })
     }
@@ -286,6 +290,8 @@ pub struct OdometryLog {
     pub non_finite_points: u64,
     /// The revolutions without an estimate: (cloud stamp ns, why), oldest first.
     pub failures: Vec<(u64, NoEstimate3)>,
+    /// The wheel scale of the last estimate (`None` before the first).
+    pub wheel_scale: Option<f64>,
 }
 
 /// The odometry node: [`OdometryCore`] with its bus ports.
@@ -335,6 +341,7 @@ impl OdometryNode {
                     self.log.estimates += 1;
                     self.log.non_finite_points += e.stats.non_finite as u64;
                     self.log.trajectory.push(e.stamp_ns as f64 * 1e-9, e.pose);
+                    self.log.wheel_scale = Some(e.wheel_scale);
                     self.out.publish(&e.to_message())?;
                     published.push(e);
                 }

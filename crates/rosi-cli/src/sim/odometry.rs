@@ -145,6 +145,9 @@ pub struct OdometryResult {
     /// Why the first revolution without an estimate had none.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub first_failure: Option<String>,
+    /// The wheel odometry's scale at the last estimate ([`rosi_odom::wheel_scale`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wheel_scale: Option<f64>,
     /// Path length of the ground truth over the estimated span, m.
     pub path_m: f64,
     /// Straight-line distance from the first to the last estimate, m.
@@ -224,6 +227,7 @@ impl OdometryResult {
                 .failures
                 .first()
                 .map(|(stamp, why)| format!("at {:.2} s: {why}", *stamp as f64 * 1e-9)),
+            wheel_scale: log.wheel_scale,
             path_m: path,
             distance_m: endpoint(&estimate),
             true_distance_m: endpoint(&relative),
@@ -255,6 +259,9 @@ impl OdometryResult {
             self.ape_rmse_m,
             self.ape_max_m
         );
+        if let Some(scale) = self.wheel_scale {
+            out += &format!("  odometry: wheel scale {scale:.4} at the end\n");
+        }
         if let Some(f) = &self.first_failure {
             out += &format!("  odometry: first revolution without an estimate {f}\n");
         }
