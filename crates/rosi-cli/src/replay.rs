@@ -652,8 +652,8 @@ impl Outputs {
     }
 }
 
-/// What the replay needs to know of a bag before its first tick, from one pass that keeps
-/// none of its inputs (only the recorded outputs, when they are compared).
+/// What the replay needs to know of a bag before its first tick, from its index or one pass
+/// that keeps none of its messages.
 struct Survey {
     /// Log times of the `/clock` messages, ns.
     clock: Vec<u64>,
@@ -682,9 +682,7 @@ impl Survey {
         let metadata = match bag.index().ok().flatten() {
             Some(index) => {
                 for indexed in &index.channels {
-                    for &t in &indexed.log_times {
-                        survey.note(&indexed.channel, t)?;
-                    }
+                    survey.note(&indexed.channel, &indexed.log_times)?;
                 }
                 index.metadata
             }
@@ -692,7 +690,7 @@ impl Survey {
                 let mut messages = bag.messages();
                 for msg in messages.by_ref() {
                     let msg = msg?;
-                    survey.note(&msg.channel, msg.log_time)?;
+                    survey.note(&msg.channel, &[msg.log_time])?;
                 }
                 messages.metadata().to_vec()
             }
@@ -703,17 +701,20 @@ impl Survey {
         Ok(survey)
     }
 
-    /// Notes a message of `channel` logged at `log_time` (ns).
-    fn note(&mut self, channel: &ChannelInfo, log_time: u64) -> Result<(), BagError> {
+    /// Notes the messages of `channel` logged at `log_times` (ns): a channel's own check, and
+    /// its span, once for all of them.
+    fn note(&mut self, channel: &ChannelInfo, log_times: &[u64]) -> Result<(), BagError> {
+        let (Some(&first), Some(&last)) = (log_times.iter().min(), log_times.iter().max()) else {
+            return Ok(());
+        };
         if channel.topic == rosi_bus::Clock::ROS_TOPIC {
             check_channel::<<rosi_bus::Clock as BagTopic>::Ros>(channel)?;
-            self.clock.push(log_time);
+            self.clock.extend_from_slice(log_times);
         } else if let Some(topic) = Inputs::input_topic(channel)? {
             self.present.insert(topic);
-            let t = log_time;
             self.input_span = Some(
                 self.input_span
-                    .map_or((t, t), |(a, b)| (a.min(t), b.max(t))),
+                    .map_or((first, last), |(a, b)| (a.min(first), b.max(last))),
             );
         } else if !is_output(channel) && !self.ignored.contains_key(&channel.topic) {
             self.ignored
