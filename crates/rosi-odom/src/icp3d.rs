@@ -219,7 +219,6 @@ pub fn register(
             return Err(RegistrationError::Degenerate { ratio: 0.0 });
         };
         let mut delta = cholesky.solve(&rhs);
-        result.covariance = cholesky.inverse();
         // A correspondence flipping between two map points makes the steps alternate: stop
         // half way between the two poses of the cycle.
         let cycling = (delta + previous).norm() < config.convergence;
@@ -237,7 +236,8 @@ pub fn register(
         result.pose = pose;
         result.iterations = iteration;
         result.correspondences = count;
-        if cycling || delta.norm() < config.convergence {
+        if cycling || delta.norm() < config.convergence || iteration == config.max_iterations {
+            result.covariance = cholesky.inverse();
             break;
         }
     }
