@@ -3,19 +3,119 @@
 //! (as logged, and synchronised with the scans), over all relations and over each half of them
 //! (split by `t1`), with the time per scan, the reasons of scans without estimate, and a check
 //! of the laser latency that needs no ground truth, and the ground truth's own inconsistency
-//! (`triangle_inconsistency`):
+//! (`triangle_inconsistency`), and a second check of it: each short relation's own two scans
+//! aligned directly, started at the ground truth ([`direct_alignment`]):
 //! `cargo run --release -p rosi-odom --example aces [-- LOG RELATIONS]`.
 //! `rosi-cli odom` runs the default (wheel-odometry prior) and also writes the trajectories.
 
 use std::path::PathBuf;
 
-use rosi_odom::clf::read_clf;
-use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
-use rosi_odom::relations::{read_relations, triangle_inconsistency};
+use nalgebra::Vector2;
+use rosi_kinematics::{Pose, Pose2};
+use rosi_odom::clf::{ClfLog, read_clf};
+use rosi_odom::icp2d::{LineMap2, PosePrior2, match_scan};
+use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig, scan_to_points};
+use rosi_odom::relations::{Relation, read_relations, triangle_inconsistency};
 use rosi_odom::run2d::{
-    LASER_LATENCY_S, RelationsSummary, calibrate_laser_offset, heading_disagreement,
-    odometry_from_log, relations_started_later, synchronised_wheel_odometry,
+    LASER_LATENCY_S, RelationsSummary, SHORT_RELATION_S, calibrate_laser_offset,
+    heading_disagreement, odometry_from_log, relations_started_later, synchronised_wheel_odometry,
 };
+use rosi_odom::se2;
+use rosi_odom::trajectory::Trajectory;
+
+/// The planar part of a pose (x, y, yaw).
+fn planar(pose: &Pose) -> Pose2 {
+    Pose2::new(
+        pose.translation.x,
+        pose.translation.y,
+        pose.rotation.euler_angles().2,
+    )
+}
+
+/// Mean translational distances over the short relations of [`direct_alignment`], m.
+struct DirectAlignment {
+    /// Relations whose two scans were aligned.
+    count: usize,
+    /// From the alignment to the ground truth.
+    to_truth: f64,
+    /// From the alignment to the synchronised wheel odometry (in the laser frame).
+    to_wheels: f64,
+    /// From the synchronised wheel odometry to the ground truth.
+    wheels_to_truth: f64,
+}
+
+/// A check of the ground truth that does not involve the odometry: for each relation under
+/// [`SHORT_RELATION_S`], the scan at `t2` is registered directly on the scan at `t1`
+/// (point-to-line ICP, no prior), started at the ground truth itself, and its end is compared
+/// with the ground truth and with the wheel odometry (an independent sensor, moved into the
+/// laser frame by `offset`). Where the two scans fix the relation better than the ground truth
+/// does, the alignment leaves the ground truth and ends nearer the wheels.
+fn direct_alignment(
+    log: &ClfLog,
+    relations: &[Relation],
+    wheels: &Trajectory,
+    offset: Vector2<f64>,
+    config: &Odometry2dConfig,
+) -> DirectAlignment {
+    let max_range = config.max_range.min(log.max_range());
+    let scan_at = |t: f64| {
+        log.scans
+            .iter()
+            .find(|s| (s.time - t).abs() < 1e-4)
+            .map(|s| {
+                let (points, _non_finite) = scan_to_points(
+                    &s.ranges,
+                    s.angle_min,
+                    s.angle_increment,
+                    config.min_range,
+                    max_range,
+                );
+                points
+            })
+    };
+    let laser = Pose2::new(offset.x, offset.y, 0.0);
+    let distance = |a: &Pose2, b: &Pose2| (a.x - b.x).hypot(a.y - b.y);
+    let (mut count, mut to_truth, mut to_wheels, mut wheels_to_truth) = (0, 0.0, 0.0, 0.0);
+    for r in relations.iter().filter(|r| r.t2 - r.t1 <= SHORT_RELATION_S) {
+        let (Some(first), Some(second), Some(w1), Some(w2)) = (
+            scan_at(r.t1),
+            scan_at(r.t2),
+            wheels.at(r.t1),
+            wheels.at(r.t2),
+        ) else {
+            continue;
+        };
+        let truth = planar(&r.delta);
+        let Some(aligned) = LineMap2::new(first, config.normal_neighbours, config.normal_radius)
+            .and_then(|map| {
+                match_scan(
+                    &map,
+                    &second,
+                    &PosePrior2::initial_guess(truth),
+                    &config.icp,
+                )
+                .ok()
+            })
+        else {
+            continue;
+        };
+        let wheel = se2::compose(
+            &se2::compose(&se2::inverse(&laser), &planar(&w1.inverse().compose(&w2))),
+            &laser,
+        );
+        count += 1;
+        to_truth += distance(&aligned.pose, &truth);
+        to_wheels += distance(&aligned.pose, &wheel);
+        wheels_to_truth += distance(&wheel, &truth);
+    }
+    let n = count.max(1) as f64;
+    DirectAlignment {
+        count,
+        to_truth: to_truth / n,
+        to_wheels: to_wheels / n,
+        wheels_to_truth: wheels_to_truth / n,
+    }
+}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/radish");
@@ -43,11 +143,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "ground truth's own inconsistency over {} triangles a->b, b->c, a->c: \
          {:.4} +- {:.4} m, {:.3} deg (with equal independent errors, one relation's is \
-         about 1/sqrt(3) of it)\n",
+         about 1/sqrt(3) of it)",
         triangles.translation.count,
         triangles.translation.mean,
         triangles.translation.std,
         triangles.rotation.mean.to_degrees()
+    );
+    let direct = direct_alignment(
+        &log,
+        &relations,
+        &synchronised,
+        offset,
+        &Odometry2dConfig::default(),
+    );
+    println!(
+        "each short relation's two scans aligned directly, started at the ground truth \
+         (n={}): {:.4} m from the ground truth, {:.4} m from the synchronised wheel odometry, \
+         which is {:.4} m from the ground truth\n",
+        direct.count, direct.to_truth, direct.to_wheels, direct.wheels_to_truth
     );
     for prior in [MotionPrior2::ConstantVelocity, MotionPrior2::WheelOdometry] {
         let config = Odometry2dConfig {
