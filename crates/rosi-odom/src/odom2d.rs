@@ -1,8 +1,9 @@
 //! Planar scan-matching odometry: each scan is matched (point-to-line ICP) against a local map
 //! made of the last few keyframe scans, from a motion prior. Where the match from the prior
 //! fails, it is retried over a range of headings (the wheel odometry's heading is the part of
-//! the prior that goes wrong in fast turns); the local map is restarted only after several
-//! failures in a row.
+//! the prior that goes wrong in fast turns); a match that moves the scan faster than the robot
+//! can is rejected as a false minimum; the local map is restarted only after several failures
+//! in a row.
 //!
 //! Frames: the output pose is the pose of the laser (scan) frame in the odometry frame, which
 //! is the pose of the first scan. Units m, rad, s.
@@ -47,6 +48,14 @@ pub struct Odometry2dConfig {
     pub laser_offset: Vector2<f64>,
     /// Standard deviation of a range reading, m (weighs the prior against the points).
     pub range_sigma: f64,
+    /// A match that moves the scan faster than this since the previous scan is rejected as a
+    /// false minimum (in a symmetric scene a fallback heading search can settle a whole room
+    /// off), m/s. 2 m/s is above any indoor robot's top speed (`aces`' wheels reach 0.92 m/s).
+    pub max_speed: f64,
+    /// ... or turns it faster than this, rad/s: 3 rad/s (172 degrees/s; `aces`' wheels reach
+    /// 1.67 rad/s). Both bounds are taken over at least [`MIN_BOUND_INTERVAL`], as stamps
+    /// are not that exact.
+    pub max_turn_rate: f64,
     /// Ranges below this are dropped, m.
     pub min_range: f64,
     /// Ranges at or above this are dropped (no return), m.
@@ -83,6 +92,8 @@ impl Default for Odometry2dConfig {
             wheel_odometry_sigma: PriorSigma2::isotropic(0.01, 0.02),
             laser_offset: Vector2::zeros(),
             range_sigma: 0.015,
+            max_speed: 2.0,
+            max_turn_rate: 3.0,
             min_range: 0.05,
             max_range: 40.0,
             keyframe_distance: 1.0,
@@ -121,6 +132,18 @@ pub enum NoEstimate2 {
     /// The matcher failed.
     #[error("scan matching failed: {0}")]
     Match(#[from] MatchError2),
+    /// The match moves the scan faster than the robot can ([`Odometry2dConfig::max_speed`],
+    /// [`Odometry2dConfig::max_turn_rate`]): a false minimum.
+    #[error(
+        "the match implies {speed:.2} m/s and {turn_rate:.2} rad/s since the previous scan, \
+         faster than the robot moves"
+    )]
+    ImplausibleMotion {
+        /// Speed the match implies, m/s.
+        speed: f64,
+        /// Turn rate the match implies, rad/s.
+        turn_rate: f64,
+    },
 }
 
 impl NoEstimate2 {
@@ -132,6 +155,7 @@ impl NoEstimate2 {
             Self::TimeNotIncreasing { .. } => "time not increasing",
             Self::Match(MatchError2::TooFewCorrespondences { .. }) => "too few correspondences",
             Self::Match(MatchError2::Degenerate { .. }) => "degenerate geometry",
+            Self::ImplausibleMotion { .. } => "implausible motion",
         }
     }
 }
@@ -191,6 +215,13 @@ pub struct Odometry2d {
 /// 0.4-0.75 s at 4-7 Hz, at most 0.75 m at an indoor robot's 1 m/s: well within the span of
 /// the map (about `keyframes * keyframe_distance`), which therefore still overlaps them.
 const MAX_FAILURES: usize = 3;
+
+/// Shortest interval over which [`Odometry2dConfig::max_speed`] and
+/// [`Odometry2dConfig::max_turn_rate`] bound a match, s, so that by default a scan may move
+/// 1 m and 1.5 rad from the one before it however close their stamps. A log's stamps can be
+/// off by more than a scan period: `intel` stamps scans 1-10 ms apart between which its wheels
+/// moved 0.2-0.3 m, and steps its `ODOM` stamps back by 0.26 s once a second.
+pub const MIN_BOUND_INTERVAL: f64 = 0.5;
 
 impl Odometry2d {
     /// A new odometry with no scan yet; the first scan defines the odometry frame.
@@ -288,7 +319,8 @@ impl Odometry2d {
                     increment.yaw.abs() + 3.0 * sigma.heading,
                     &c.icp,
                 )
-                .map_err(NoEstimate2::from),
+                .map_err(NoEstimate2::from)
+                .and_then(|m| self.plausible(m, dt)),
                 None => Err(NoEstimate2::TooFewPoints { valid: 0 }),
             }
         };
@@ -326,6 +358,18 @@ impl Odometry2d {
             matched: Some(matched),
             dropped_non_finite,
         })
+    }
+
+    /// `matched` if the motion it implies since the last pose, over `dt` (s), is within the
+    /// robot's bounds.
+    fn plausible(&self, matched: Match2, dt: f64) -> Result<Match2, NoEstimate2> {
+        let step = se2::between(&self.pose, &matched.pose);
+        let interval = dt.max(MIN_BOUND_INTERVAL);
+        let (speed, turn_rate) = (step.x.hypot(step.y) / interval, step.yaw.abs() / interval);
+        if speed > self.config.max_speed || turn_rate > self.config.max_turn_rate {
+            return Err(NoEstimate2::ImplausibleMotion { speed, turn_rate });
+        }
+        Ok(matched)
     }
 
     fn add_keyframe(&mut self, points: Vec<Point2<f64>>) {
@@ -372,24 +416,55 @@ mod tests {
     const ANGLE_MIN: f64 = -std::f64::consts::FRAC_PI_2;
     const INCREMENT: f64 = std::f64::consts::PI / 180.0;
 
-    /// Ranges of 180 beams from the centre of a 6 m x 4 m room, m.
-    fn room_ranges() -> Vec<f64> {
+    /// Ranges of 180 beams from `(x, y)` (heading 0) in a 6 m x 4 m room centred on the
+    /// origin, m.
+    fn room_ranges_from(x: f64, y: f64) -> Vec<f64> {
+        // Distance along a beam of direction `d` from `p` to the wall at +-`half`.
+        let to_wall = |d: f64, p: f64, half: f64| {
+            if d.abs() > 1e-12 {
+                (half.copysign(d) - p) / d
+            } else {
+                f64::INFINITY
+            }
+        };
         (0..180)
             .map(|i| {
                 let (s, c) = (ANGLE_MIN + i as f64 * INCREMENT).sin_cos();
-                let tx = if c.abs() > 1e-12 {
-                    3.0 / c.abs()
-                } else {
-                    f64::INFINITY
-                };
-                let ty = if s.abs() > 1e-12 {
-                    2.0 / s.abs()
-                } else {
-                    f64::INFINITY
-                };
-                tx.min(ty)
+                to_wall(c, x, 3.0).min(to_wall(s, y, 2.0))
             })
             .collect()
+    }
+
+    /// Ranges of 180 beams from the centre of the room of [`room_ranges_from`], m.
+    fn room_ranges() -> Vec<f64> {
+        room_ranges_from(0.0, 0.0)
+    }
+
+    /// A match that moves the scan 1.2 m in 0.1 s is rejected (2.4 m/s over the shortest
+    /// bound interval of 0.5 s), and the pose stays at the prediction; the same scan 1 s later
+    /// (1.2 m/s) is accepted.
+    #[test]
+    fn a_match_faster_than_the_robot_is_rejected() {
+        let mut odom = Odometry2d::new(Odometry2dConfig {
+            prior: MotionPrior2::ConstantVelocity,
+            ..Odometry2dConfig::default()
+        });
+        odom.process(0.0, &room_ranges(), ANGLE_MIN, INCREMENT, None)
+            .expect("first scan");
+        let moved = room_ranges_from(1.2, 0.0);
+        let r = odom.process(0.1, &moved, ANGLE_MIN, INCREMENT, None);
+        let Err(NoEstimate2::ImplausibleMotion { speed, turn_rate }) = r else {
+            panic!("{r:?}");
+        };
+        assert!((speed - 2.4).abs() < 0.02 && turn_rate < 0.02, "{r:?}");
+        assert!(odom.pose().x.abs() < 1e-9, "{:?}", odom.pose());
+        let e = odom
+            .process(1.1, &moved, ANGLE_MIN, INCREMENT, None)
+            .expect("1.2 m/s is plausible");
+        assert!(
+            (e.pose.x - 1.2).abs() < 0.01 && e.pose.y.abs() < 0.01,
+            "{e:?}"
+        );
     }
 
     #[test]
