@@ -135,6 +135,73 @@ fn obstacle_profile(scenario: &Scenario) -> Vec<Vec<(f64, f64)>> {
 /// One line of a chart: label, colour, points.
 type Series<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
 
+/// A plot's drawing area, filled white.
+type Root<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+/// A chart of f64 against f64 on a [`Root`].
+type Chart<'r, 'a> = ChartContext<
+    'r,
+    BitMapBackend<'a>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A white plot of [`SIZE`] on `path`.
+fn root(path: &Path) -> Result<Root<'_>, String> {
+    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    Ok(root)
+}
+
+/// A chart on `root` titled `title`, `x` and `y` its axes' ranges and `desc` their labels,
+/// the mesh drawn.
+fn chart<'r, 'a>(
+    root: &'r Root<'a>,
+    title: &str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    desc: (&str, &str),
+) -> Result<Chart<'r, 'a>, String> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
+/// Draws `points` as a labelled line of `colour`.
+fn line(
+    chart: &mut Chart<'_, '_>,
+    label: &str,
+    colour: RGBColor,
+    points: impl IntoIterator<Item = (f64, f64)>,
+) -> Result<(), String> {
+    chart
+        .draw_series(LineSeries::new(points, colour.stroke_width(2)))
+        .map_err(|e| e.to_string())?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+    Ok(())
+}
+
+/// Draws the legend of `chart` and writes `root` out.
+fn finish<'r, 'a: 'r>(chart: &mut Chart<'r, 'a>, root: &Root<'a>) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
 /// A chart on `path` with the time axis of `samples`, the states shaded, and `series`
 /// (label, colour, points) drawn over it.
 fn time_chart(
@@ -144,26 +211,13 @@ fn time_chart(
     samples: &[Sample],
     series: &[Series<'_>],
 ) -> Result<(), String> {
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root(path)?;
     let t = range(samples.iter().map(|s| s.t), (0.0, 1.0));
     let y = range(
         series.iter().flat_map(|s| s.2.iter().map(|p| p.1)),
         (0.0, 1.0),
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(t, y.clone())
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(y_label)
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let mut chart = chart(&root, title, t, y.clone(), ("time (s)", y_label))?;
     for (start, end, state) in state_spans(samples) {
         chart
             .draw_series(std::iter::once(Rectangle::new(
@@ -177,23 +231,10 @@ fn time_chart(
             });
     }
     for (label, colour, points) in series {
-        let colour = *colour;
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().copied().filter(|p| p.1.is_finite()),
-                colour.stroke_width(2),
-            ))
-            .map_err(|e| e.to_string())?
-            .label(*label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        let finite = points.iter().copied().filter(|p| p.1.is_finite());
+        line(&mut chart, label, *colour, finite)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    finish(&mut chart, &root)
 }
 
 /// The chassis x-z trajectory (base_link, and the bottom corners of the chassis box) over the
@@ -230,21 +271,14 @@ fn trajectory_chart(
         (0.0, 1.0),
     );
     let z_top = base.iter().map(|p| p.1).fold(0.5, f64::max) + 0.1;
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("chassis trajectory over the obstacle", ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x, -0.05..z_top)
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("z (m)")
-        .draw()
-        .map_err(|e| e.to_string())?;
+    let root = root(path)?;
+    let mut chart = chart(
+        &root,
+        "chassis trajectory over the obstacle",
+        x,
+        -0.05..z_top,
+        ("x (m)", "z (m)"),
+    )?;
     chart
         .draw_series(
             profile
@@ -264,19 +298,9 @@ fn trajectory_chart(
         ("chassis bottom, front", RED, front),
         ("chassis bottom, rear", GREEN, rear),
     ] {
-        chart
-            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
-            .map_err(|e| e.to_string())?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour));
+        line(&mut chart, label, colour, points)?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    finish(&mut chart, &root)
 }
 
 /// Writes `lift.png`, `control.png`, `error.png` and `trajectory.png` into `dir`; returns
