@@ -117,6 +117,12 @@ impl Pose {
         rpy_from_rotation(&self.rotation)
     }
 
+    /// The planar part (x, y, yaw) of this pose, for a frame that moves on a plane: the
+    /// projection that [`crate::Pose2`] code (skid-steer, 2D odometry) works in.
+    pub fn planar(&self) -> crate::Pose2 {
+        crate::Pose2::new(self.translation.x, self.translation.y, self.rpy().z)
+    }
+
     /// `self * other`: if `self` is `x_B^I` and `other` is `x_P^B`, the result is `x_P^I`
     /// (eq. 3.1, 3.2, 3.6).
     pub fn compose(&self, other: &Pose) -> Pose {

@@ -125,3 +125,16 @@ fn rpy_at_gimbal_lock_still_reproduces_the_rotation() {
     let again = rotation_from_rpy(back.x, back.y, back.z);
     assert!((r.matrix() - again.matrix()).norm() < 1e-9);
 }
+
+/// The planar part keeps x, y and the ZYX yaw, whatever the roll and pitch (a robot on a
+/// tilted floor still has its heading).
+#[test]
+fn planar_keeps_position_and_yaw() {
+    let pose = Pose::new(
+        Vector3::new(1.5, -2.0, 0.3),
+        rotation_from_rpy(0.2, -0.3, 2.5),
+    );
+    let p = pose.planar();
+    assert_eq!((p.x, p.y), (1.5, -2.0));
+    assert!((p.yaw - 2.5).abs() < 1e-12, "{p:?}");
+}

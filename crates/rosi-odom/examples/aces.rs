@@ -11,7 +11,7 @@
 use std::path::PathBuf;
 
 use nalgebra::Vector2;
-use rosi_kinematics::{Pose, Pose2};
+use rosi_kinematics::Pose2;
 use rosi_odom::clf::{ClfLog, read_clf};
 use rosi_odom::icp2d::{LineMap2, PosePrior2, match_scan};
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig, scan_to_points};
@@ -22,15 +22,6 @@ use rosi_odom::run2d::{
 };
 use rosi_odom::se2;
 use rosi_odom::trajectory::Trajectory;
-
-/// The planar part of a pose (x, y, yaw).
-fn planar(pose: &Pose) -> Pose2 {
-    Pose2::new(
-        pose.translation.x,
-        pose.translation.y,
-        pose.rotation.euler_angles().2,
-    )
-}
 
 /// Mean translational distances over the short relations of [`direct_alignment`], m.
 struct DirectAlignment {
@@ -85,7 +76,7 @@ fn direct_alignment(
         ) else {
             continue;
         };
-        let truth = planar(&r.delta);
+        let truth = r.delta.planar();
         let Some(aligned) = LineMap2::new(first, config.normal_neighbours, config.normal_radius)
             .and_then(|map| {
                 match_scan(
@@ -100,7 +91,7 @@ fn direct_alignment(
             continue;
         };
         let wheel = se2::compose(
-            &se2::compose(&se2::inverse(&laser), &planar(&w1.inverse().compose(&w2))),
+            &se2::compose(&se2::inverse(&laser), &w1.inverse().compose(&w2).planar()),
             &laser,
         );
         count += 1;

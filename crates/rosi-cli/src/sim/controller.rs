@@ -329,7 +329,7 @@ pub fn run_node(
             input.imu = *m;
         }
         if let Some(m) = truth_in.receive_latest()? {
-            input.pose = Some(planar(&Pose::from(&m.pose)));
+            input.pose = Some(Pose::from(&m.pose).planar());
         }
         let out = core.update(&input);
         seq += 1;
@@ -347,16 +347,6 @@ pub fn run_node(
         })?;
         status_out.publish(&out.status(header))?;
         clock.ack(&tick)?;
-    }
-}
-
-/// The planar pose (x, y, yaw) of `pose`.
-pub fn planar(pose: &Pose) -> Pose2 {
-    let t = pose.translation;
-    Pose2 {
-        x: t.x,
-        y: t.y,
-        yaw: pose.rpy().z,
     }
 }
 
