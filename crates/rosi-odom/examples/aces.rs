@@ -14,11 +14,12 @@ use nalgebra::Vector2;
 use rosi_kinematics::Pose2;
 use rosi_odom::clf::{ClfLog, read_clf};
 use rosi_odom::icp2d::{LineMap2, PosePrior2, match_scan};
-use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig, scan_to_points};
+use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::{Relation, read_relations, triangle_inconsistency};
 use rosi_odom::run2d::{
     LASER_LATENCY_S, RelationsSummary, SHORT_RELATION_S, calibrate_laser_offset,
-    heading_disagreement, odometry_from_log, relations_started_later, synchronised_wheel_odometry,
+    heading_disagreement, laser_points, odometry_from_log, relations_started_later,
+    synchronised_wheel_odometry,
 };
 use rosi_odom::se2;
 use rosi_odom::trajectory::Trajectory;
@@ -48,21 +49,12 @@ fn direct_alignment(
     offset: Vector2<f64>,
     config: &Odometry2dConfig,
 ) -> DirectAlignment {
-    let max_range = config.max_range.min(log.max_range());
+    let points = laser_points(log, config);
     let scan_at = |t: f64| {
         log.scans
             .iter()
             .find(|s| (s.time - t).abs() < 1e-4)
-            .map(|s| {
-                let (points, _non_finite) = scan_to_points(
-                    &s.ranges,
-                    s.angle_min,
-                    s.angle_increment,
-                    config.min_range,
-                    max_range,
-                );
-                points
-            })
+            .map(&points)
     };
     let laser = Pose2::new(offset.x, offset.y, 0.0);
     let distance = |a: &Pose2, b: &Pose2| (a.x - b.x).hypot(a.y - b.y);

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{Matrix2, Point2, Vector2};
 use rosi_kinematics::{Pose2, rotation_angle};
 
 use crate::clf::{ClfLog, LaserScan2, read_clf};
@@ -151,6 +151,26 @@ pub fn synchronised_wheel_odometry(log: &ClfLog, laser_latency: f64) -> Trajecto
     out
 }
 
+/// The valid points of a scan of `log` in the laser frame, m: [`scan_to_points`] with the
+/// range limits of `config`, its maximum capped at the log's own (Carmen logs mark "no return"
+/// with the sensor's maximum range).
+pub fn laser_points<'a>(
+    log: &ClfLog,
+    config: &'a Odometry2dConfig,
+) -> impl Fn(&LaserScan2) -> Vec<Point2<f64>> + 'a {
+    let max_range = config.max_range.min(log.max_range());
+    move |s| {
+        scan_to_points(
+            &s.ranges,
+            s.angle_min,
+            s.angle_increment,
+            config.min_range,
+            max_range,
+        )
+        .0
+    }
+}
+
 /// Turns of the odometry between two consecutive scans below this are left out of
 /// [`calibrate_laser_offset`], rad (3 degrees): the offset's effect, `turn * offset`, is then
 /// under 3 mm for an offset of 6 cm, below the increments' noise.
@@ -165,17 +185,7 @@ const MIN_CALIBRATION_TURN: f64 = 0.05;
 /// `l` and are left out, and a second fit drops the pairs whose residual exceeds three times
 /// the first fit's median (failed matches). `None` with fewer than 20 turning pairs.
 pub fn calibrate_laser_offset(log: &ClfLog, config: &Odometry2dConfig) -> Option<Vector2<f64>> {
-    let max_range = config.max_range.min(log.max_range());
-    let points = |s: &LaserScan2| {
-        scan_to_points(
-            &s.ranges,
-            s.angle_min,
-            s.angle_increment,
-            config.min_range,
-            max_range,
-        )
-        .0
-    };
+    let points = laser_points(log, config);
     let (odometry, _) = acquisition_odometry(log, LASER_LATENCY_S);
     let pairs: Vec<(Matrix2<f64>, Vector2<f64>)> = log
         .scans
