@@ -103,12 +103,30 @@ pub fn check_channel<R: RosMessage>(channel: &ChannelInfo) -> Result<(), BagErro
     }
 }
 
-/// A bag read into memory.
+/// An open bag. A file is memory-mapped, not read into a buffer: a bag of a long run (the
+/// simulated VLP-16 alone logs about 6.4 GB an hour, compressed) is paged in as it is read,
+/// as the kernel's page cache, which it can drop again under memory pressure.
 #[derive(Debug)]
 pub struct Bag {
     path: PathBuf,
-    bytes: Vec<u8>,
+    bytes: Storage,
     complete: bool,
+}
+
+/// The bytes of a bag: a file mapped read-only, or a buffer given by the caller.
+#[derive(Debug)]
+enum Storage {
+    Mapped(memmap2::Mmap),
+    Owned(Vec<u8>),
+}
+
+impl Storage {
+    fn as_slice(&self) -> &[u8] {
+        match self {
+            Self::Mapped(map) => map,
+            Self::Owned(bytes) => bytes,
+        }
+    }
 }
 
 impl Bag {
@@ -117,8 +135,8 @@ impl Bag {
         let bag = Self::read(path.as_ref())?;
         if !bag.complete {
             return Err(BagError::Truncated {
+                size: bag.size(),
                 path: bag.path,
-                size: bag.bytes.len() as u64,
             });
         }
         Ok(bag)
@@ -131,14 +149,19 @@ impl Bag {
 
     /// A bag from bytes in memory; `path` names it in errors.
     pub fn from_bytes(bytes: Vec<u8>, path: PathBuf, recovering: bool) -> Result<Self, BagError> {
-        if !bytes.starts_with(MAGIC) {
+        Self::from_storage(Storage::Owned(bytes), path, recovering)
+    }
+
+    fn from_storage(bytes: Storage, path: PathBuf, recovering: bool) -> Result<Self, BagError> {
+        if !bytes.as_slice().starts_with(MAGIC) {
             return Err(BagError::NotMcap { path });
         }
-        let complete = bytes.len() >= 2 * MAGIC.len() + RECORD_PREFIX && bytes.ends_with(MAGIC);
+        let slice = bytes.as_slice();
+        let complete = slice.len() >= 2 * MAGIC.len() + RECORD_PREFIX && slice.ends_with(MAGIC);
         if !complete && !recovering {
             return Err(BagError::Truncated {
                 path,
-                size: bytes.len() as u64,
+                size: slice.len() as u64,
             });
         }
         Ok(Self {
@@ -149,11 +172,22 @@ impl Bag {
     }
 
     fn read(path: &Path) -> Result<Self, BagError> {
-        let bytes = std::fs::read(path).map_err(|source| BagError::Io {
+        let io = |source| BagError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
-        Self::from_bytes(bytes, path.to_path_buf(), true)
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let bytes = if file.metadata().map_err(io)?.len() == 0 {
+            // Nothing to map (mapping zero bytes is an error on some systems).
+            Storage::Owned(Vec::new())
+        } else {
+            // SAFETY: the map is read-only and only read through `&[u8]`. The one hazard is
+            // another process truncating the file while it is mapped (reads past the new end
+            // fault); a bag is only ever appended to while it is recorded, and the map keeps
+            // the length the file had when it was opened.
+            Storage::Mapped(unsafe { memmap2::Mmap::map(&file) }.map_err(io)?)
+        };
+        Self::from_storage(bytes, path.to_path_buf(), true)
     }
 
     /// The file.
@@ -168,12 +202,12 @@ impl Bag {
 
     /// The size of the file, bytes.
     pub fn size(&self) -> u64 {
-        self.bytes.len() as u64
+        self.bytes.as_slice().len() as u64
     }
 
     /// The file's bytes.
     pub(crate) fn bytes(&self) -> &[u8] {
-        &self.bytes
+        self.bytes.as_slice()
     }
 
     /// The messages in file order, each chunk checked (CRC, decompression, records) as it is
@@ -181,7 +215,7 @@ impl Bag {
     pub fn messages(&self) -> Messages<'_> {
         Messages {
             path: &self.path,
-            buf: &self.bytes,
+            buf: self.bytes.as_slice(),
             pos: MAGIC.len(),
             chunk: 0,
             pending: VecDeque::new(),

@@ -334,9 +334,24 @@ fn the_bag_topics_and_commands_are_those_of_the_rosi_profile() {
     assert_eq!(cmd.to_ros(), raw);
 }
 
-/// Writes `bytes` as a file and opens it.
+/// Writes `bytes` as a file and opens it (mapped, as any bag file is), recovering or not.
+/// The file is removed at once; its map stays readable.
 fn open_bytes(bytes: &[u8], recovering: bool) -> Result<Bag, BagError> {
-    Bag::from_bytes(bytes.to_vec(), PathBuf::from("damaged.mcap"), recovering)
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("damaged.mcap");
+    std::fs::write(&path, bytes).unwrap();
+    let file = if recovering {
+        Bag::open_recovering(&path)
+    } else {
+        Bag::open(&path)
+    };
+    // The same from a buffer in memory.
+    let buffer = Bag::from_bytes(bytes.to_vec(), path, recovering);
+    assert_eq!(
+        file.as_ref().map(Bag::size).map_err(ToString::to_string),
+        buffer.as_ref().map(Bag::size).map_err(ToString::to_string)
+    );
+    file
 }
 
 /// Decodes `msg` as a `T`.
@@ -470,9 +485,16 @@ fn an_unknown_schema_and_a_missing_topic_are_named() {
     let text = err.to_string();
     assert!(text.contains("/rosi/sensors/imu") && text.contains("sensor_msgs/msg/JointState"));
     assert!(text.contains("expected sensor_msgs/msg/Imu"), "{text}");
-    // Not an MCAP at all.
-    let err = open_bytes(b"hello, world", false).unwrap_err();
-    assert!(matches!(err, BagError::NotMcap { .. }), "{err}");
+    // Not an MCAP at all, or nothing.
+    for bytes in [&b"hello, world"[..], b""] {
+        for recovering in [false, true] {
+            let err = open_bytes(bytes, recovering).unwrap_err();
+            assert!(matches!(err, BagError::NotMcap { .. }), "{err}");
+        }
+    }
+    // No file.
+    let err = Bag::open(dir.path().join("none.mcap")).unwrap_err();
+    assert!(matches!(err, BagError::Io { .. }), "{err}");
 }
 
 /// Per topic, the log times of its messages as a full read finds them, sorted.
