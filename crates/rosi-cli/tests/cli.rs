@@ -68,7 +68,7 @@ fn out_writes_the_plots_and_the_trace() {
 }
 
 #[test]
-fn odom_names_the_malformed_line_of_a_log() {
+fn odom_names_the_log_and_its_malformed_line() {
     let dir = std::env::temp_dir().join(format!("rosi-cli-odom-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let log = dir.join("bad.clf");
@@ -77,20 +77,32 @@ fn odom_names_the_malformed_line_of_a_log() {
         "# a Carmen log\nODOM 0 0 0 0 0 0 1.0 host 1.0\nFLASER 3 1.0 2.0\n",
     )
     .expect("write log");
-    let out = rosi_cli(&[
-        "odom",
-        "--input",
-        log.to_str().expect("UTF-8 path"),
-        "--out",
-        dir.join("out").to_str().expect("UTF-8 path"),
-    ]);
+    let odom = || {
+        rosi_cli(&[
+            "odom",
+            "--input",
+            log.to_str().expect("UTF-8 path"),
+            "--out",
+            dir.join("out").to_str().expect("UTF-8 path"),
+        ])
+    };
+    let out = odom();
     assert_eq!(out.status.code(), Some(2), "{out:?}");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.starts_with("rosi-cli: ") && stderr.contains("line 3"),
+        stderr.starts_with(&format!("rosi-cli: {}: line 3: ", log.display())),
         "{stderr}"
     );
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    // A log without any scan is named too.
+    std::fs::write(&log, "# a Carmen log\nODOM 0 0 0 0 0 0 1.0 host 1.0\n").expect("write log");
+    let out = odom();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        stderr.trim_end(),
+        format!("rosi-cli: {}: the log holds no laser scan", log.display())
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -104,10 +104,7 @@ pub fn read_clf(path: &Path) -> Result<ClfLog, OdomError> {
     } else {
         Box::new(file)
     };
-    parse_clf(BufReader::new(reader)).map_err(|e| match e {
-        OdomError::Io { source, .. } => OdomError::io(path, source),
-        other => other,
-    })
+    parse_clf(BufReader::new(reader)).map_err(|e| e.in_file(path))
 }
 
 /// Parses a Carmen log from text. A malformed `FLASER` or `ODOM` line is an error that names
@@ -119,6 +116,7 @@ pub fn parse_clf(reader: impl BufRead) -> Result<ClfLog, OdomError> {
         let line = line.map_err(|e| OdomError::io("<clf>", e))?;
         let mut fields = line.split_ascii_whitespace();
         let parse = |reason: String| OdomError::Parse {
+            path: "<clf>".into(),
             line: line_no,
             reason,
         };
@@ -258,7 +256,7 @@ FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
         }
         let bad = LOG.replace("ODOM 1.0", "ODOM x1.0");
         match parse_clf(bad.as_bytes()) {
-            Err(OdomError::Parse { line, reason }) => {
+            Err(OdomError::Parse { line, reason, .. }) => {
                 assert_eq!(line, 3);
                 assert!(reason.contains("x1.0"), "{reason}");
             }

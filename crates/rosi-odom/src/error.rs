@@ -14,16 +14,21 @@ pub enum OdomError {
         source: std::io::Error,
     },
     /// A line of a Carmen log or a relations file could not be parsed.
-    #[error("line {line}: {reason}")]
+    #[error("{path}: line {line}: {reason}")]
     Parse {
+        /// The file (`<clf>` or `<relations>` for text parsed from memory).
+        path: PathBuf,
         /// 1-based line number in the (decompressed) file.
         line: usize,
         /// What is wrong with it.
         reason: String,
     },
     /// The log holds no laser scan.
-    #[error("the log holds no laser scan")]
-    NoScans,
+    #[error("{path}: the log holds no laser scan")]
+    NoScans {
+        /// The log.
+        path: PathBuf,
+    },
 }
 
 impl OdomError {
@@ -32,6 +37,20 @@ impl OdomError {
         OdomError::Io {
             path: path.into(),
             source,
+        }
+    }
+
+    /// The same error naming the file `path` (the parsers, reading text from memory or a
+    /// stream, name a placeholder).
+    pub(crate) fn in_file(self, path: &std::path::Path) -> Self {
+        match self {
+            OdomError::Io { source, .. } => OdomError::io(path, source),
+            OdomError::Parse { line, reason, .. } => OdomError::Parse {
+                path: path.to_path_buf(),
+                line,
+                reason,
+            },
+            other => other,
         }
     }
 }

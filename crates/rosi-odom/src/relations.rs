@@ -39,6 +39,7 @@ pub fn parse_relations(reader: impl BufRead) -> Result<Vec<Relation>, OdomError>
             .collect::<Option<_>>()
             .filter(|v: &Vec<f64>| v.len() == 8)
             .ok_or_else(|| OdomError::Parse {
+                path: "<relations>".into(),
                 line: index + 1,
                 reason: format!("expected 8 numbers `t1 t2 x y z roll pitch yaw`, got '{text}'"),
             })?;
@@ -54,7 +55,7 @@ pub fn parse_relations(reader: impl BufRead) -> Result<Vec<Relation>, OdomError>
 /// Reads a relations file.
 pub fn read_relations(path: &Path) -> Result<Vec<Relation>, OdomError> {
     let file = std::fs::File::open(path).map_err(|e| OdomError::io(path, e))?;
-    parse_relations(std::io::BufReader::new(file))
+    parse_relations(std::io::BufReader::new(file)).map_err(|e| e.in_file(path))
 }
 
 /// The relations metric over a trajectory.
@@ -161,6 +162,17 @@ mod tests {
         assert!(short.translation.max < 1e-9);
         let err = parse_relations("0 1 2\n".as_bytes());
         assert!(matches!(err, Err(OdomError::Parse { line: 1, .. })));
+        // Read from a file, the error names it.
+        let path = std::env::temp_dir().join(format!("rosi-relations-{}", std::process::id()));
+        std::fs::write(&path, "0 1 2 0 0 0 0 0\n1 2 x 0 0 0 0 0\n").expect("write");
+        let err = read_relations(&path)
+            .expect_err("line 2 is malformed")
+            .to_string();
+        std::fs::remove_file(&path).ok();
+        assert!(
+            err.starts_with(&format!("{}: line 2: expected 8 numbers", path.display())),
+            "{err}"
+        );
     }
 
     #[test]

@@ -377,7 +377,9 @@ pub fn run_clf_odometry(
     }
     let log = read_clf(input)?;
     if log.scans.is_empty() {
-        return Err(OdomError::NoScans);
+        return Err(OdomError::NoScans {
+            path: input.to_path_buf(),
+        });
     }
     let relations_path = options
         .relations
