@@ -91,7 +91,9 @@ pub enum ObstacleKind {
 pub struct Obstacle {
     /// What it is.
     pub kind: ObstacleKind,
-    /// Distance along the floor from below the base_link origin to the obstacle's near edge, m.
+    /// Distance along the floor from below the base_link origin to the obstacle's near edge,
+    /// m: a step's face; a bump's near face in its upper quarter (a rail's head, not its low
+    /// foot, which the tracks roll over).
     pub distance: f64,
     /// Height of its top above the floor, m (negative for a step down).
     pub height: f64,
@@ -110,7 +112,8 @@ pub struct ProfileConfig {
     pub horizontal_tolerance: f64,
     /// Points farther than this from the floor line belong to an obstacle, m.
     pub obstacle_threshold: f64,
-    /// Obstacle points within this of the nearest one along the floor form its near face, m.
+    /// The near face is settled on the face's returns within this of it along the floor (or
+    /// within their noise, if larger), m.
     pub face_tolerance: f64,
     /// A rise that comes back to the floor within this is a bump, m.
     pub bump_max_width: f64,
@@ -120,7 +123,9 @@ pub struct ProfileConfig {
     pub range_sigma: f64,
     /// A point must be this many range-noise deviations (across the floor) off the floor.
     pub noise_factor: f64,
-    /// The top of an obstacle: its points within this of the highest, m.
+    /// The top of an obstacle (the lower floor of a drop): first its returns within this of
+    /// the highest (lowest), then those within this of the settled top (or within their
+    /// noise across the floor, if larger), m.
     pub top_tolerance: f64,
     /// The top (or lower floor) is measured within this beyond the near edge, m.
     pub top_window: f64,
@@ -187,13 +192,28 @@ pub fn find_obstacle(
             .map(|&i| ahead[i].x)
             .fold(f64::INFINITY, f64::min)
     };
-    // The floor: the best supported horizontal line that reaches near the robot.
+    // The floor the robot stands on: the surface of the horizontal line that starts nearest
+    // the robot (within `floor_reach` of the nearest return), and of its lines the best
+    // supported (the noisy steep returns near the robot can split it into short lines of
+    // poor slope). Not simply the best supported line: close to a step the step's top is a
+    // longer line than the strip of floor before it, and taken for the floor it hid the step.
     let closest = ahead.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
-    let floor = lines
+    let candidates: Vec<&Line2> = lines
         .iter()
         .filter(|l| horizontal(l) && nearest(l) <= closest + config.floor_reach)
-        .max_by_key(|l| l.inliers.len())
+        .collect();
+    let first = candidates
+        .iter()
+        .min_by(|a, b| nearest(a).total_cmp(&nearest(b)))
         .ok_or(ProfileError::NoFloor)?;
+    // Height of a (horizontal) line at `x`, m.
+    let z_at = |l: &Line2, x: f64| (l.offset - l.normal.x * x) / l.normal.y;
+    let start = nearest(first);
+    let floor = candidates
+        .iter()
+        .filter(|l| (z_at(l, start) - z_at(first, start)).abs() <= 2.0 * config.obstacle_threshold)
+        .max_by_key(|l| l.inliers.len())
+        .unwrap_or(first);
     // Refit the floor, weighting each inlier by its range noise across the floor: grazing
     // returns fix the floor's slope far better than the steep ones below the laser.
     let mut floor_pts: Vec<ProfilePoint> = floor.inliers.iter().map(|&i| ahead[i]).collect();
@@ -261,27 +281,69 @@ pub fn find_obstacle(
             .copied()
             .filter(|p| level(p) > 1.0)
             .collect();
-        let u0 = above.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min);
-        let face: Vec<f64> = above
-            .iter()
-            .map(|p| u(p))
-            .filter(|&v| v <= u0 + config.face_tolerance)
-            .collect();
-        let distance = face.iter().sum::<f64>() / face.len() as f64;
+        let first = above.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min);
         let far = above.iter().map(|p| u(p)).fold(f64::NEG_INFINITY, f64::max);
-        // The top: the median height of the points near the highest.
-        // The top near the edge, where the floor line is best known.
-        let near: Vec<f64> = above
+        // Range noise of a point across the floor and along it, m.
+        let ray = |p: &ProfilePoint| (p - laser).normalize();
+        let sigma_h = |p: &ProfilePoint| config.range_sigma * ray(p).dot(&up).abs();
+        let sigma_u = |p: &ProfilePoint| config.range_sigma * ray(p).dot(&fwd).abs();
+        // A first top, within `top_window` of the first raised return (near the robot, where
+        // the floor line is best known): the median of the returns near the highest. It is
+        // biased up by the noise (1 cm at half a metre, where the noise across the floor is
+        // near a centimetre), so it only serves to pick the face's and the top's returns below.
+        let near: Vec<&ProfilePoint> = above
             .iter()
-            .filter(|p| u(p) <= distance + config.top_window)
-            .map(|p| h(p))
+            .copied()
+            .filter(|p| u(p) <= first + config.top_window)
             .collect();
-        let highest = second_extreme(&near, |a, b| b.total_cmp(a));
-        let height = median(
-            near.iter()
+        let heights: Vec<f64> = near.iter().map(|p| h(p)).collect();
+        let highest = second_extreme(&heights, |a, b| b.total_cmp(a));
+        let rough = median(
+            heights
+                .iter()
                 .copied()
                 .filter(|&v| v >= highest - config.top_tolerance),
         );
+        let band_h =
+            |p: &ProfilePoint| (config.noise_factor * sigma_h(p)).max(config.top_tolerance);
+        let band_u =
+            |p: &ProfilePoint| (config.noise_factor * sigma_u(p)).max(config.face_tolerance);
+        // The near face, from the nearest return above half the height: the returns near
+        // it in the upper quarter of the height (below the top's returns), settled on the
+        // median of those within their noise of it. The nearest alone is biased toward the
+        // robot by the noise along the floor (about 1 cm at grazing angles); the upper quarter
+        // is a rail's head, under which its web, 3 cm behind, is seen too. A rail's foot, a
+        // flange of 10-20 % of its height that the tracks roll over, is not the edge a
+        // flipper meets, and, a centimetre or two high, is seen above the floor's noise only
+        // at times: measured from it, the distance jumped by the foot's overhang (4 cm).
+        let nearest_upper = above
+            .iter()
+            .filter(|p| h(p) > 0.5 * rough)
+            .map(|p| u(p))
+            .fold(f64::INFINITY, f64::min);
+        // Returns of the face above `fraction` of the height, near the nearest.
+        let face_above = |fraction: f64| -> Vec<&ProfilePoint> {
+            above
+                .iter()
+                .copied()
+                .filter(|p| h(p) > fraction * rough && h(p) < rough - band_h(p))
+                .filter(|p| u(p) <= nearest_upper + band_u(p))
+                .collect()
+        };
+        let mut face = face_above(0.75);
+        if face.len() < 2 {
+            // A low face seen from near: the noise of the top takes up its upper quarter.
+            face = face_above(0.5);
+        }
+        let distance = settle(nearest_upper, face.iter().map(|p| (u(p), band_u(p))));
+        // The top: the returns beyond the face (on the top, not its edge) settled the same
+        // way from the first top; without any, the first top.
+        let top: Vec<&ProfilePoint> = near
+            .iter()
+            .copied()
+            .filter(|p| u(p) > distance + band_u(p) && h(p) > 0.5 * rough)
+            .collect();
+        let height = settle(rough, top.iter().map(|p| (h(p), band_h(p))));
         let width = far - distance;
         let kind = if back.is_some() && width <= config.bump_max_width {
             ObstacleKind::Bump
@@ -365,6 +427,24 @@ fn weighted_floor(
     // z - b x = a  <=>  n . p = offset with n = (-b, 1) / norm.
     let norm = (1.0 + b * b).sqrt();
     Some((nalgebra::Vector2::new(-b, 1.0) / norm, a / norm))
+}
+
+/// An estimate moved from `start` to the median of the values within their band of it
+/// (`(value, band)` pairs), three times: the median of the values about the estimate, not of
+/// those on one side of it. It stays where no value is within.
+fn settle(start: f64, values: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
+    (0..3).fold(start, |estimate, _| {
+        let within: Vec<f64> = values
+            .clone()
+            .filter(|&(v, band)| (v - estimate).abs() <= band)
+            .map(|(v, _)| v)
+            .collect();
+        if within.is_empty() {
+            estimate
+        } else {
+            median(within.into_iter())
+        }
+    })
 }
 
 /// Medians of three consecutive values (the values themselves when fewer than three): a

@@ -139,7 +139,7 @@ fn rail(z: f64, c: f64) -> Vec<Point2<f64>> {
 fn rail_height_and_distance() {
     let z = floor_z(&RobotGeometry::rosi());
     for c in [1.0, 1.4] {
-        check(rail(z, c), ObstacleKind::Bump, c - 0.075, 0.18);
+        check(rail(z, c), ObstacleKind::Bump, c - 0.0375, 0.18);
     }
 }
 

@@ -1,0 +1,179 @@
+//! The obstacle profile (rosi-odom) on scans of the simulated 2D laser (rosi-sim): rapier ray
+//! casts against the step and rail scenarios' colliders, with the laser's 1 cm range noise,
+//! read from the bus message the way a node would (beam geometry and range limits from the
+//! message, the mounting pose from the sensor configuration).
+//!
+//! Truth: the step's near face stands at `obstacle_distance`; the rail's head (its upper
+//! quarter, `RAIL_HEAD_WIDTH` wide, centred on `obstacle_distance`) half a head nearer. The
+//! distance is measured from below base_link, whose x the simulation reports. Targets of the
+//! issue: height within 1 cm, distance within 2 cm.
+
+use rosi_kinematics::Pose2;
+use rosi_odom::profile::{
+    LaserSpec, Obstacle, ObstacleKind, ProfileConfig, find_obstacle, profile_points,
+};
+use rosi_sim::{RAIL_HEAD_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig};
+
+/// Obstacles of each kind: the thesis' step (0.14 m) and rail (0.18 m), lower and higher.
+const CASES: [(ScenarioKind, f64); 6] = [
+    (ScenarioKind::Step, 0.10),
+    (ScenarioKind::Step, 0.14),
+    (ScenarioKind::Step, 0.20),
+    (ScenarioKind::Rail, 0.12),
+    (ScenarioKind::Rail, 0.18),
+    (ScenarioKind::Rail, 0.22),
+];
+
+/// What one scan gave.
+struct Seen {
+    /// The estimate (`None`: no obstacle found).
+    found: Option<Obstacle>,
+    /// True distance from below base_link to the near edge, m.
+    distance: f64,
+    /// Body pitch when the scan was taken, rad.
+    pitch: f64,
+}
+
+/// The robot at rest, `gap` m before the obstacle's near edge, with its flippers at the
+/// simulation's default (tips raised 20 degrees): the estimate from a scan taken at rest.
+fn seen(scenario: Scenario, gap: f64, seed: u64) -> Seen {
+    let edge = match scenario.kind {
+        ScenarioKind::Rail => scenario.obstacle_distance - 0.5 * RAIL_HEAD_WIDTH,
+        _ => scenario.obstacle_distance,
+    };
+    let sensors = SensorConfig::default().with_lidar(None);
+    let laser = sensors.laser.expect("the default sensors have a 2D laser");
+    let config = SimConfig::new(scenario)
+        .with_seed(seed)
+        .with_start(Pose2::new(edge - gap, 0.0, 0.0))
+        .with_sensors(sensors);
+    let mut sim = Sim::new(config).expect("a valid configuration");
+    // Settle onto the ground (0.5 s), then take the next two scans: the second is wholly at rest.
+    for _ in 0..(0.5 / sim.dt()) as usize {
+        sim.step();
+    }
+    let mut scans = 0;
+    while scans < 2 {
+        scans += usize::from(sim.step().laser_scan);
+    }
+    let scan = sim.laser_scan().expect("a laser");
+    let spec = LaserSpec {
+        fov: -2.0 * scan.angle_min,
+        resolution: scan.angle_increment,
+        min_range: f64::from(scan.range_min),
+        max_range: f64::from(scan.range_max),
+    };
+    let ranges: Vec<f64> = scan.ranges().iter().map(|&r| f64::from(r)).collect();
+    let (points, _no_return) = profile_points(&ranges, &spec, &laser.mount);
+    let origin = laser.mount.translation;
+    let found = find_obstacle(
+        &points,
+        nalgebra::Point2::new(origin.x, origin.z),
+        &ProfileConfig::default(),
+    )
+    .expect("the floor ahead is in view");
+    Seen {
+        found,
+        distance: edge - sim.pose().translation.x,
+        pitch: sim.pose().rotation.euler_angles().1,
+    }
+}
+
+/// The kind each scenario's obstacle should be given.
+fn kind_of(kind: ScenarioKind) -> ObstacleKind {
+    match kind {
+        ScenarioKind::Rail => ObstacleKind::Bump,
+        _ => ObstacleKind::StepUp,
+    }
+}
+
+/// The `q` quantile (0..1) of the values, by rank.
+fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Steps and rails of three heights each, 0.7-2.5 m ahead of the robot standing level on the
+/// floor, three noise seeds: 90 scans. Beyond about 2.5 m the far side of a rail lies in its
+/// shadow (the laser is 0.43 m above the floor) and the rail reads as a step up; nearer than
+/// about 0.65 m the raised front flippers touch the obstacle and tilt the robot (see the next
+/// test).
+///
+/// Asserted: every kind right; 95 % of the heights within the issue's 1 cm and of the
+/// distances within its 2 cm, and none beyond 1.5 times that. On 2026-12-18: heights mean
+/// 0.22 cm, worst 1.05 cm (a 0.20 m step at 0.7 m), distances mean 0.51 cm, worst 2.11 cm (a
+/// 0.12 m rail at 2 m, whose head is a 3 cm face hit by two or three beams there); 88 of the 90
+/// within both targets.
+#[test]
+fn the_simulated_laser_measures_steps_and_rails() {
+    let (mut heights, mut distances) = (Vec::new(), Vec::new());
+    for (kind, height) in CASES {
+        for gap in [0.7, 1.0, 1.5, 2.0, 2.5] {
+            for seed in 1..=3 {
+                let s = seen(Scenario::new(kind).with_height(height), gap, seed);
+                let o = s
+                    .found
+                    .unwrap_or_else(|| panic!("{kind} {height} m at {gap} m: no obstacle"));
+                let (dh, dd) = (o.height - height, o.distance - s.distance);
+                println!(
+                    "{kind} {height:.2} m, {:.3} m ahead, seed {seed}: {:?} height {:.4} \
+                     ({dh:+.4}) m, distance {:.4} ({dd:+.4}) m",
+                    s.distance, o.kind, o.height, o.distance
+                );
+                assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+                assert!(
+                    s.pitch.abs() < 0.5f64.to_radians(),
+                    "not level: {}",
+                    s.pitch
+                );
+                heights.push(dh.abs());
+                distances.push(dd.abs());
+            }
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let within = heights
+        .iter()
+        .zip(&distances)
+        .filter(|&(&h, &d)| h < 0.01 && d < 0.02)
+        .count();
+    let (h95, d95) = (quantile(&heights, 0.95), quantile(&distances, 0.95));
+    let (h_worst, d_worst) = (quantile(&heights, 1.0), quantile(&distances, 1.0));
+    println!(
+        "{} scans: height mean {:.4} m, p95 {h95:.4} m, worst {h_worst:.4} m; distance mean \
+         {:.4} m, p95 {d95:.4} m, worst {d_worst:.4} m; {within} within 1 cm and 2 cm",
+        heights.len(),
+        mean(&heights),
+        mean(&distances)
+    );
+    assert!(h95 < 0.01 && d95 < 0.02, "p95 {h95} m, {d95} m");
+    assert!(
+        h_worst < 0.015 && d_worst < 0.03,
+        "worst {h_worst} m, {d_worst} m"
+    );
+}
+
+/// Half a metre before the obstacle the raised front flippers rest on it and the robot leans
+/// back (2-5 cm lower floor at the laser), and the floor in view before it is a strip of
+/// 10-20 cm: the obstacle is still found, of the right kind, and its height within 2 cm. The
+/// floor used to be the best supported horizontal line; there the obstacle's top is longer
+/// than that strip, and taken for the floor it hid every step at 0.5-0.7 m ("no obstacle").
+#[test]
+fn an_obstacle_close_ahead_is_not_taken_for_the_floor() {
+    for (kind, height) in CASES {
+        for gap in [0.5, 0.6] {
+            for seed in 1..=3 {
+                let s = seen(Scenario::new(kind).with_height(height), gap, seed);
+                let o = s
+                    .found
+                    .unwrap_or_else(|| panic!("{kind} {height} m at {gap} m: no obstacle"));
+                assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+                assert!(
+                    (o.height - height).abs() < 0.02,
+                    "{kind} {height} m at {gap} m: {o:?}"
+                );
+            }
+        }
+    }
+}
