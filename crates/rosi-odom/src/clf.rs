@@ -87,6 +87,37 @@ impl ClfLog {
         self.odometry.windows(2).all(|w| w[0].time <= w[1].time)
     }
 
+    /// Which scans to keep so that the stamps increase: those of the longest strictly
+    /// increasing run of stamps in file order, i.e. the fewest set aside. A log's order is the
+    /// order in which its logger received the scans; a stamp out of it is the odd one. `intel`
+    /// stamps one scan in about twenty up to a second late, after which the next 1-4 scans,
+    /// in their regular 0.2 s cadence, come before it: keeping whatever increases from the
+    /// first scan on set aside 1612 scans there, this 787.
+    pub fn scans_in_time_order(&self) -> Vec<bool> {
+        // Patience sorting: `tails[k]` is the scan ending the best increasing run of length
+        // k + 1 found so far (the one with the smallest stamp), `before[i]` the scan before
+        // scan `i` in its run.
+        let times: Vec<f64> = self.scans.iter().map(|s| s.time).collect();
+        let mut tails: Vec<usize> = Vec::new();
+        let mut before: Vec<Option<usize>> = vec![None; times.len()];
+        for (i, &t) in times.iter().enumerate() {
+            let k = tails.partition_point(|&j| times[j] < t);
+            before[i] = k.checked_sub(1).map(|k| tails[k]);
+            if k == tails.len() {
+                tails.push(i);
+            } else {
+                tails[k] = i;
+            }
+        }
+        let mut keep = vec![false; times.len()];
+        let mut at = tails.last().copied();
+        while let Some(i) = at {
+            keep[i] = true;
+            at = before[i];
+        }
+        keep
+    }
+
     /// The largest range in the log, m: Carmen logs mark "no return" with the sensor's maximum.
     pub fn max_range(&self) -> f64 {
         self.scans
@@ -245,6 +276,38 @@ FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
         };
         assert!(parse(&[1.0, 2.0, 2.0, 3.0]).odometry_in_time_order());
         assert!(!parse(&[1.0, 2.0, 1.74, 3.0]).odometry_in_time_order());
+    }
+
+    /// A scan stamped late (the 5) is the one set aside, not the three regular ones after it
+    /// that come before it; equal stamps keep one.
+    #[test]
+    fn the_fewest_scans_are_set_aside_for_increasing_stamps() {
+        let log = |times: &[f64]| ClfLog {
+            scans: times
+                .iter()
+                .map(|&time| LaserScan2 {
+                    time,
+                    ranges: vec![1.0; 2],
+                    angle_min: 0.0,
+                    angle_increment: 0.1,
+                    odom: Pose2::default(),
+                })
+                .collect(),
+            odometry: Vec::new(),
+        };
+        let keep = log(&[0.0, 1.0, 2.0, 5.0, 3.0, 3.5, 4.0, 6.0]).scans_in_time_order();
+        assert_eq!(keep, [true, true, true, false, true, true, true, true]);
+        let keep = log(&[0.0, 1.0, 1.0, 2.0]).scans_in_time_order();
+        assert_eq!(keep.iter().filter(|&&k| k).count(), 3);
+        assert!(log(&[]).scans_in_time_order().is_empty());
+        assert_eq!(
+            log(&[3.0, 2.0, 1.0])
+                .scans_in_time_order()
+                .iter()
+                .filter(|&&k| k)
+                .count(),
+            1
+        );
     }
 
     #[test]

@@ -77,7 +77,8 @@ pub fn acquisition_odometry(log: &ClfLog, laser_latency: f64) -> (Vec<Pose2>, bo
 }
 
 /// Runs 2D odometry over every scan of `log` (no I/O). Ranges equal to the log's maximum are
-/// treated as "no return". The wheel-odometry prior is the odometry at each scan's acquisition
+/// treated as "no return". Scans stamped out of the log's order are set aside, the fewest
+/// that leave the stamps increasing ([`ClfLog::scans_in_time_order`], [`STAMP_OUT_OF_ORDER`]). The wheel-odometry prior is the odometry at each scan's acquisition
 /// time ([`acquisition_odometry`] with [`LASER_LATENCY_S`]), not the older pose logged in the
 /// `FLASER` line, unless the log's `ODOM` stamps are out of order.
 pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry {
@@ -94,7 +95,15 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
     let origin = se2::inverse(&first.odom);
     let (prior, synchronised) = acquisition_odometry(log, LASER_LATENCY_S);
     out.synchronised_prior = synchronised;
-    for (scan, prior) in log.scans.iter().zip(prior) {
+    let in_order = log.scans_in_time_order();
+    for ((scan, prior), in_order) in log.scans.iter().zip(prior).zip(in_order) {
+        if !in_order {
+            out.no_estimate += 1;
+            *out.no_estimate_reasons
+                .entry(STAMP_OUT_OF_ORDER)
+                .or_default() += 1;
+            continue;
+        }
         out.wheel_odometry
             .push(scan.time, se2::to_pose(&se2::compose(&origin, &scan.odom)));
         match odom.process(
@@ -117,6 +126,10 @@ pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry
     }
     out
 }
+
+/// The reason counted for a scan that [`odometry_from_log`] sets aside because its stamp is
+/// out of the log's order ([`ClfLog::scans_in_time_order`]).
+pub const STAMP_OUT_OF_ORDER: &str = "stamp out of order";
 
 /// The relations metric of [`odometry_from_log`] on `log` started `skip` scans later (its
 /// `ODOM` records all kept). Such a run differs from the full one in little more than the

@@ -7,8 +7,9 @@ use rosi_odom::clf::{ClfLog, read_clf};
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
-    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, calibrate_laser_offset,
-    odometry_from_log, relations_started_later, run_clf_odometry, synchronised_wheel_odometry,
+    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, STAMP_OUT_OF_ORDER,
+    calibrate_laser_offset, odometry_from_log, relations_started_later, run_clf_odometry,
+    synchronised_wheel_odometry,
 };
 
 /// The Radish logs in `../shared/data/radish`, or `None` (the test skips) where they are
@@ -139,9 +140,9 @@ fn matches_stop_before_the_iteration_limit() {
 /// `intel` (no ground truth) steps its `ODOM` stamps back by about 0.26 s once a second, so
 /// the prior is the odometry logged with the scans; interpolating those records instead (at the
 /// 0.1 s latency, with 4 or 8 keyframes) made 125-134 jumps over 0.3 m between consecutive
-/// poses and ended 38-47 m from the start. The robot ends its tour where it began (scan
-/// matching with 4 keyframes, the earlier default, ended 0.9 m from the start; the logged wheel
-/// odometry ends 62 m away).
+/// poses and ended 38-47 m from the start. The robot ends its tour where it began: scan matching
+/// ends 0.29 m from the start (0.33 m before the late-stamped scans were set aside alone; with
+/// 4 keyframes, the earlier default, 0.9 m); the logged wheel odometry ends 62 m away.
 #[test]
 fn intel_runs_on_the_logged_odometry() {
     let Some(dir) = radish() else { return };
@@ -154,8 +155,16 @@ fn intel_runs_on_the_logged_odometry() {
         .windows(2)
         .filter(|w| (w[1].pose.translation - w[0].pose.translation).norm() > 0.3)
         .count();
-    // 23 now, each across a gap of "time not increasing" scans or a failed match.
-    assert!(jumps < 40, "{jumps} jumps");
+    // 5 now; 23 when every scan stamped before a late-stamped one was refused ("time not
+    // increasing", 1612 scans), each jump across such a gap.
+    assert!(jumps < 10, "{jumps} jumps");
+    // Only the fewest scans that leave the stamps increasing are set aside (787), and every
+    // other scan is registered.
+    assert_eq!(
+        run.no_estimate_reasons.keys().copied().collect::<Vec<_>>(),
+        [STAMP_OUT_OF_ORDER]
+    );
+    assert!(run.no_estimate < 800, "{:?}", run.no_estimate_reasons);
     let end = poses.last().expect("poses").pose.translation;
     assert!(end.norm() < 2.0, "ends {end} from the start");
 }
