@@ -148,9 +148,9 @@ fn assert_within_targets(heights: &[f64], distances: &[f64]) {
 
 /// Steps and rails of three heights each, 0.7-2.5 m ahead of the robot standing level on the
 /// floor, three noise seeds: 90 scans. Beyond about 2.5 m the far side of a rail lies in its
-/// shadow (the laser is 0.43 m above the floor) and the rail reads as a step up; nearer than
-/// about 0.65 m the raised front flippers touch the obstacle and tilt the robot (see the next
-/// test).
+/// shadow (the laser is 0.43 m above the floor) and the rail reads as a rise of unknown
+/// extent (see the last test); nearer than about 0.65 m the raised front flippers touch the
+/// obstacle and tilt the robot (see the next test).
 ///
 /// Asserted: every kind right, and [`assert_within_targets`]. On 2026-12-18: heights mean
 /// 0.22 cm, worst 1.05 cm (a 0.20 m step at 0.7 m), distances mean 0.51 cm, worst 2.11 cm (a
@@ -256,4 +256,29 @@ fn the_profile_holds_on_the_approach() {
         }
     }
     assert_within_targets(&heights, &distances);
+}
+
+/// 3-3.5 m ahead a rail's far side lies in its shadow (the laser is 0.43 m above the floor):
+/// it is a rise of unknown extent or, where the floor beyond is seen, a bump, never a step;
+/// a step is a step.
+#[test]
+fn a_rail_whose_far_side_is_hidden_is_not_called_a_step() {
+    for (kind, height) in CASES {
+        for gap in [3.0, 3.5] {
+            for seed in 1..=3 {
+                let s = seen(Scenario::new(kind).with_height(height), gap, seed);
+                let o = s
+                    .found
+                    .unwrap_or_else(|| panic!("{kind} {height} m at {gap} m: no obstacle"));
+                let expected: &[ObstacleKind] = match kind {
+                    ScenarioKind::Rail => &[ObstacleKind::Bump, ObstacleKind::Rise],
+                    _ => &[ObstacleKind::StepUp],
+                };
+                assert!(
+                    expected.contains(&o.kind),
+                    "{kind} {height} m at {gap} m: {o:?}"
+                );
+            }
+        }
+    }
 }

@@ -84,6 +84,10 @@ pub enum ObstacleKind {
     StepDown,
     /// The terrain rises and comes back down within `bump_max_width` (a rail, a bar).
     Bump,
+    /// The terrain rises, and less than `bump_max_width` of its top is seen before the view
+    /// ends: its far side is in its own shadow (a rail a few metres ahead, the laser being
+    /// 0.43 m above the floor) or beyond the range, so a bump and a step cannot be told apart.
+    Rise,
 }
 
 /// The obstacle ahead, measured on the floor the robot stands on.
@@ -97,7 +101,7 @@ pub struct Obstacle {
     pub distance: f64,
     /// Height of its top above the floor, m (negative for a step down).
     pub height: f64,
-    /// Extent along the floor of a bump, m (`None` for steps).
+    /// Extent along the floor of a bump, m (`None` for the other kinds).
     pub width: Option<f64>,
 }
 
@@ -345,10 +349,10 @@ pub fn find_obstacle(
             .collect();
         let height = settle(rough, top.iter().map(|p| (h(p), band_h(p))));
         let width = far - distance;
-        let kind = if back.is_some() && width <= config.bump_max_width {
-            ObstacleKind::Bump
-        } else {
-            ObstacleKind::StepUp
+        let kind = match (back, width <= config.bump_max_width) {
+            (Some(_), true) => ObstacleKind::Bump,
+            (None, true) => ObstacleKind::Rise,
+            (_, false) => ObstacleKind::StepUp,
         };
         return Ok(Some(Obstacle {
             kind,
