@@ -73,16 +73,20 @@ pub struct SimArgs {
     /// Obstacle height, m (default: the scenario's).
     #[arg(long)]
     height: Option<f64>,
+    /// Friction coefficient of the ground and the obstacles against the tracks, in (0, 2]
+    /// (default 0.9, rubber on concrete or steel; an oily steel rail is nearer 0.3-0.5).
+    #[arg(long)]
+    friction: Option<f64>,
     /// Write the plots (lift.png, control.png, error.png, trajectory.png) and the recorded
     /// control periods (trace.csv) into this directory.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Apply the seeded variation of --seed (height, speed, friction, IMU noise and bias),
-    /// as case --seed of a sweep.
+    /// as case --seed of a sweep; --height, --speed and --friction, if given, stay fixed.
     #[arg(long)]
     vary: bool,
     /// Run this many seeded variations (seeds --seed, --seed + 1, ...) on every core and
-    /// report their statistics.
+    /// report their statistics; --height, --speed and --friction, if given, stay fixed.
     #[arg(long)]
     sweep: Option<usize>,
     /// Print the report as one JSON object instead of the summary.
@@ -163,6 +167,7 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         speed: args.speed,
         config,
         height: args.height,
+        friction: args.friction,
         record: args.record.clone(),
         odometry: odometry_setup(args)?,
         ..RunConfig::new(args.scenario.into(), args.controller.into())
@@ -192,7 +197,7 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         return Ok(report.successes == report.runs);
     }
     let run_config = if args.vary {
-        sweep::Variation::of_seed(args.seed).apply(&run_config)
+        sweep::Variation::for_run(args.seed, &run_config).apply(&run_config)
     } else {
         run_config
     };

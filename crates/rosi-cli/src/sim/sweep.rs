@@ -66,6 +66,20 @@ impl Variation {
         }
     }
 
+    /// The variation of `seed` for runs of `base`: the parameters `base` fixes (height, speed,
+    /// friction, IMU noise: the command line's `--height`, `--speed`, `--friction`) are kept,
+    /// the others drawn.
+    pub fn for_run(seed: u64, base: &RunConfig) -> Self {
+        let drawn = Self::of_seed(seed);
+        Self {
+            height: base.height.unwrap_or(drawn.height),
+            speed: base.speed.unwrap_or(drawn.speed),
+            friction: base.friction.unwrap_or(drawn.friction),
+            imu_noise: base.imu_noise.unwrap_or(drawn.imu_noise),
+            ..drawn
+        }
+    }
+
     /// `base` with this variation (and `base.seed`).
     pub fn apply(&self, base: &RunConfig) -> RunConfig {
         RunConfig {
@@ -176,7 +190,7 @@ pub fn sweep(
                         return;
                     }
                     let seed = base.seed + i as u64;
-                    let variation = Variation::of_seed(seed);
+                    let variation = Variation::for_run(seed, base);
                     let config = RunConfig {
                         seed,
                         ..variation.apply(base)
@@ -244,6 +258,8 @@ pub fn sweep(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::controller::ControllerKind;
+    use rosi_sim::ScenarioKind;
 
     #[test]
     fn variations_are_a_function_of_the_seed_and_stay_in_their_ranges() {
@@ -263,6 +279,26 @@ mod tests {
                 "{v:?}"
             );
         }
+    }
+
+    /// What a run fixes is kept (a friction or a height given with --sweep or --vary used to
+    /// be drawn over), the rest drawn as for that seed.
+    #[test]
+    fn a_variation_keeps_what_the_run_fixes() {
+        let base = RunConfig {
+            friction: Some(0.4),
+            height: Some(0.18),
+            ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
+        };
+        let drawn = Variation::of_seed(7);
+        let v = Variation::for_run(7, &base);
+        assert_eq!((v.friction, v.height), (0.4, 0.18));
+        assert_eq!(
+            (v.speed, v.imu_noise, v.imu_bias),
+            (drawn.speed, drawn.imu_noise, drawn.imu_bias)
+        );
+        let free = RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc);
+        assert_eq!(Variation::for_run(7, &free), drawn);
     }
 
     #[test]
