@@ -120,3 +120,22 @@ fn the_inspection_task_reaches_the_point_and_returns_with_both_controllers() {
         assert_eq!(b_entries, 2, "{r}");
     }
 }
+
+/// Cases of `sim --scenario step --sweep 100` in which the chassis met the step's edge 0.3-0.4 s
+/// after B before the step preset crept in B and C (0.12 m at 0.088 and 0.107 m/s, 0.19 m at
+/// 0.122 m/s: a lower step tips the nose up nearer its face); each now crossed.
+#[test]
+fn steps_that_met_the_chassis_before_the_creep_are_crossed() {
+    use rosi_cli::sim::sweep::Variation;
+    for seed in [23, 32, 64] {
+        let base = RunConfig {
+            seed,
+            ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
+        };
+        let config = Variation::for_run(seed, &base).apply(&base);
+        let outcome = run(&config, &mut |_| {}).expect("the run is carried out");
+        let report: Value =
+            serde_json::from_str(&outcome.report.to_json()).expect("the report is JSON");
+        assert_crossed(&report);
+    }
+}

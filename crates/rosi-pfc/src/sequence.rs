@@ -25,7 +25,8 @@
 //! `stale_periods` control periods, or a flipper outside its joint limits. Fault holds the
 //! flippers and stops traction until [`Sequence::reset`].
 //!
-//! Beyond the thesis, two optional rules (used by the rail preset): a state with a
+//! Beyond the thesis, two optional rules (the creep used by both presets, the descent rule by
+//! the rail's): a state with a
 //! [`Creep`](crate::Creep) limits the forward speed until the measured lift first comes within
 //! `creep.within` of the state's reference, so the body is high enough when the chassis
 //! reaches the obstacle; and with `descend_after_m`, C goes to D only once the robot has driven

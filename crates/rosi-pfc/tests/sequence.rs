@@ -335,10 +335,12 @@ fn the_rail_preset_creeps_until_lifted_and_descends_only_past_the_edge() {
     // The rear climbs the rail after `past`: D.
     feed_rail(&mut seq, &mut t, 6.0, lifted, 1.0 + past + 0.05);
     assert_eq!(seq.state(), State::D);
-    // The thesis' tables have neither rule.
+    // The step has the creep (a lower step tips the nose up nearer its face) and no
+    // descent rule (a step's far side is a drop, which the pitch alone tells).
     let step = SequenceConfig::thesis_step();
     assert!(step.descend_after_m.is_none());
-    assert!(step.states.b.creep.is_none());
+    assert!(step.states.b.creep.is_some() && step.states.c.creep.is_some());
+    assert!(step.states.a.creep.is_none() && step.states.d.creep.is_none());
 }
 
 #[test]
