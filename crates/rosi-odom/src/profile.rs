@@ -6,7 +6,7 @@
 //! (eq. 4.1). On ROSI the scan plane is turned vertical (roll pi/2) and pitched down, so the scan
 //! plane is the base_link x-z plane and a profile point is `(x, z)`: x forward, z up, metres.
 
-use nalgebra::{Point2, Vector3};
+use nalgebra::{Point2, Vector2, Vector3};
 use rosi_kinematics::Pose;
 
 use crate::odom2d::scan_to_points;
@@ -85,8 +85,8 @@ pub enum ObstacleKind {
     /// The terrain rises and comes back down within `bump_max_width` (a rail, a bar).
     Bump,
     /// The terrain rises, and less than `bump_max_width` of its top is seen before the view
-    /// ends: its far side is in its own shadow (a rail a few metres ahead, the laser being
-    /// 0.43 m above the floor) or beyond the range, so a bump and a step cannot be told apart.
+    /// ends: its far side is in its own shadow or beyond the range, so a bump and a step
+    /// cannot be told apart (on ROSI, whose laser is 0.43 m above the floor, a rail 3 m ahead).
     Rise,
 }
 
@@ -187,7 +187,108 @@ pub fn find_obstacle(
     if ahead.len() < 2 * config.ransac.min_inliers.max(2) {
         return Err(ProfileError::TooFewPoints(ahead.len()));
     }
-    let lines = extract_lines(&ahead, &config.ransac);
+    let (floor, floor_start) = find_floor(&ahead, laser, config)?;
+    // Height of a point above the floor in units of its threshold.
+    let level = |p: &ProfilePoint| {
+        floor.h(p)
+            / config
+                .obstacle_threshold
+                .max(config.noise_factor * floor.sigma_h(p))
+    };
+    let run = config.min_run.max(1);
+    // Points from the floor's start on, in beam order (increasing distance ahead).
+    let order: Vec<&ProfilePoint> = ahead.iter().filter(|p| p.x >= floor_start).collect();
+    let first_run = |from: usize, test: &dyn Fn(f64) -> bool| -> Option<usize> {
+        (from..order.len().saturating_sub(run - 1))
+            .find(|&i| order[i..i + run].iter().all(|p| test(level(p))))
+    };
+    if let Some(start) = first_run(0, &|v| v > 1.0) {
+        // The floor is back after the peak: a run of returns near the floor level again.
+        let rest: Vec<f64> = order[start..].iter().map(|p| floor.h(p)).collect();
+        let peak = start
+            + local_medians(&rest)
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or(0, |(i, _)| i);
+        let back = (peak..order.len().saturating_sub(run - 1)).find(|&i| {
+            order[i..i + run]
+                .iter()
+                .all(|p| level(p) <= 1.0 || floor.h(p) < config.floor_return)
+        });
+        let above: Vec<&ProfilePoint> = order[start..back.unwrap_or(order.len())]
+            .iter()
+            .copied()
+            .filter(|p| level(p) > 1.0)
+            .collect();
+        return Ok(Some(measure_rise(&above, back.is_some(), &floor, config)));
+    }
+    let Some(drop) = first_run(0, &|v| v < -1.0) else {
+        return Ok(None);
+    };
+    let below: Vec<&ProfilePoint> = order[drop..]
+        .iter()
+        .copied()
+        .filter(|p| level(p) < -1.0)
+        .collect();
+    Ok(measure_drop(&order[..drop], &below, &floor, config))
+}
+
+/// The floor the robot stands on, as a frame: `u` along it (forward), `h` above it, m, and the
+/// range noise of a return in each direction, seen from the laser.
+struct Floor {
+    /// Upward unit normal.
+    up: Vector2<f64>,
+    /// Offset along `up`, m.
+    offset: f64,
+    /// The laser, base_link x-z, m.
+    laser: ProfilePoint,
+    /// Standard deviation of a range, m.
+    range_sigma: f64,
+}
+
+impl Floor {
+    /// Forward along the floor.
+    fn fwd(&self) -> Vector2<f64> {
+        Vector2::new(self.up.y, -self.up.x)
+    }
+
+    /// Height of `p` above the floor, m.
+    fn h(&self, p: &ProfilePoint) -> f64 {
+        self.up.dot(&p.coords) - self.offset
+    }
+
+    /// Position of `p` along the floor, m.
+    fn u(&self, p: &ProfilePoint) -> f64 {
+        self.fwd().dot(&p.coords)
+    }
+
+    /// Range noise of the return `p` across the floor, m.
+    fn sigma_h(&self, p: &ProfilePoint) -> f64 {
+        self.range_sigma * (p - self.laser).normalize().dot(&self.up).abs()
+    }
+
+    /// Range noise of the return `p` along the floor, m.
+    fn sigma_u(&self, p: &ProfilePoint) -> f64 {
+        self.range_sigma * (p - self.laser).normalize().dot(&self.fwd()).abs()
+    }
+}
+
+/// The floor the robot stands on among the points `ahead`, and where along base_link x its
+/// returns start, m.
+///
+/// It is the surface of the horizontal line that starts nearest the robot (within
+/// `floor_reach` of the nearest return), and of its lines the best supported (the noisy steep
+/// returns near the robot can split it into short lines of poor slope). Not simply the best
+/// supported line: close to a step the step's top is a longer line than the strip of floor
+/// before it, and taken for the floor it hid the step. The line is then refitted, each return
+/// weighted by its range noise across the floor (grazing returns fix the slope far better than
+/// the steep ones below the laser).
+fn find_floor(
+    ahead: &[ProfilePoint],
+    laser: ProfilePoint,
+    config: &ProfileConfig,
+) -> Result<(Floor, f64), ProfileError> {
+    let lines = extract_lines(ahead, &config.ransac);
     let cos_tol = config.horizontal_tolerance.cos();
     let horizontal = |l: &Line2| l.normal.y.abs() >= cos_tol;
     let nearest = |l: &Line2| {
@@ -196,11 +297,6 @@ pub fn find_obstacle(
             .map(|&i| ahead[i].x)
             .fold(f64::INFINITY, f64::min)
     };
-    // The floor the robot stands on: the surface of the horizontal line that starts nearest
-    // the robot (within `floor_reach` of the nearest return), and of its lines the best
-    // supported (the noisy steep returns near the robot can split it into short lines of
-    // poor slope). Not simply the best supported line: close to a step the step's top is a
-    // longer line than the strip of floor before it, and taken for the floor it hid the step.
     let closest = ahead.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
     let candidates: Vec<&Line2> = lines
         .iter()
@@ -213,168 +309,144 @@ pub fn find_obstacle(
     // Height of a (horizontal) line at `x`, m.
     let z_at = |l: &Line2, x: f64| (l.offset - l.normal.x * x) / l.normal.y;
     let start = nearest(first);
-    let floor = candidates
+    let line = candidates
         .iter()
         .filter(|l| (z_at(l, start) - z_at(first, start)).abs() <= 2.0 * config.obstacle_threshold)
         .max_by_key(|l| l.inliers.len())
         .unwrap_or(first);
-    // Refit the floor, weighting each inlier by its range noise across the floor: grazing
-    // returns fix the floor's slope far better than the steep ones below the laser.
-    let mut floor_pts: Vec<ProfilePoint> = floor.inliers.iter().map(|&i| ahead[i]).collect();
-    let reach = floor_pts
+    let mut inliers: Vec<ProfilePoint> = line.inliers.iter().map(|&i| ahead[i]).collect();
+    let reach = inliers
         .iter()
         .map(|p| p.x)
         .fold(f64::NEG_INFINITY, f64::max);
-    let (mut up, mut offset) = if floor.normal.y >= 0.0 {
-        (floor.normal, floor.offset)
+    let (up, offset) = if line.normal.y >= 0.0 {
+        (line.normal, line.offset)
     } else {
-        (-floor.normal, -floor.offset)
+        (-line.normal, -line.offset)
     };
-    // Iteratively reweighted refit: the inliers are the points within `noise_factor` noise
-    // deviations, each weighted by its range noise across the floor (grazing returns fix the
-    // slope far better than the steep ones below the laser).
+    let mut floor = Floor {
+        up,
+        offset,
+        laser,
+        range_sigma: config.range_sigma,
+    };
+    // Iteratively reweighted: the inliers are the returns within `noise_factor` noise
+    // deviations of the last fit.
     for _ in 0..3 {
-        let Some(fit) = weighted_floor(floor_pts.iter().copied(), laser, config.range_sigma) else {
+        let Some((up, offset)) = weighted_floor(inliers.iter().copied(), laser, config.range_sigma)
+        else {
             break;
         };
-        (up, offset) = fit;
-        floor_pts = ahead
+        (floor.up, floor.offset) = (up, offset);
+        inliers = ahead
             .iter()
             .copied()
             .filter(|p| p.x <= reach)
             .filter(|p| {
-                let noise = config.range_sigma * (p - laser).normalize().dot(&up).abs();
-                let gate = (config.noise_factor * noise).max(config.ransac.inlier_distance);
-                (up.dot(&p.coords) - offset).abs() <= gate
+                let gate =
+                    (config.noise_factor * floor.sigma_h(p)).max(config.ransac.inlier_distance);
+                floor.h(p).abs() <= gate
             })
             .collect();
     }
-    // Floor frame: u along the floor (forward), h above it.
-    let fwd = nalgebra::Vector2::new(up.y, -up.x);
-    let h = |p: &ProfilePoint| up.dot(&p.coords) - offset;
-    let u = |p: &ProfilePoint| fwd.dot(&p.coords);
-    let floor_start = nearest(floor);
-    // Height of a point above the floor in units of its threshold.
-    let level = |p: &ProfilePoint| {
-        let ray = (p - laser).normalize();
-        let noise = config.noise_factor * config.range_sigma * ray.dot(&up).abs();
-        h(p) / config.obstacle_threshold.max(noise)
-    };
-    let run = config.min_run.max(1);
-    // Points from the floor's start on, in beam order (increasing distance ahead).
-    let order: Vec<&ProfilePoint> = ahead.iter().filter(|p| p.x >= floor_start).collect();
-    let first_run = |from: usize, test: &dyn Fn(f64) -> bool| -> Option<usize> {
-        (from..order.len().saturating_sub(run - 1))
-            .find(|&i| order[i..i + run].iter().all(|p| test(level(p))))
-    };
-    if let Some(start) = first_run(0, &|v| v > 1.0) {
-        // The floor is back after the peak: a run of returns near the floor level again.
-        let rest: Vec<f64> = order[start..].iter().map(|p| h(p)).collect();
-        let peak = start
-            + local_medians(&rest)
-                .enumerate()
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map_or(0, |(i, _)| i);
-        let back = (peak..order.len().saturating_sub(run - 1)).find(|&i| {
-            order[i..i + run]
-                .iter()
-                .all(|p| level(p) <= 1.0 || h(p) < config.floor_return)
-        });
-        let above: Vec<&ProfilePoint> = order[start..back.unwrap_or(order.len())]
-            .iter()
-            .copied()
-            .filter(|p| level(p) > 1.0)
-            .collect();
-        let first = above.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min);
-        let far = above.iter().map(|p| u(p)).fold(f64::NEG_INFINITY, f64::max);
-        // Range noise of a point across the floor and along it, m.
-        let ray = |p: &ProfilePoint| (p - laser).normalize();
-        let sigma_h = |p: &ProfilePoint| config.range_sigma * ray(p).dot(&up).abs();
-        let sigma_u = |p: &ProfilePoint| config.range_sigma * ray(p).dot(&fwd).abs();
-        // A first top, within `top_window` of the first raised return (near the robot, where
-        // the floor line is best known): the median of the returns near the highest. It is
-        // biased up by the noise (1 cm at half a metre, where the noise across the floor is
-        // near a centimetre), so it only serves to pick the face's and the top's returns below.
-        let near: Vec<&ProfilePoint> = above
-            .iter()
-            .copied()
-            .filter(|p| u(p) <= first + config.top_window)
-            .collect();
-        let heights: Vec<f64> = near.iter().map(|p| h(p)).collect();
-        let highest = second_extreme(&heights, |a, b| b.total_cmp(a));
-        let rough = median(
-            heights
-                .iter()
-                .copied()
-                .filter(|&v| v >= highest - config.top_tolerance),
-        );
-        let band_h =
-            |p: &ProfilePoint| (config.noise_factor * sigma_h(p)).max(config.top_tolerance);
-        let band_u =
-            |p: &ProfilePoint| (config.noise_factor * sigma_u(p)).max(config.face_tolerance);
-        // The near face, from the nearest return above half the height: the returns near
-        // it in the upper quarter of the height (below the top's returns), settled on the
-        // median of those within their noise of it. The nearest alone is biased toward the
-        // robot by the noise along the floor (about 1 cm at grazing angles); the upper quarter
-        // is a rail's head, under which its web, 3 cm behind, is seen too. A rail's foot, a
-        // flange of 10-20 % of its height that the tracks roll over, is not the edge a
-        // flipper meets, and, a centimetre or two high, is seen above the floor's noise only
-        // at times: measured from it, the distance jumped by the foot's overhang (4 cm).
-        let nearest_upper = above
-            .iter()
-            .filter(|p| h(p) > 0.5 * rough)
-            .map(|p| u(p))
-            .fold(f64::INFINITY, f64::min);
-        // Returns of the face above `fraction` of the height, near the nearest.
-        let face_above = |fraction: f64| -> Vec<&ProfilePoint> {
-            above
-                .iter()
-                .copied()
-                .filter(|p| h(p) > fraction * rough && h(p) < rough - band_h(p))
-                .filter(|p| u(p) <= nearest_upper + band_u(p))
-                .collect()
-        };
-        let mut face = face_above(0.75);
-        if face.len() < 2 {
-            // A low face seen from near: the noise of the top takes up its upper quarter.
-            face = face_above(0.5);
-        }
-        let distance = settle(nearest_upper, face.iter().map(|p| (u(p), band_u(p))));
-        // The top: the returns beyond the face (on the top, not its edge) settled the same
-        // way from the first top; without any, the first top.
-        let top: Vec<&ProfilePoint> = near
-            .iter()
-            .copied()
-            .filter(|p| u(p) > distance + band_u(p) && h(p) > 0.5 * rough)
-            .collect();
-        let height = settle(rough, top.iter().map(|p| (h(p), band_h(p))));
-        let width = far - distance;
-        let kind = match (back, width <= config.bump_max_width) {
-            (Some(_), true) => ObstacleKind::Bump,
-            (None, true) => ObstacleKind::Rise,
-            (_, false) => ObstacleKind::StepUp,
-        };
-        return Ok(Some(Obstacle {
-            kind,
-            distance,
-            height,
-            width: (kind == ObstacleKind::Bump).then_some(width),
-        }));
-    }
-    let Some(drop) = first_run(0, &|v| v < -1.0) else {
-        return Ok(None);
-    };
-    let below: Vec<&ProfilePoint> = order[drop..]
+    Ok((floor, nearest(line)))
+}
+
+/// The obstacle that rises from the floor at the returns `above` it (from its first raised
+/// return on, in beam order, up to where the floor is seen again if it is: `back`).
+fn measure_rise(
+    above: &[&ProfilePoint],
+    back: bool,
+    floor: &Floor,
+    config: &ProfileConfig,
+) -> Obstacle {
+    let (h, u) = (|p: &ProfilePoint| floor.h(p), |p: &ProfilePoint| floor.u(p));
+    let first = above.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min);
+    let far = above.iter().map(|p| u(p)).fold(f64::NEG_INFINITY, f64::max);
+    // A first top, within `top_window` of the first raised return (near the robot, where the
+    // floor line is best known): the median of the returns near the highest. It is biased up
+    // by the noise (1 cm at half a metre, where the noise across the floor is near a
+    // centimetre), so it only serves to pick the face's and the top's returns below.
+    let near: Vec<&ProfilePoint> = above
         .iter()
         .copied()
-        .filter(|p| level(p) < -1.0)
+        .filter(|p| u(p) <= first + config.top_window)
         .collect();
-    // The last return on the upper floor before the drop.
-    let mut floor_u: Vec<f64> = order[..drop].iter().map(|p| u(p)).collect();
-    floor_u.sort_by(f64::total_cmp);
-    let Some(&edge) = floor_u.last() else {
-        return Ok(None);
+    let heights: Vec<f64> = near.iter().map(|p| h(p)).collect();
+    let highest = second_extreme(&heights, |a, b| b.total_cmp(a));
+    let rough = median(
+        heights
+            .iter()
+            .copied()
+            .filter(|&v| v >= highest - config.top_tolerance),
+    );
+    let band_h =
+        |p: &ProfilePoint| (config.noise_factor * floor.sigma_h(p)).max(config.top_tolerance);
+    let band_u =
+        |p: &ProfilePoint| (config.noise_factor * floor.sigma_u(p)).max(config.face_tolerance);
+    // The near face, from the nearest return above half the height: the returns near it in
+    // the upper quarter of the height (below the top's returns), settled on the median of
+    // those within their noise of it. The nearest alone is biased toward the robot by the
+    // noise along the floor (about 1 cm at grazing angles); the upper quarter is a rail's
+    // head, under which its web, 3 cm behind, is seen too. A rail's foot, a flange of 10-20 %
+    // of its height that the tracks roll over, is not the edge a flipper meets, and, a
+    // centimetre or two high, is seen above the floor's noise only at times: measured from
+    // it, the distance jumped by the foot's overhang (4 cm).
+    let nearest_upper = above
+        .iter()
+        .filter(|p| h(p) > 0.5 * rough)
+        .map(|p| u(p))
+        .fold(f64::INFINITY, f64::min);
+    // Returns of the face above `fraction` of the height, near the nearest.
+    let face_above = |fraction: f64| -> Vec<&ProfilePoint> {
+        above
+            .iter()
+            .copied()
+            .filter(|p| h(p) > fraction * rough && h(p) < rough - band_h(p))
+            .filter(|p| u(p) <= nearest_upper + band_u(p))
+            .collect()
     };
+    let mut face = face_above(0.75);
+    if face.len() < 2 {
+        // A low face seen from near: the noise of the top takes up its upper quarter.
+        face = face_above(0.5);
+    }
+    let distance = settle(nearest_upper, face.iter().map(|p| (u(p), band_u(p))));
+    // The top: the returns beyond the face (on the top, not its edge) settled the same way
+    // from the first top; without any, the first top.
+    let top: Vec<&ProfilePoint> = near
+        .iter()
+        .copied()
+        .filter(|p| u(p) > distance + band_u(p) && h(p) > 0.5 * rough)
+        .collect();
+    let height = settle(rough, top.iter().map(|p| (h(p), band_h(p))));
+    let width = far - distance;
+    let kind = match (back, width <= config.bump_max_width) {
+        (true, true) => ObstacleKind::Bump,
+        (false, true) => ObstacleKind::Rise,
+        (_, false) => ObstacleKind::StepUp,
+    };
+    Obstacle {
+        kind,
+        distance,
+        height,
+        width: (kind == ObstacleKind::Bump).then_some(width),
+    }
+}
+
+/// The drop after the floor returns `upper` (in beam order) to the returns `below` the floor;
+/// `None` without any floor return before it.
+fn measure_drop(
+    upper: &[&ProfilePoint],
+    below: &[&ProfilePoint],
+    floor: &Floor,
+    config: &ProfileConfig,
+) -> Option<Obstacle> {
+    let (h, u) = (|p: &ProfilePoint| floor.h(p), |p: &ProfilePoint| floor.u(p));
+    // The last return on the upper floor before the drop.
+    let mut floor_u: Vec<f64> = upper.iter().map(|p| u(p)).collect();
+    floor_u.sort_by(f64::total_cmp);
+    let &edge = floor_u.last()?;
     // The edge lies between the last floor return and the next beam's: add half the spacing.
     let k = floor_u.len().saturating_sub(4);
     let spacing = if floor_u.len() > k + 1 {
@@ -395,12 +467,12 @@ pub fn find_obstacle(
             .copied()
             .filter(|&v| v <= lowest + config.top_tolerance),
     );
-    Ok(Some(Obstacle {
+    Some(Obstacle {
         kind: ObstacleKind::StepDown,
         distance: edge + 0.5 * spacing,
         height,
         width: None,
-    }))
+    })
 }
 
 /// Weighted least-squares line `z = a + b x` through floor points seen from `laser`, each
@@ -410,7 +482,7 @@ fn weighted_floor(
     points: impl Iterator<Item = ProfilePoint>,
     laser: ProfilePoint,
     range_sigma: f64,
-) -> Option<(nalgebra::Vector2<f64>, f64)> {
+) -> Option<(Vector2<f64>, f64)> {
     let (mut sw, mut sx, mut sz, mut sxx, mut sxz) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for p in points {
         let ray = (p - laser).normalize();
@@ -430,7 +502,7 @@ fn weighted_floor(
     let a = (sz - b * sx) / sw;
     // z - b x = a  <=>  n . p = offset with n = (-b, 1) / norm.
     let norm = (1.0 + b * b).sqrt();
-    Some((nalgebra::Vector2::new(-b, 1.0) / norm, a / norm))
+    Some((Vector2::new(-b, 1.0) / norm, a / norm))
 }
 
 /// An estimate moved from `start` to the median of the values within their band of it
