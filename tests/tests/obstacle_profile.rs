@@ -8,6 +8,9 @@
 //! distance is measured from below base_link, whose x the simulation reports. Targets of the
 //! issue: height within 1 cm, distance within 2 cm.
 
+// Tests fail by panicking.
+#![allow(clippy::panic)]
+
 use rosi_kinematics::Pose2;
 use rosi_odom::profile::{
     LaserSpec, Obstacle, ObstacleKind, ProfileConfig, find_obstacle, profile_points,
@@ -146,6 +149,23 @@ fn assert_within_targets(heights: &[f64], distances: &[f64]) {
     );
 }
 
+/// Every obstacle of [`CASES`] at each of `gaps` (m) for noise seeds 1-3, at rest: `check`
+/// gets the scenario kind, the obstacle height (m), the gap, what was seen and the estimate
+/// (an obstacle must be found).
+fn at_rest(gaps: &[f64], mut check: impl FnMut(ScenarioKind, f64, f64, &Seen, &Obstacle)) {
+    for (kind, height) in CASES {
+        for &gap in gaps {
+            for seed in 1..=3 {
+                let s = seen(Scenario::new(kind).with_height(height), gap, seed);
+                let o = s
+                    .found
+                    .unwrap_or_else(|| panic!("{kind} {height} m at {gap} m: no obstacle"));
+                check(kind, height, gap, &s, &o);
+            }
+        }
+    }
+}
+
 /// Steps and rails of three heights each, 0.7-2.5 m ahead of the robot standing level on the
 /// floor, three noise seeds: 90 scans. Beyond about 2.5 m the far side of a rail lies in its
 /// shadow (the laser is 0.43 m above the floor) and the rail reads as a rise of unknown
@@ -159,30 +179,22 @@ fn assert_within_targets(heights: &[f64], distances: &[f64]) {
 #[test]
 fn the_simulated_laser_measures_steps_and_rails() {
     let (mut heights, mut distances) = (Vec::new(), Vec::new());
-    for (kind, height) in CASES {
-        for gap in [0.7, 1.0, 1.5, 2.0, 2.5] {
-            for seed in 1..=3 {
-                let s = seen(Scenario::new(kind).with_height(height), gap, seed);
-                let o = s
-                    .found
-                    .unwrap_or_else(|| panic!("{kind} {height} m at {gap} m: no obstacle"));
-                let (dh, dd) = (o.height - height, o.distance - s.distance);
-                println!(
-                    "{kind} {height:.2} m, {:.3} m ahead, seed {seed}: {:?} height {:.4} \
-                     ({dh:+.4}) m, distance {:.4} ({dd:+.4}) m",
-                    s.distance, o.kind, o.height, o.distance
-                );
-                assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
-                assert!(
-                    s.pitch.abs() < 0.5f64.to_radians(),
-                    "not level: {}",
-                    s.pitch
-                );
-                heights.push(dh.abs());
-                distances.push(dd.abs());
-            }
-        }
-    }
+    at_rest(&[0.7, 1.0, 1.5, 2.0, 2.5], |kind, height, gap, s, o| {
+        let (dh, dd) = (o.height - height, o.distance - s.distance);
+        println!(
+            "{kind} {height:.2} m, {:.3} m ahead: {:?} height {:.4} ({dh:+.4}) m, distance \
+             {:.4} ({dd:+.4}) m",
+            s.distance, o.kind, o.height, o.distance
+        );
+        assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+        assert!(
+            s.pitch.abs() < 0.5f64.to_radians(),
+            "not level: {}",
+            s.pitch
+        );
+        heights.push(dh.abs());
+        distances.push(dd.abs());
+    });
     assert_within_targets(&heights, &distances);
 }
 
@@ -193,21 +205,13 @@ fn the_simulated_laser_measures_steps_and_rails() {
 /// than that strip, and taken for the floor it hid every step at 0.5-0.7 m ("no obstacle").
 #[test]
 fn an_obstacle_close_ahead_is_not_taken_for_the_floor() {
-    for (kind, height) in CASES {
-        for gap in [0.5, 0.6] {
-            for seed in 1..=3 {
-                let s = seen(Scenario::new(kind).with_height(height), gap, seed);
-                let o = s
-                    .found
-                    .unwrap_or_else(|| panic!("{kind} {height} m at {gap} m: no obstacle"));
-                assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
-                assert!(
-                    (o.height - height).abs() < 0.02,
-                    "{kind} {height} m at {gap} m: {o:?}"
-                );
-            }
-        }
-    }
+    at_rest(&[0.5, 0.6], |kind, height, gap, _, o| {
+        assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+        assert!(
+            (o.height - height).abs() < 0.02,
+            "{kind} {height} m at {gap} m: {o:?}"
+        );
+    });
 }
 
 /// Driving toward the obstacle at the rail preset's 0.13 m/s, flippers held, from 2.5 m to
@@ -263,22 +267,14 @@ fn the_profile_holds_on_the_approach() {
 /// a step is a step.
 #[test]
 fn a_rail_whose_far_side_is_hidden_is_not_called_a_step() {
-    for (kind, height) in CASES {
-        for gap in [3.0, 3.5] {
-            for seed in 1..=3 {
-                let s = seen(Scenario::new(kind).with_height(height), gap, seed);
-                let o = s
-                    .found
-                    .unwrap_or_else(|| panic!("{kind} {height} m at {gap} m: no obstacle"));
-                let expected: &[ObstacleKind] = match kind {
-                    ScenarioKind::Rail => &[ObstacleKind::Bump, ObstacleKind::Rise],
-                    _ => &[ObstacleKind::StepUp],
-                };
-                assert!(
-                    expected.contains(&o.kind),
-                    "{kind} {height} m at {gap} m: {o:?}"
-                );
-            }
-        }
-    }
+    at_rest(&[3.0, 3.5], |kind, height, gap, _, o| {
+        let expected: &[ObstacleKind] = match kind {
+            ScenarioKind::Rail => &[ObstacleKind::Bump, ObstacleKind::Rise],
+            _ => &[ObstacleKind::StepUp],
+        };
+        assert!(
+            expected.contains(&o.kind),
+            "{kind} {height} m at {gap} m: {o:?}"
+        );
+    });
 }
