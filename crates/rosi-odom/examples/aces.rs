@@ -56,7 +56,6 @@ fn direct_alignment(
             .find(|s| (s.time - t).abs() < 1e-4)
             .map(&points)
     };
-    let laser = Pose2::new(offset.x, offset.y, 0.0);
     let distance = |a: &Pose2, b: &Pose2| (a.x - b.x).hypot(a.y - b.y);
     let (mut count, mut to_truth, mut to_wheels, mut wheels_to_truth) = (0, 0.0, 0.0, 0.0);
     for r in relations.iter().filter(|r| r.t2 - r.t1 <= SHORT_RELATION_S) {
@@ -82,10 +81,7 @@ fn direct_alignment(
         else {
             continue;
         };
-        let wheel = se2::compose(
-            &se2::compose(&se2::inverse(&laser), &w1.inverse().compose(&w2).planar()),
-            &laser,
-        );
+        let wheel = se2::between_mounted(&w1.planar(), &w2.planar(), &offset);
         count += 1;
         to_truth += distance(&aligned.pose, &truth);
         to_wheels += distance(&aligned.pose, &wheel);

@@ -283,8 +283,7 @@ impl Odometry2d {
         }
         let (increment, sigma) = match (c.prior, last_odom, odom) {
             (MotionPrior2::WheelOdometry, Some(a), Some(b)) => {
-                let laser = Pose2::new(c.laser_offset.x, c.laser_offset.y, 0.0);
-                let increment = se2::between(&se2::compose(&a, &laser), &se2::compose(&b, &laser));
+                let increment = se2::between_mounted(&a, &b, &c.laser_offset);
                 (increment, c.wheel_odometry_sigma)
             }
             _ => match self.velocity {

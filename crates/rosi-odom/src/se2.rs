@@ -24,6 +24,14 @@ pub fn between(a: &Pose2, b: &Pose2) -> Pose2 {
     compose(&inverse(a), b)
 }
 
+/// The motion from `a` to `b` of a frame mounted at `offset` (m, no rotation) on the body
+/// whose poses `a` and `b` are: `between(a * l, b * l)` with `l` the mounting. In a turn a
+/// frame ahead of the body's turning centre (a laser ahead of the wheels') also moves sideways.
+pub fn between_mounted(a: &Pose2, b: &Pose2, offset: &Vector2<f64>) -> Pose2 {
+    let mount = Pose2::new(offset.x, offset.y, 0.0);
+    between(&compose(a, &mount), &compose(b, &mount))
+}
+
 /// Coordinates in the parent frame of a point given in the frame of `a`.
 pub fn transform(a: &Pose2, p: &Point2<f64>) -> Point2<f64> {
     let (s, c) = a.yaw.sin_cos();
@@ -61,5 +69,27 @@ mod tests {
         let p = transform(&a, &Point2::new(0.2, 0.3));
         let p3 = to_pose(&a).transform_point(&Vector3::new(0.2, 0.3, 0.0));
         assert!((p.x - p3.x).abs() < 1e-12 && (p.y - p3.y).abs() < 1e-12);
+    }
+
+    /// The mounted frame's motion is the body's conjugated by the mounting, `l^-1 (a^-1 b) l`;
+    /// in a pure turn about the body's origin the frame 0.1 m ahead moves sideways by
+    /// `0.1 sin(turn)` and back by `0.1 (1 - cos(turn))`.
+    #[test]
+    fn a_mounted_frame_moves_as_the_body_conjugated() {
+        let (a, b) = (Pose2::new(1.0, -2.0, 0.7), Pose2::new(1.4, -1.7, 1.2));
+        let offset = Vector2::new(0.1, -0.02);
+        let l = Pose2::new(offset.x, offset.y, 0.0);
+        let expected = compose(&compose(&inverse(&l), &between(&a, &b)), &l);
+        let d = between_mounted(&a, &b, &offset);
+        assert!((d.x - expected.x).abs() < 1e-12 && (d.y - expected.y).abs() < 1e-12);
+        assert!((d.yaw - expected.yaw).abs() < 1e-12);
+        let turn = 0.5;
+        let d = between_mounted(
+            &Pose2::default(),
+            &Pose2::new(0.0, 0.0, turn),
+            &Vector2::new(0.1, 0.0),
+        );
+        assert!((d.y - 0.1 * turn.sin()).abs() < 1e-12, "{d:?}");
+        assert!((d.x + 0.1 * (1.0 - turn.cos())).abs() < 1e-12, "{d:?}");
     }
 }
