@@ -10,11 +10,15 @@ use serde_json::Value;
 
 /// Runs `scenario` with `controller` and returns the JSON report, parsed, and as text.
 fn report(scenario: ScenarioKind, controller: ControllerKind, seed: u64) -> (Value, String) {
-    let config = RunConfig {
+    report_of(&RunConfig {
         seed,
         ..RunConfig::new(scenario, controller)
-    };
-    let outcome = run(&config, &mut |_| {}).expect("the run is carried out");
+    })
+}
+
+/// Runs `config` and returns the JSON report, parsed, and as text.
+fn report_of(config: &RunConfig) -> (Value, String) {
+    let outcome = run(config, &mut |_| {}).expect("the run is carried out");
     let json = outcome.report.to_json();
     (
         serde_json::from_str(&json).expect("the report is JSON"),
@@ -132,10 +136,6 @@ fn steps_that_met_the_chassis_before_the_creep_are_crossed() {
             seed,
             ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
         };
-        let config = Variation::for_run(seed, &base).apply(&base);
-        let outcome = run(&config, &mut |_| {}).expect("the run is carried out");
-        let report: Value =
-            serde_json::from_str(&outcome.report.to_json()).expect("the report is JSON");
-        assert_crossed(&report);
+        assert_crossed(&report_of(&Variation::for_run(seed, &base).apply(&base)).0);
     }
 }
