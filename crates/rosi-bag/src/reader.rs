@@ -153,10 +153,10 @@ impl Bag {
     }
 
     fn from_storage(bytes: Storage, path: PathBuf, recovering: bool) -> Result<Self, BagError> {
-        if !bytes.as_slice().starts_with(MAGIC) {
+        let slice = bytes.as_slice();
+        if !slice.starts_with(MAGIC) {
             return Err(BagError::NotMcap { path });
         }
-        let slice = bytes.as_slice();
         let complete = slice.len() >= 2 * MAGIC.len() + RECORD_PREFIX && slice.ends_with(MAGIC);
         if !complete && !recovering {
             return Err(BagError::Truncated {

@@ -78,8 +78,9 @@ pub fn acquisition_odometry(log: &ClfLog, laser_latency: f64) -> (Vec<Pose2>, bo
 
 /// Runs 2D odometry over every scan of `log` (no I/O). Ranges equal to the log's maximum are
 /// treated as "no return". Scans stamped out of the log's order are set aside, the fewest
-/// that leave the stamps increasing ([`ClfLog::scans_in_time_order`], [`STAMP_OUT_OF_ORDER`]). The wheel-odometry prior is the odometry at each scan's acquisition
-/// time ([`acquisition_odometry`] with [`LASER_LATENCY_S`]), not the older pose logged in the
+/// that leave the stamps increasing ([`ClfLog::scans_in_time_order`], [`STAMP_OUT_OF_ORDER`]).
+/// The wheel-odometry prior is the odometry at each scan's acquisition time
+/// ([`acquisition_odometry`] with [`LASER_LATENCY_S`]), not the older pose logged in the
 /// `FLASER` line, unless the log's `ODOM` stamps are out of order.
 pub fn odometry_from_log(log: &ClfLog, config: &Odometry2dConfig) -> LogOdometry {
     let mut config = config.clone();
