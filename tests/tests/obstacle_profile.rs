@@ -119,34 +119,54 @@ fn quantile(values: &[f64], q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
-/// Prints the errors' statistics and asserts them: 95 % of the scans within both the issue's
-/// 1 cm (height) and 2 cm (distance), and no gross error (none beyond twice that; a wrong
-/// surface, such as a rail's far side or its floor, is off by the 7.5 cm of its head or more).
-fn assert_within_targets(heights: &[f64], distances: &[f64]) {
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let within = heights
-        .iter()
-        .zip(distances)
-        .filter(|&(&h, &d)| h < 0.01 && d < 0.02)
-        .count();
-    let (h95, d95) = (quantile(heights, 0.95), quantile(distances, 0.95));
-    let (h_worst, d_worst) = (quantile(heights, 1.0), quantile(distances, 1.0));
-    println!(
-        "{} scans: height mean {:.4} m, p95 {h95:.4} m, worst {h_worst:.4} m; distance mean \
-         {:.4} m, p95 {d95:.4} m, worst {d_worst:.4} m; {within} within 1 cm and 2 cm",
-        heights.len(),
-        mean(heights),
-        mean(distances)
-    );
-    assert!(
-        within as f64 >= 0.95 * heights.len() as f64,
-        "{within} of {} within",
-        heights.len()
-    );
-    assert!(
-        h_worst < 0.02 && d_worst < 0.04,
-        "worst {h_worst} m, {d_worst} m"
-    );
+/// The absolute errors of the estimates of a test, m.
+#[derive(Default)]
+struct Errors {
+    heights: Vec<f64>,
+    distances: Vec<f64>,
+}
+
+impl Errors {
+    /// Adds the estimate `o` of an obstacle `height` m high seen as `s`; returns its signed
+    /// errors in height and distance, m.
+    fn add(&mut self, height: f64, s: &Seen, o: &Obstacle) -> (f64, f64) {
+        let (dh, dd) = (o.height - height, o.distance - s.distance);
+        self.heights.push(dh.abs());
+        self.distances.push(dd.abs());
+        (dh, dd)
+    }
+
+    /// Prints the statistics and asserts them: 95 % of the scans within both the issue's 1 cm
+    /// (height) and 2 cm (distance), and no gross error (none beyond twice that; a wrong
+    /// surface, such as a rail's far side or its floor, is off by the 7.5 cm of its head or
+    /// more).
+    fn assert_within_targets(&self) {
+        let (heights, distances) = (&self.heights, &self.distances);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let within = heights
+            .iter()
+            .zip(distances)
+            .filter(|&(&h, &d)| h < 0.01 && d < 0.02)
+            .count();
+        let (h95, d95) = (quantile(heights, 0.95), quantile(distances, 0.95));
+        let (h_worst, d_worst) = (quantile(heights, 1.0), quantile(distances, 1.0));
+        println!(
+            "{} scans: height mean {:.4} m, p95 {h95:.4} m, worst {h_worst:.4} m; distance mean \
+             {:.4} m, p95 {d95:.4} m, worst {d_worst:.4} m; {within} within 1 cm and 2 cm",
+            heights.len(),
+            mean(heights),
+            mean(distances)
+        );
+        assert!(
+            within as f64 >= 0.95 * heights.len() as f64,
+            "{within} of {} within",
+            heights.len()
+        );
+        assert!(
+            h_worst < 0.02 && d_worst < 0.04,
+            "worst {h_worst} m, {d_worst} m"
+        );
+    }
 }
 
 /// Every obstacle of [`CASES`] at each of `gaps` (m) for noise seeds 1-3, at rest: `check`
@@ -172,15 +192,15 @@ fn at_rest(gaps: &[f64], mut check: impl FnMut(ScenarioKind, f64, f64, &Seen, &O
 /// extent (see the last test); nearer than about 0.65 m the raised front flippers touch the
 /// obstacle and tilt the robot (see the next test).
 ///
-/// Asserted: every kind right, and [`assert_within_targets`]. On 2026-12-18: heights mean
-/// 0.22 cm, worst 1.05 cm (a 0.20 m step at 0.7 m), distances mean 0.51 cm, worst 2.11 cm (a
-/// 0.12 m rail at 2 m, whose head is a 3 cm face hit by two or three beams there); 88 of the 90
-/// within both targets.
+/// Asserted: every kind right, and [`Errors::assert_within_targets`]. On 2026-12-18: heights
+/// mean 0.22 cm, worst 1.05 cm (a 0.20 m step at 0.7 m), distances mean 0.51 cm, worst 2.11 cm
+/// (a 0.12 m rail at 2 m, whose head is a 3 cm face hit by two or three beams there); 88 of
+/// the 90 within both targets.
 #[test]
 fn the_simulated_laser_measures_steps_and_rails() {
-    let (mut heights, mut distances) = (Vec::new(), Vec::new());
+    let mut errors = Errors::default();
     at_rest(&[0.7, 1.0, 1.5, 2.0, 2.5], |kind, height, gap, s, o| {
-        let (dh, dd) = (o.height - height, o.distance - s.distance);
+        let (dh, dd) = errors.add(height, s, o);
         println!(
             "{kind} {height:.2} m, {:.3} m ahead: {:?} height {:.4} ({dh:+.4}) m, distance \
              {:.4} ({dd:+.4}) m",
@@ -192,10 +212,8 @@ fn the_simulated_laser_measures_steps_and_rails() {
             "not level: {}",
             s.pitch
         );
-        heights.push(dh.abs());
-        distances.push(dd.abs());
     });
-    assert_within_targets(&heights, &distances);
+    errors.assert_within_targets();
 }
 
 /// Half a metre before the obstacle the raised front flippers rest on it and the robot leans
@@ -222,7 +240,7 @@ fn an_obstacle_close_ahead_is_not_taken_for_the_floor() {
 /// steps 1.8-2.3 m ahead, where a face or a rail's head gets one to three returns.
 #[test]
 fn the_profile_holds_on_the_approach() {
-    let (mut heights, mut distances) = (Vec::new(), Vec::new());
+    let mut errors = Errors::default();
     for (kind, height) in CASES {
         let (mut sim, laser) = settled(Scenario::new(kind).with_height(height), 2.6, 7);
         sim.set_body_velocity(0.13, 0.0).expect("a valid speed");
@@ -246,7 +264,7 @@ fn the_profile_holds_on_the_approach() {
                 "{kind} {height} m at {:.3} m: {o:?}",
                 s.distance
             );
-            let (dh, dd) = (o.height - height, o.distance - s.distance);
+            let (dh, dd) = errors.add(height, &s, &o);
             if dh.abs() >= 0.01 || dd.abs() >= 0.02 {
                 println!(
                     "{kind} {height:.2} m, {:.3} m ahead, pitch {:.2} deg: height {dh:+.4} m, \
@@ -255,11 +273,9 @@ fn the_profile_holds_on_the_approach() {
                     s.pitch.to_degrees()
                 );
             }
-            heights.push(dh.abs());
-            distances.push(dd.abs());
         }
     }
-    assert_within_targets(&heights, &distances);
+    errors.assert_within_targets();
 }
 
 /// 3-3.5 m ahead a rail's far side lies in its shadow (the laser is 0.43 m above the floor):
