@@ -487,6 +487,80 @@ impl Default for DriveConfig {
     }
 }
 
+/// Choosing the sequence table from the obstacle ahead (beyond the thesis, whose future work it
+/// is; [`crate::choice`]): while in state A, sightings of the laser profile of an obstacle
+/// `within_m` to `beyond_m` ahead vote for the step or the rail table, and `agree` sightings of
+/// one kind in a row, with none of the other between them, switch the sequence to that kind's
+/// table. Until then, and again once the robot is past the obstacle (D to A), the sequence
+/// runs [`Config::sequence`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChoiceConfig {
+    /// A sighting counts only when the obstacle's near edge is at most this far ahead of the
+    /// base_link origin, m. Default 2.0: a rail's head then gets several returns (farther,
+    /// one to three), and at 0.13 m/s the robot takes 10 s from there to the edge.
+    #[serde(default = "default_within")]
+    pub within_m: f64,
+    /// ... and at least this far ahead, m. Default 0.7: nearer, the raised front flippers
+    /// rest on the obstacle and tilt the laser.
+    #[serde(default = "default_beyond")]
+    pub beyond_m: f64,
+    /// Sightings of one kind in a row that decide. Default 5 (half a second of a 10 Hz laser).
+    #[serde(default = "default_agree")]
+    pub agree: u32,
+    /// The table for a step up (the step preset if absent).
+    #[serde(default = "SequenceConfig::thesis_step")]
+    pub step: SequenceConfig,
+    /// The table for a bump such as a rail (the rail preset if absent).
+    #[serde(default = "SequenceConfig::thesis_rail")]
+    pub rail: SequenceConfig,
+}
+
+fn default_within() -> f64 {
+    2.0
+}
+fn default_beyond() -> f64 {
+    0.7
+}
+fn default_agree() -> u32 {
+    5
+}
+
+impl Default for ChoiceConfig {
+    fn default() -> Self {
+        Self {
+            within_m: default_within(),
+            beyond_m: default_beyond(),
+            agree: default_agree(),
+            step: SequenceConfig::thesis_step(),
+            rail: SequenceConfig::thesis_rail(),
+        }
+    }
+}
+
+impl ChoiceConfig {
+    /// Checks every field; `section` prefixes the field names in errors.
+    pub fn validate(&self, section: &str) -> Result<(), ConfigError> {
+        let f = |name: &str| format!("{section}.{name}");
+        positive(&f("within_m"), self.within_m)?;
+        non_negative(&f("beyond_m"), self.beyond_m)?;
+        if self.beyond_m >= self.within_m {
+            return Err(ConfigError::invalid(
+                f("beyond_m"),
+                format!(
+                    "must be below within_m ({}), got {}",
+                    self.within_m, self.beyond_m
+                ),
+            ));
+        }
+        if self.agree == 0 {
+            return Err(ConfigError::invalid(f("agree"), "must be at least 1"));
+        }
+        self.step.validate(&f("step"))?;
+        self.rail.validate(&f("rail"))
+    }
+}
+
 /// A whole controller configuration file: `[pfc]`, `[qp]`, `[sequence]` and `[drive]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -503,6 +577,10 @@ pub struct Config {
     /// Traction parameters (defaults if absent).
     #[serde(default)]
     pub drive: DriveConfig,
+    /// Choose the sequence table from the obstacle ahead (`[choice]`; `None`, the default:
+    /// `sequence` throughout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub choice: Option<ChoiceConfig>,
 }
 
 impl Config {
@@ -513,6 +591,20 @@ impl Config {
             qp: QpConfig::default(),
             sequence,
             drive: DriveConfig::default(),
+            choice: None,
+        }
+    }
+
+    /// The default parameters choosing the table from the obstacle ahead
+    /// ([`ChoiceConfig::default`]), with the rail table until a choice. Each table is worse
+    /// on the other's obstacle (`rosi-cli sim --sweep 100`, heights 0.10-0.20 m): the rail
+    /// table clears 90 of 100 steps (where the step table clears 98; the failures high steps
+    /// at low friction, left on the edge), the step table 95 of 100 rails (the rail table 100;
+    /// the failures the chassis lowered onto the rail). Left on the edge is the safer failure.
+    pub fn choosing() -> Self {
+        Self {
+            choice: Some(ChoiceConfig::default()),
+            ..Self::with_sequence(SequenceConfig::thesis_rail())
         }
     }
 
@@ -522,6 +614,9 @@ impl Config {
         c.pfc.validate("pfc")?;
         c.qp.validate("qp")?;
         c.sequence.validate("sequence")?;
+        if let Some(choice) = &c.choice {
+            choice.validate("choice")?;
+        }
         Ok(c)
     }
 
@@ -618,5 +713,57 @@ mod tests {
             SequenceConfig::from_file(dir.join("step.toml")).unwrap(),
             SequenceConfig::thesis_step()
         );
+    }
+
+    #[test]
+    fn a_choice_section_parses_with_defaults_round_trips_and_is_checked() {
+        let c = Config::from_toml_str(
+            "[choice]
+within_m = 1.5
+",
+        )
+        .unwrap();
+        let choice = c.choice.clone().unwrap();
+        assert_eq!(choice.within_m, 1.5);
+        assert_eq!(choice.agree, 5);
+        assert_eq!(choice.step, SequenceConfig::thesis_step());
+        assert_eq!(choice.rail, SequenceConfig::thesis_rail());
+        // A recorded configuration is read back exactly, and none is written without one.
+        for config in [Config::choosing(), c] {
+            let text = toml::to_string(&config).unwrap();
+            assert_eq!(Config::from_toml_str(&text).unwrap(), config);
+        }
+        let plain = toml::to_string(&Config::with_sequence(SequenceConfig::thesis_rail())).unwrap();
+        assert!(!plain.contains("choice"), "{plain}");
+        // Its fields and tables are validated with the rest.
+        for (text, field) in [
+            (
+                "[choice]
+beyond_m = 3.0
+",
+                "choice.beyond_m",
+            ),
+            (
+                "[choice.step]
+positive_threshold_deg = 3.0
+negative_threshold_deg = 1.0
+states.A = { alpha = 0.5, lift = 0.25 }
+states.B = { alpha = 0.5, lift = 0.25 }
+states.C = { alpha = 0.5, lift = 0.25 }
+states.D = { alpha = 0.5, lift = 0.25 }
+",
+                "choice.step.negative_threshold_deg",
+            ),
+        ] {
+            assert_eq!(field_of(Config::from_toml_str(text).unwrap_err()), field);
+        }
+        assert!(matches!(
+            Config::from_toml_str(
+                "[choice]
+agreed = 3
+"
+            ),
+            Err(ConfigError::Parse(_))
+        ));
     }
 }

@@ -76,6 +76,12 @@
 //! [`Pfc::reset`] (or [`QpController::reset`]) so the model restarts from the measured angles.
 //! A [`StepError`] leaves the controller unchanged; hold the flippers for that sample.
 //!
+//! # Choosing the table from the obstacle ahead
+//!
+//! With a [`ChoiceConfig`] ([`Config::choice`], `[choice]` in a file), a [`TableChoice`] picks
+//! the step or the rail table from the laser profile of the obstacle ahead while the robot
+//! approaches in A, and puts it in force through [`Sequence::retune`] ([`choice`]).
+//!
 //! # Limits
 //!
 //! Every move passes the rate limit, the saturator (0.24 rad/s by default, thesis 5.3) and the
@@ -85,6 +91,7 @@
 //! it ([`limits`]). The QP states the same limits as constraints over its horizon.
 
 pub mod basis;
+pub mod choice;
 pub mod compensation;
 pub mod config;
 mod error;
@@ -95,8 +102,10 @@ pub mod qp;
 pub mod reference;
 pub mod sequence;
 
+pub use choice::{ObstacleClass, Sighting, TableChange, TableChoice};
 pub use config::{
-    Config, Creep, DriveConfig, PfcConfig, QpConfig, SequenceConfig, StateParams, StateTable,
+    ChoiceConfig, Config, Creep, DriveConfig, PfcConfig, QpConfig, SequenceConfig, StateParams,
+    StateTable,
 };
 pub use error::{ConfigError, StepError};
 pub use limits::{LimitFlags, Limiter};

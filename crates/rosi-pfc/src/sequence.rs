@@ -199,6 +199,17 @@ impl Sequence {
         &self.config
     }
 
+    /// Puts the table `config` in force from the next update (a [`TableChoice`] change,
+    /// made in state A), keeping the state, a pending transition's debounce and the edge's
+    /// position. The joint limits stay.
+    ///
+    /// [`TableChoice`]: crate::TableChoice
+    pub fn retune(&mut self, config: SequenceConfig) -> Result<(), ConfigError> {
+        config.validate("sequence")?;
+        self.config = config;
+        Ok(())
+    }
+
     /// Every transition so far, oldest first.
     pub fn transitions(&self) -> &[Transition] {
         &self.transitions

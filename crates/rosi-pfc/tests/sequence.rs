@@ -357,3 +357,29 @@ fn bad_creep_and_descent_settings_are_rejected_naming_the_field() {
     let e = c.validate("sequence").unwrap_err().to_string();
     assert!(e.contains("sequence.states.C.creep.speed"), "{e}");
 }
+
+#[test]
+fn a_retuned_table_is_in_force_from_the_next_update_and_a_bad_one_is_refused() {
+    let mut seq = sequence(SequenceConfig::thesis_rail());
+    let mut t = 0.0;
+    let up = FlipperAngles::from([-0.3; 4]);
+    feed(&mut seq, &mut t, 0.0, up, 0.5);
+    let lift = |seq: &Sequence| match seq.decision().flippers {
+        FlipperAction::Track(p) => p.lift,
+        FlipperAction::Hold => f64::NAN,
+    };
+    assert_eq!(lift(&seq), 0.30);
+    // Nose up, not yet for the debounce: the pending transition survives the retune.
+    feed(&mut seq, &mut t, -6.0, up, 0.1);
+    seq.retune(SequenceConfig::thesis_step()).unwrap();
+    assert_eq!(seq.state(), State::A);
+    assert_eq!(lift(&seq), 0.25);
+    // Four more periods: 0.25 s since the nose rose (a restarted debounce would be 0.15 s).
+    feed(&mut seq, &mut t, -6.0, up, 0.2);
+    assert_eq!(seq.state(), State::B);
+    assert_eq!(lift(&seq), 0.78);
+    let mut bad = SequenceConfig::thesis_rail();
+    bad.states.b.lift = -1.0;
+    assert!(seq.retune(bad).is_err());
+    assert_eq!(seq.config(), &SequenceConfig::thesis_step());
+}

@@ -1,0 +1,285 @@
+//! Choosing the sequence table from the obstacle ahead (the thesis' future work, ch. 6): the
+//! laser profile of the obstacle (rosi-odom's `profile`) votes, while the robot approaches in
+//! state A, for the step table or the rail table ([`ChoiceConfig`]).
+//!
+//! The choice is made once per obstacle and holds while the sequence negotiates it (B, C, D);
+//! when the sequence is back in A after D (past the obstacle) or after a reset from Fault, the
+//! default table is in force again and the next obstacle is chosen afresh. A sighting of the
+//! other kind restarts the count; sightings outside the distance window, and profiles that
+//! are neither kind (a drop, a rise whose far side is hidden, flat floor), are not counted and
+//! do not restart it. If no choice is made before the nose rises at the edge, the default
+//! table negotiates the obstacle.
+//!
+//! ```
+//! use rosi_pfc::{ChoiceConfig, ObstacleClass, SequenceConfig, State, TableChoice, TableChange};
+//!
+//! let mut choice = TableChoice::new(SequenceConfig::thesis_rail(), ChoiceConfig::default())?;
+//! let step = rosi_pfc::Sighting { class: ObstacleClass::Step, distance: 1.5 };
+//! for _ in 0..4 {
+//!     assert_eq!(choice.update(State::A, Some(step)), None);
+//! }
+//! assert_eq!(choice.update(State::A, Some(step)), Some(TableChange::Chose(step)));
+//! assert_eq!(choice.table(), &SequenceConfig::thesis_step());
+//! # Ok::<(), rosi_pfc::ConfigError>(())
+//! ```
+
+use crate::config::{ChoiceConfig, SequenceConfig};
+use crate::error::ConfigError;
+use crate::sequence::State;
+
+/// The kinds of obstacle the choice tells apart, each with its table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ObstacleClass {
+    /// The terrain rises and stays up.
+    Step,
+    /// The terrain rises and comes back down within a short width (a rail).
+    Rail,
+}
+
+impl ObstacleClass {
+    /// The name used in logs and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObstacleClass::Step => "step",
+            ObstacleClass::Rail => "rail",
+        }
+    }
+}
+
+/// One sighting of an obstacle in a laser profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sighting {
+    /// What it looks like.
+    pub class: ObstacleClass,
+    /// Distance along the floor from below the base_link origin to its near edge, m.
+    pub distance: f64,
+}
+
+/// A change of the table in force, returned by [`TableChoice::update`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TableChange {
+    /// The sightings agreed: this kind's table is in force (the deciding sighting).
+    Chose(Sighting),
+    /// The obstacle is behind (or the sequence was reset): the default table is in force.
+    Released,
+}
+
+/// Where the choice is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    /// In A, no choice yet: the current run of agreeing sightings.
+    Looking(Option<(ObstacleClass, u32)>),
+    /// In A, chosen.
+    Chosen(ObstacleClass),
+    /// Negotiating the obstacle (not in A): whether a kind's table is in force.
+    Negotiating(Option<ObstacleClass>),
+}
+
+/// The table choice of one run. Call [`TableChoice::update`] every control period with the
+/// sequence's state and the sighting of a new laser scan, if there is one; apply a returned
+/// change with `Sequence::retune(choice.table().clone())`.
+#[derive(Debug, Clone)]
+pub struct TableChoice {
+    default: SequenceConfig,
+    config: ChoiceConfig,
+    phase: Phase,
+}
+
+impl TableChoice {
+    /// A choice starting on `default`, with the parameters and tables of `config`.
+    pub fn new(default: SequenceConfig, config: ChoiceConfig) -> Result<Self, ConfigError> {
+        default.validate("sequence")?;
+        config.validate("choice")?;
+        Ok(Self {
+            default,
+            config,
+            phase: Phase::Looking(None),
+        })
+    }
+
+    /// The kind whose table is in force (`None`: the default table).
+    pub fn chosen(&self) -> Option<ObstacleClass> {
+        match self.phase {
+            Phase::Looking(_) => None,
+            Phase::Chosen(class) => Some(class),
+            Phase::Negotiating(class) => class,
+        }
+    }
+
+    /// The table in force.
+    pub fn table(&self) -> &SequenceConfig {
+        match self.chosen() {
+            None => &self.default,
+            Some(ObstacleClass::Step) => &self.config.step,
+            Some(ObstacleClass::Rail) => &self.config.rail,
+        }
+    }
+
+    /// One control period in sequence state `state`, with the sighting of a new scan (`None`:
+    /// no new scan, or no obstacle of either kind in it). Returns the change of table, if any.
+    pub fn update(&mut self, state: State, sighting: Option<Sighting>) -> Option<TableChange> {
+        if state != State::A {
+            self.phase = Phase::Negotiating(self.chosen());
+            return None;
+        }
+        match self.phase {
+            Phase::Negotiating(chosen) => {
+                self.phase = Phase::Looking(None);
+                chosen.map(|_| TableChange::Released)
+            }
+            Phase::Chosen(_) => None,
+            Phase::Looking(run) => {
+                let s = sighting.filter(|s| {
+                    s.distance >= self.config.beyond_m && s.distance <= self.config.within_m
+                })?;
+                let count = match run {
+                    Some((class, n)) if class == s.class => n + 1,
+                    _ => 1,
+                };
+                if count >= self.config.agree {
+                    self.phase = Phase::Chosen(s.class);
+                    Some(TableChange::Chose(s))
+                } else {
+                    self.phase = Phase::Looking(Some((s.class, count)));
+                    None
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seen(class: ObstacleClass, distance: f64) -> Option<Sighting> {
+        Some(Sighting { class, distance })
+    }
+
+    fn choice() -> TableChoice {
+        TableChoice::new(SequenceConfig::thesis_rail(), ChoiceConfig::default()).unwrap()
+    }
+
+    #[test]
+    fn agreeing_sightings_choose_and_a_contrary_one_restarts_the_count() {
+        let mut c = choice();
+        for _ in 0..4 {
+            assert_eq!(c.update(State::A, seen(ObstacleClass::Rail, 1.9)), None);
+        }
+        // The fifth would decide; a step sighting restarts the count instead.
+        assert_eq!(c.update(State::A, seen(ObstacleClass::Step, 1.8)), None);
+        for _ in 0..3 {
+            assert_eq!(c.update(State::A, seen(ObstacleClass::Rail, 1.7)), None);
+        }
+        // Periods without a new scan, and a hidden or flat profile, neither count nor restart.
+        assert_eq!(c.update(State::A, None), None);
+        assert_eq!(c.update(State::A, seen(ObstacleClass::Rail, 1.6)), None);
+        assert_eq!(c.chosen(), None);
+        assert_eq!(c.table(), &SequenceConfig::thesis_rail());
+        // The rail run (four) ends at a step; four steps, and the fifth decides.
+        for _ in 0..4 {
+            assert_eq!(c.update(State::A, seen(ObstacleClass::Step, 1.5)), None);
+        }
+        let decisive = Sighting {
+            class: ObstacleClass::Step,
+            distance: 1.4,
+        };
+        assert_eq!(
+            c.update(State::A, Some(decisive)),
+            Some(TableChange::Chose(decisive))
+        );
+        assert_eq!(c.chosen(), Some(ObstacleClass::Step));
+        assert_eq!(c.table(), &SequenceConfig::thesis_step());
+        // Chosen: later sightings change nothing.
+        for _ in 0..10 {
+            assert_eq!(c.update(State::A, seen(ObstacleClass::Rail, 1.0)), None);
+        }
+        assert_eq!(c.chosen(), Some(ObstacleClass::Step));
+    }
+
+    #[test]
+    fn only_sightings_inside_the_window_count() {
+        let mut c = choice();
+        for d in [2.5, 2.01, 0.69, 0.3, f64::NAN, 2.5, 0.5] {
+            assert_eq!(c.update(State::A, seen(ObstacleClass::Step, d)), None);
+        }
+        // Those did not restart the count either: two before, three after them decide.
+        let mut c = choice();
+        c.update(State::A, seen(ObstacleClass::Step, 2.0));
+        c.update(State::A, seen(ObstacleClass::Step, 1.9));
+        c.update(State::A, seen(ObstacleClass::Rail, 3.0));
+        c.update(State::A, seen(ObstacleClass::Step, 1.8));
+        c.update(State::A, seen(ObstacleClass::Step, 1.7));
+        assert!(matches!(
+            c.update(State::A, seen(ObstacleClass::Step, 0.7)),
+            Some(TableChange::Chose(_))
+        ));
+    }
+
+    #[test]
+    fn the_choice_holds_over_the_obstacle_and_is_released_past_it() {
+        let mut c = choice();
+        for _ in 0..5 {
+            c.update(State::A, seen(ObstacleClass::Step, 1.0));
+        }
+        for state in [State::B, State::C, State::D] {
+            // Sightings while negotiating (the obstacle under the robot) change nothing.
+            assert_eq!(c.update(state, seen(ObstacleClass::Rail, 1.0)), None);
+            assert_eq!(c.table(), &SequenceConfig::thesis_step());
+        }
+        assert_eq!(c.update(State::A, None), Some(TableChange::Released));
+        assert_eq!(c.chosen(), None);
+        assert_eq!(c.table(), &SequenceConfig::thesis_rail());
+        // The next obstacle is chosen afresh.
+        for _ in 0..4 {
+            assert_eq!(c.update(State::A, seen(ObstacleClass::Rail, 1.5)), None);
+        }
+        assert!(matches!(
+            c.update(State::A, seen(ObstacleClass::Rail, 1.5)),
+            Some(TableChange::Chose(_))
+        ));
+        assert_eq!(c.chosen(), Some(ObstacleClass::Rail));
+    }
+
+    #[test]
+    fn without_a_choice_the_default_negotiates_and_nothing_is_released() {
+        let mut c = choice();
+        c.update(State::A, seen(ObstacleClass::Step, 1.0));
+        assert_eq!(c.update(State::B, None), None);
+        assert_eq!(c.update(State::Fault, None), None);
+        // Back in A (a reset): still the default, and the count starts again.
+        assert_eq!(c.update(State::A, None), None);
+        for _ in 0..4 {
+            assert_eq!(c.update(State::A, seen(ObstacleClass::Step, 1.0)), None);
+        }
+        assert!(c.update(State::A, seen(ObstacleClass::Step, 1.0)).is_some());
+    }
+
+    #[test]
+    fn a_bad_choice_configuration_names_its_field() {
+        let bad = |c: ChoiceConfig| match TableChoice::new(SequenceConfig::thesis_rail(), c)
+            .unwrap_err()
+        {
+            ConfigError::Invalid { field, .. } => field,
+            other => panic!("{other}"),
+        };
+        let window = ChoiceConfig {
+            beyond_m: 2.5,
+            ..ChoiceConfig::default()
+        };
+        assert_eq!(bad(window), "choice.beyond_m");
+        let agree = ChoiceConfig {
+            agree: 0,
+            ..ChoiceConfig::default()
+        };
+        assert_eq!(bad(agree), "choice.agree");
+        let mut table = ChoiceConfig::default();
+        table.rail.debounce = -1.0;
+        assert_eq!(bad(table), "choice.rail.debounce");
+        let within = ChoiceConfig {
+            within_m: f64::NAN,
+            ..ChoiceConfig::default()
+        };
+        assert_eq!(bad(within), "choice.within_m");
+    }
+}
