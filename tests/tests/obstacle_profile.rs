@@ -12,9 +12,7 @@
 #![allow(clippy::panic)]
 
 use rosi_kinematics::Pose2;
-use rosi_odom::profile::{
-    LaserSpec, Obstacle, ObstacleKind, ProfileConfig, find_obstacle, profile_points,
-};
+use rosi_odom::profile::{Obstacle, ObstacleKind, ProfileConfig, obstacle_in_scan};
 use rosi_sim::{
     LaserConfig, RAIL_HEAD_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig,
 };
@@ -42,21 +40,8 @@ struct Seen {
 /// The obstacle profile of the simulator's latest laser scan, read from the message.
 fn profile(sim: &Sim, laser: &LaserConfig) -> Option<Obstacle> {
     let scan = sim.laser_scan().expect("a laser");
-    let spec = LaserSpec {
-        fov: -2.0 * scan.angle_min,
-        resolution: scan.angle_increment,
-        min_range: f64::from(scan.range_min),
-        max_range: f64::from(scan.range_max),
-    };
-    let ranges: Vec<f64> = scan.ranges().iter().map(|&r| f64::from(r)).collect();
-    let (points, _no_return) = profile_points(&ranges, &spec, &laser.mount);
-    let origin = laser.mount.translation;
-    find_obstacle(
-        &points,
-        nalgebra::Point2::new(origin.x, origin.z),
-        &ProfileConfig::default(),
-    )
-    .expect("the floor ahead is in view")
+    obstacle_in_scan(scan, &laser.mount, &ProfileConfig::default())
+        .expect("the floor ahead is in view")
 }
 
 /// x of the obstacle's near edge in the world (truth), m.

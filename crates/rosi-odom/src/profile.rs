@@ -7,6 +7,7 @@
 //! plane is the base_link x-z plane and a profile point is `(x, z)`: x forward, z up, metres.
 
 use nalgebra::{Point2, Vector2, Vector3};
+use rosi_bus::LaserScan;
 use rosi_kinematics::Pose;
 
 use crate::odom2d::scan_to_points;
@@ -65,14 +66,58 @@ pub fn profile_points(
         spec.min_range,
         spec.max_range,
     );
-    let points = in_laser
+    (in_base_link(&in_laser, mount), non_finite)
+}
+
+/// The returns of a bus `LaserScan` in base_link's x-z plane, read with the message's own beam
+/// geometry and range limits, from the laser mounted at `mount` in base_link; and the count of
+/// non-finite ranges dropped. A scan whose beam angles are not finite, or do not advance, is
+/// [`ProfileError::BadBeams`].
+pub fn scan_profile_points(
+    scan: &LaserScan,
+    mount: &Pose,
+) -> Result<(Vec<ProfilePoint>, usize), ProfileError> {
+    if !(scan.angle_min.is_finite()
+        && scan.angle_increment.is_finite()
+        && scan.angle_increment != 0.0)
+    {
+        return Err(ProfileError::BadBeams {
+            angle_min: scan.angle_min,
+            angle_increment: scan.angle_increment,
+        });
+    }
+    let ranges: Vec<f64> = scan.ranges().iter().map(|&r| f64::from(r)).collect();
+    let (in_laser, non_finite) = scan_to_points(
+        &ranges,
+        scan.angle_min,
+        scan.angle_increment,
+        f64::from(scan.range_min),
+        f64::from(scan.range_max),
+    );
+    Ok((in_base_link(&in_laser, mount), non_finite))
+}
+
+/// The obstacle ahead in a bus `LaserScan` from the laser mounted at `mount` in base_link:
+/// [`scan_profile_points`], then [`find_obstacle`] seen from the mount's origin.
+pub fn obstacle_in_scan(
+    scan: &LaserScan,
+    mount: &Pose,
+    config: &ProfileConfig,
+) -> Result<Option<Obstacle>, ProfileError> {
+    let (points, _non_finite) = scan_profile_points(scan, mount)?;
+    let origin = mount.translation;
+    find_obstacle(&points, Point2::new(origin.x, origin.z), config)
+}
+
+/// Points of the laser's scan plane (laser frame x-y, m) in base_link's x-z plane.
+fn in_base_link(in_laser: &[Point2<f64>], mount: &Pose) -> Vec<ProfilePoint> {
+    in_laser
         .iter()
         .map(|q| {
             let p = mount.transform_point(&Vector3::new(q.x, q.y, 0.0));
             Point2::new(p.x, p.z)
         })
-        .collect();
-    (points, non_finite)
+        .collect()
 }
 
 /// The kind of obstacle ahead.
@@ -160,7 +205,7 @@ impl Default for ProfileConfig {
 }
 
 /// Why no profile estimate could be made.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum ProfileError {
     /// Too few points ahead of the robot.
     #[error("only {0} profile points ahead")]
@@ -168,6 +213,14 @@ pub enum ProfileError {
     /// No horizontal line was found nearest the robot: the floor is not visible.
     #[error("no floor line found ahead")]
     NoFloor,
+    /// The scan's beam angles are not finite or do not advance.
+    #[error("unusable beam angles: first {angle_min} rad, increment {angle_increment} rad")]
+    BadBeams {
+        /// Angle of the first beam, rad.
+        angle_min: f64,
+        /// Angle between beams, rad.
+        angle_increment: f64,
+    },
 }
 
 /// Finds the first obstacle ahead in the profile points (base_link x-z, m) seen from the laser

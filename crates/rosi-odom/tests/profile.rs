@@ -6,8 +6,12 @@ use nalgebra::{Point2, Vector2};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use rosi_bus::{Header, LaserScan};
 use rosi_kinematics::RobotGeometry;
-use rosi_odom::profile::{LaserSpec, ObstacleKind, ProfileConfig, find_obstacle, profile_points};
+use rosi_odom::profile::{
+    LaserSpec, ObstacleKind, ProfileConfig, ProfileError, find_obstacle, obstacle_in_scan,
+    profile_points,
+};
 
 /// Range noise of the synthetic laser, m (Hokuyo class: about 1 cm).
 const RANGE_SIGMA: f64 = 0.01;
@@ -157,4 +161,54 @@ fn flat_floor_has_no_obstacle_and_bad_ranges_are_counted() {
         Ok(None)
     );
     assert!(find_obstacle(&points[..3], laser_xz(&g), &ProfileConfig::default()).is_err());
+}
+
+#[test]
+fn a_bus_scan_is_read_with_its_own_beam_geometry() {
+    let g = RobotGeometry::rosi();
+    let z = floor_z(&g);
+    let terrain = vec![
+        Point2::new(-1.0, z),
+        Point2::new(1.2, z),
+        Point2::new(1.2, z + 0.14),
+        Point2::new(10.0, z + 0.14),
+    ];
+    let spec = LaserSpec::rosi();
+    let ranges: Vec<f32> = scan(&terrain, 5).iter().map(|&r| r as f32).collect();
+    let mut message = LaserScan::new(
+        Header::default(),
+        spec.beam_angle(0),
+        spec.resolution,
+        spec.min_range as f32,
+        spec.max_range as f32,
+        &ranges,
+    )
+    .expect("within the capacity");
+    let config = ProfileConfig::default();
+    // The message's single-precision ranges and limits ("no return" is the limit itself).
+    let wide: Vec<f64> = ranges.iter().map(|&r| f64::from(r)).collect();
+    let single = LaserSpec {
+        min_range: f64::from(message.range_min),
+        max_range: f64::from(message.range_max),
+        ..spec
+    };
+    let (points, _) = profile_points(&wide, &single, &g.sensors.laser);
+    let expected = find_obstacle(&points, laser_xz(&g), &config).expect("profile");
+    let found = obstacle_in_scan(&message, &g.sensors.laser, &config).expect("profile");
+    assert_eq!(found, expected);
+    let o = found.expect("the step");
+    assert_eq!(o.kind, ObstacleKind::StepUp);
+    assert!(
+        (o.distance - 1.2).abs() < 0.02 && (o.height - 0.14).abs() < 0.01,
+        "{o:?}"
+    );
+    // Beam angles that do not advance, or are not numbers, are refused, not read.
+    for (first, increment) in [(spec.beam_angle(0), 0.0), (f64::NAN, spec.resolution)] {
+        message.angle_min = first;
+        message.angle_increment = increment;
+        assert!(matches!(
+            obstacle_in_scan(&message, &g.sensors.laser, &config),
+            Err(ProfileError::BadBeams { .. })
+        ));
+    }
 }
