@@ -139,3 +139,74 @@ fn steps_that_met_the_chassis_before_the_creep_are_crossed() {
         assert_crossed(&report_of(&Variation::for_run(seed, &base).apply(&base)).0);
     }
 }
+
+/// `--preset auto`: the controller chooses the step's or the rail's table from the 2D laser's
+/// profile of the obstacle ahead. Cases of `sim --sweep 100` that the other obstacle's table
+/// fails (checked here too): rail seed 52 (0.198 m) with the step table lowers the chassis onto
+/// the rail; step seed 3 (0.196 m, friction 0.63) with the rail table stays on the edge.
+#[test]
+fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
+    use rosi_cli::live::Preset;
+    use rosi_cli::sim::sweep::Variation;
+    use rosi_sim::RAIL_HEAD_WIDTH;
+    for (scenario, seed, table, kind, wrong) in [
+        (ScenarioKind::Rail, 52, "rail", "Bump", Preset::Step),
+        (ScenarioKind::Step, 3, "step", "StepUp", Preset::Rail),
+    ] {
+        let base = RunConfig::new(scenario, ControllerKind::Pfc);
+        let varied = Variation::for_run(seed, &base).apply(&base);
+        let wrong_table = RunConfig {
+            config: Some(wrong.config()),
+            ..varied.clone()
+        };
+        let (failed, _) = report_of(&wrong_table);
+        assert_eq!(failed["success"], Value::Bool(false), "{failed}");
+        let auto = RunConfig {
+            config: Some(Preset::Auto.config()),
+            ..varied
+        };
+        let outcome = run(&auto, &mut |_| {}).expect("the run is carried out");
+        let report: Value = serde_json::from_str(&outcome.report.to_json()).expect("JSON");
+        assert_crossed(&report);
+        let tables = report["tables"].as_array().expect("table changes");
+        assert_eq!(tables.len(), 2, "{report}");
+        let (chosen, released) = (&tables[0], &tables[1]);
+        assert_eq!(chosen["table"], table, "{report}");
+        assert_eq!(chosen["obstacle"]["kind"], kind, "{report}");
+        assert_eq!(released["table"], "default", "{report}");
+        // Chosen on the approach, before the nose rose at the edge; released past it.
+        let t = number(chosen, "t_s");
+        let timeline = report["timeline"].as_array().expect("a timeline");
+        assert!(t < number(&timeline[0], "t_s"), "{report}");
+        assert!(
+            number(released, "t_s") > number(&timeline[3], "t_s"),
+            "{report}"
+        );
+        // The deciding scan's profile: the obstacle's height within 1 cm, its near edge (a
+        // step's face, a rail's head) within 4 cm (twice the profile's target: one scan).
+        let height = number(&report, "obstacle_height_m");
+        assert!(
+            (number(&chosen["obstacle"], "height_m") - height).abs() < 0.01,
+            "{report}"
+        );
+        let edge = match scenario {
+            ScenarioKind::Rail => outcome.scenario.obstacle_distance - 0.5 * RAIL_HEAD_WIDTH,
+            _ => outcome.scenario.obstacle_distance,
+        };
+        let at = outcome
+            .samples
+            .iter()
+            .min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs()))
+            .expect("samples");
+        let truth = edge - at.position[0];
+        println!(
+            "{} seed {seed}: {table} table at {t:.2} s, {truth:.3} m ahead; profile {}",
+            scenario.name(),
+            chosen["obstacle"]
+        );
+        assert!(
+            (number(&chosen["obstacle"], "distance_m") - truth).abs() < 0.04,
+            "{truth} m: {report}"
+        );
+    }
+}

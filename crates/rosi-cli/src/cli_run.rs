@@ -1,8 +1,9 @@
 //! The `run` subcommand: arguments, signals, output and exit status.
 
-use crate::cli_sim::{ControllerArg, read_file_arg};
-use clap::{Args, ValueEnum};
-use rosi_cli::live::{self, LiveError, Preset, RunOptions};
+use crate::cli_sim::{ControllerArg, PresetArg, read_file_arg};
+use clap::Args;
+use rosi_cli::live::{self, LiveError, RunOptions};
+use rosi_cli::sim::report::TableEntry;
 use rosi_driver::{Profile, ProfileError};
 use rosi_odom::config3d::OdomConfigError;
 use rosi_odom::odom3d::Odometry3dConfig;
@@ -10,24 +11,6 @@ use rosi_pfc::{Config, ConfigError};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// The presets on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PresetArg {
-    /// The 0.14 m step.
-    Step,
-    /// The 0.18 m AS68 rail.
-    Rail,
-}
-
-impl From<PresetArg> for Preset {
-    fn from(p: PresetArg) -> Self {
-        match p {
-            PresetArg::Step => Preset::Step,
-            PresetArg::Rail => Preset::Rail,
-        }
-    }
-}
 
 /// Arguments of `rosi-cli run`.
 #[derive(Debug, Args)]
@@ -39,14 +22,17 @@ pub struct RunArgs {
     /// The flipper control law.
     #[arg(long, value_enum, default_value = "pfc")]
     controller: ControllerArg,
-    /// The obstacle the sequence is tuned for.
+    /// The obstacle the sequence is tuned for; `auto` chooses the step's or the rail's table
+    /// from the robot's 2D laser (its scans on the profile's laser topic) as the robot
+    /// approaches each obstacle.
     #[arg(long, value_enum, default_value = "rail")]
     preset: PresetArg,
-    /// Forward speed, m/s (default: the thesis' 0.11 for the step, 0.13 for the rail).
+    /// Forward speed, m/s (default: the thesis' 0.11 for the step and auto, 0.13 for the
+    /// rail).
     #[arg(long)]
     speed: Option<f64>,
-    /// A controller configuration (TOML with [pfc], [qp], [sequence], [drive]; see rosi-pfc) instead of
-    /// the preset's.
+    /// A controller configuration (TOML with [pfc], [qp], [sequence], [drive] and [choice];
+    /// see rosi-pfc) instead of the preset's.
     #[arg(long)]
     config: Option<PathBuf>,
     /// Record every bus topic into this MCAP bag (ROS 2 compatible; finished on SIGINT or
@@ -125,6 +111,9 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
         summary.log.step_errors,
         summary.log.transitions.len()
     );
+    for record in &summary.log.tables {
+        println!("sequence table: {}", TableEntry::from(record));
+    }
     let o = &summary.odometry;
     println!(
         "odometry: {} revolutions, {} estimates, {} non-finite points dropped",

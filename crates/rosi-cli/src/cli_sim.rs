@@ -1,6 +1,7 @@
 //! The `sim` subcommand: arguments, output and exit status.
 
 use clap::{Args, ValueEnum};
+use rosi_cli::live::Preset;
 use rosi_cli::sim::odometry::OdometrySetup;
 use rosi_cli::sim::{
     ControllerKind, RunConfig, RunError, plots, ros2, run::run_recording, sweep, trace,
@@ -52,6 +53,28 @@ impl From<ControllerArg> for ControllerKind {
     }
 }
 
+/// The presets on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PresetArg {
+    /// The 0.14 m step's table.
+    Step,
+    /// The 0.18 m AS68 rail's table.
+    Rail,
+    /// The step's or the rail's table, chosen from the 2D laser's profile of the obstacle
+    /// ahead (the rail's until then).
+    Auto,
+}
+
+impl From<PresetArg> for Preset {
+    fn from(p: PresetArg) -> Self {
+        match p {
+            PresetArg::Step => Preset::Step,
+            PresetArg::Rail => Preset::Rail,
+            PresetArg::Auto => Preset::Auto,
+        }
+    }
+}
+
 /// Arguments of `rosi-cli sim`.
 #[derive(Debug, Args)]
 pub struct SimArgs {
@@ -67,9 +90,15 @@ pub struct SimArgs {
     /// The flipper control law.
     #[arg(long, value_enum, default_value = "pfc")]
     controller: ControllerArg,
-    /// A controller configuration (TOML with [pfc], [qp], [sequence], [drive]; see rosi-pfc).
+    /// A controller configuration (TOML with [pfc], [qp], [sequence], [drive] and
+    /// [choice]; see rosi-pfc).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// The sequence table (default: the scenario's: the step's on the step and flat ground,
+    /// the rail's otherwise); `auto` chooses it from the 2D laser (turned on) as the robot
+    /// approaches each obstacle.
+    #[arg(long, value_enum, conflicts_with = "config")]
+    preset: Option<PresetArg>,
     /// Obstacle height, m (default: the scenario's).
     #[arg(long)]
     height: Option<f64>,
@@ -161,7 +190,8 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         args.config.as_deref(),
         |p| Config::from_file(p),
         |path, source| SimCommandError::Config { path, source },
-    )?;
+    )?
+    .or_else(|| args.preset.map(|p| Preset::from(p).config()));
     let run_config = RunConfig {
         seed: args.seed,
         speed: args.speed,

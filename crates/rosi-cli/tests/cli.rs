@@ -30,6 +30,24 @@ fn a_successful_run_exits_with_status_0() {
 }
 
 #[test]
+fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() {
+    let out = rosi_cli(&["sim", "--scenario", "step", "--preset", "auto"]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let tables = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("tables: "))
+        .unwrap_or_else(|| panic!("no tables line: {stdout}"));
+    assert!(
+        tables.contains("step at") && tables.contains("StepUp") && tables.contains("default at"),
+        "{tables}"
+    );
+    let out = rosi_cli(&["sim", "--preset", "auto", "--config", "x.toml"]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--config"));
+}
+
+#[test]
 fn a_bad_argument_is_one_clear_message_and_status_2() {
     let out = rosi_cli(&["sim", "--scenario", "rail", "--height=-1"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");

@@ -12,7 +12,7 @@
 //! or the rights to create a namespace are missing, unless `ROSI_REQUIRE_PEERS=1`.
 
 use rosi_bag::{Bag, BagTopic};
-use rosi_bus::{ControllerStatus, FlipperCommand, Imu, JointState, TractionCommand};
+use rosi_bus::{ControllerStatus, FlipperCommand, Imu, JointState, LaserScan, TractionCommand};
 use rosi_cli::replay::{ReplayOptions, replay};
 use rosi_cli::sim::{ControllerKind, RunConfig};
 use rosi_driver::netns::NetNs;
@@ -331,8 +331,9 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
     );
 }
 
-/// The end-to-end case: scenario, its `rosi-cli run` preset, and the thesis' speed, m/s.
-const E2E_SCENARIO: (&str, ScenarioKind, &str) = ("rail", ScenarioKind::Rail, "rail");
+/// The end-to-end case: scenario, its `rosi-cli run` preset (the table chosen from the 2D
+/// laser's scans over DDS), and the thesis' speed, m/s.
+const E2E_SCENARIO: (&str, ScenarioKind, &str) = ("rail", ScenarioKind::Rail, "auto");
 const E2E_SPEED: f64 = rosi_cli::sim::run::RAIL_SPEED;
 
 #[derive(Debug, Deserialize)]
@@ -387,11 +388,24 @@ fn sim_behind_ros2_with_rosi_cli_run_clears_the_obstacle_as_the_lock_step_run_do
     if let Err(e) = check_run_bag(&bag, &run.out, &context) {
         panic!("{}: {e}\n{context}", bag.display());
     }
+    // The controller chose the rail's table from the scans the robot published.
+    let tables: Vec<&str> = run
+        .out
+        .lines()
+        .filter(|l| l.starts_with("sequence table: "))
+        .collect();
+    assert!(
+        tables
+            .first()
+            .is_some_and(|l| l.contains("rail at") && l.contains("Bump")),
+        "{tables:?}\n{context}"
+    );
 
     // The same run in lock-step: the same criteria hold, clearing at about the same time.
     let lock_step = rosi_cli::sim::run(
         &RunConfig {
             speed: Some(E2E_SPEED),
+            config: Some(rosi_cli::live::Preset::Auto.config()),
             ..RunConfig::new(kind, ControllerKind::Pfc)
         },
         &mut |_| {},
@@ -424,6 +438,7 @@ fn check_run_bag(path: &Path, out: &str, context: &str) -> Result<(), Box<dyn st
     for topic in [
         JointState::ROS_TOPIC,
         Imu::ROS_TOPIC,
+        LaserScan::ROS_TOPIC,
         FlipperCommand::ROS_TOPIC,
         TractionCommand::ROS_TOPIC,
         ControllerStatus::ROS_TOPIC,

@@ -157,6 +157,22 @@ pub fn imu_from_bus(imu: &rosi_bus::Imu, header: Header) -> Imu {
     }
 }
 
+/// The LaserScan message of the bus scan `scan`, stamped `header` (what the robot's laser
+/// driver publishes: beam angles and range limits in single precision, no intensities).
+pub fn laser_scan_from_bus(scan: &rosi_bus::LaserScan, header: Header) -> LaserScan {
+    let beams = scan.ranges().len();
+    LaserScan {
+        header,
+        angle_min: scan.angle_min as f32,
+        angle_max: scan.angle(beams.saturating_sub(1)) as f32,
+        angle_increment: scan.angle_increment as f32,
+        range_min: scan.range_min,
+        range_max: scan.range_max,
+        ranges: scan.ranges().to_vec(),
+        ..LaserScan::default()
+    }
+}
+
 /// Writes the LaserScan `msg` into the bus scan `out`, stamped `stamp_ns`. Intensities must
 /// be absent or one per range; more ranges than the bus holds is an error.
 pub fn fill_laser_scan(
@@ -455,6 +471,36 @@ mod tests {
         let ros = imu_from_bus(&bus, Header::default());
         assert_eq!(ros.orientation.w, 0.9);
         assert_eq!(imu_to_bus(&ros, 5), bus);
+    }
+
+    #[test]
+    fn a_bus_scan_published_as_ros_reads_back_to_the_same_beams() {
+        let angles = (-2.0944f32, 0.0062832f32);
+        let scan = rosi_bus::LaserScan::new(
+            rosi_bus::Header::at(3),
+            f64::from(angles.0),
+            f64::from(angles.1),
+            0.02,
+            5.6,
+            &[1.0, 2.5, 5.6, f32::NAN],
+        )
+        .unwrap();
+        let msg = laser_scan_from_bus(&scan, Header::now("laser_link"));
+        assert_eq!(msg.angle_max, (scan.angle(3)) as f32);
+        let mut back = rosi_bus::LaserScan::default();
+        fill_laser_scan(&msg, 3, &mut back).unwrap();
+        assert_eq!(back.header, scan.header);
+        assert_eq!(
+            (back.angle_min, back.angle_increment),
+            (scan.angle_min, scan.angle_increment)
+        );
+        assert_eq!(
+            (back.range_min, back.range_max),
+            (scan.range_min, scan.range_max)
+        );
+        assert_eq!(back.ranges().len(), 4);
+        assert_eq!(back.ranges()[..3], scan.ranges()[..3]);
+        assert!(back.ranges()[3].is_nan());
     }
 
     #[test]

@@ -3,17 +3,19 @@
 //! --ros2`, and the latency bench).
 //!
 //! [`RobotEndpoint`] is the mirror of the [`Bridge`](crate::Bridge): it publishes flipper
-//! positions, track speeds and the IMU on the profile's telemetry topics and subscribes to
+//! positions, track speeds, the IMU and the 2D laser's scans on the profile's telemetry
+//! topics and subscribes to
 //! its command topics, with the same QoS and ROS 2 type names. It takes and gives values in
 //! the project's conventions and goes through the inverse of the profile's mapping
-//! ([`mapping::angles_to_raw`], [`mapping::speeds_to_raw`], [`mapping::imu_from_bus`];
+//! ([`mapping::angles_to_raw`], [`mapping::speeds_to_raw`], [`mapping::imu_from_bus`],
+//! [`mapping::laser_scan_from_bus`];
 //! commands back with [`mapping::speeds_from_raw`]), so what is on the wire is the raw robot
 //! convention the driver expects.
 
 use crate::bridge::{BridgeError, TopicStats, drain, publisher, qos, ros_node, subscription};
 use crate::mapping;
 use crate::msg::rosi_interfaces::RosiJointArray;
-use crate::msg::sensor_msgs::Imu;
+use crate::msg::sensor_msgs::{Imu, LaserScan};
 use crate::msg::std_msgs::Header;
 use crate::profile::Profile;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
@@ -45,6 +47,7 @@ pub struct RobotEndpoint {
     arms_out: Publisher<RosiJointArray>,
     traction_out: Publisher<RosiJointArray>,
     imu_out: Publisher<Imu>,
+    scan_out: Publisher<LaserScan>,
     arms_in: Subscription<RosiJointArray>,
     traction_in: Subscription<RosiJointArray>,
     poll: Poll,
@@ -100,6 +103,7 @@ impl RobotEndpoint {
             arms_out: publisher(&mut node, &t.arms_joints_position, &sensor)?,
             traction_out: publisher(&mut node, &t.traction_joints_velocity, &sensor)?,
             imu_out: publisher(&mut node, &t.imu, &sensor)?,
+            scan_out: publisher(&mut node, &t.laser_scan, &sensor)?,
             arms_in,
             traction_in,
             poll,
@@ -131,6 +135,16 @@ impl RobotEndpoint {
         self.imu_out
             .publish(mapping::imu_from_bus(imu, Header::now("")))
             .map_err(|e| BridgeError::Ros(format!("publish IMU: {e:?}")))
+    }
+
+    /// Publishes the 2D laser's `scan` on the laser topic (frame `laser_link`), stamped now.
+    pub fn publish_scan(&self, scan: &rosi_bus::LaserScan) -> Result<(), BridgeError> {
+        self.scan_out
+            .publish(mapping::laser_scan_from_bus(
+                scan,
+                Header::now("laser_link"),
+            ))
+            .map_err(|e| BridgeError::Ros(format!("publish laser scan: {e:?}")))
     }
 
     /// Takes every command that arrived since the last call and returns the latest of each

@@ -8,8 +8,11 @@
 //! the monotonic clock of the robot's bus stamps ([`rosi_driver::clock`]).
 
 use crate::sim::controller::{ControlInput, ControlOutput, ControllerCore, ControllerLog};
+use crate::sim::report::TableEntry;
+use crate::sim::table_choice::TableRecord;
 use rosi_bus::{
-    Bus, BusError, ControllerStatus, FlipperCommand, Header, Imu, JointState, TractionCommand,
+    Bus, BusError, ControllerStatus, FlipperCommand, Header, Imu, JointState, LaserScan,
+    TractionCommand,
 };
 use rosi_driver::clock::monotonic_ns;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -84,6 +87,21 @@ impl FreeRunning {
         }))
     }
 
+    /// Takes a 2D laser scan for the table choice (ignored without `[choice]`).
+    pub fn scan(&mut self, scan: &LaserScan) {
+        self.core.observe_scan(scan);
+    }
+
+    /// Whether the controller reads the 2D laser (`[choice]`).
+    pub fn reads_laser(&self) -> bool {
+        self.core.reads_laser()
+    }
+
+    /// The changes of the sequence table so far, oldest first.
+    pub fn tables(&self) -> &[TableRecord] {
+        self.core.tables()
+    }
+
     /// The controller's log so far.
     pub fn log(&self) -> ControllerLog {
         self.core.log()
@@ -111,6 +129,12 @@ pub fn run_node(
 ) -> Result<(ControllerLog, FreeRunStats), BusError> {
     let mut joints_in = bus.subscriber::<JointState>()?;
     let mut imu_in = bus.subscriber::<Imu>()?;
+    let mut scans_in = if controller.reads_laser() {
+        Some(bus.subscriber::<LaserScan>()?)
+    } else {
+        None
+    };
+    let mut tables_logged = 0;
     let mut flippers_out = bus.publisher::<FlipperCommand>()?;
     let mut traction_out = bus.publisher::<TractionCommand>()?;
     let mut status_out = bus.publisher::<ControllerStatus>()?;
@@ -124,8 +148,20 @@ pub fn run_node(
         if let Some(m) = imu_in.receive_latest()? {
             controller.imu(*m);
         }
+        if let Some(m) = scans_in
+            .as_mut()
+            .map(|s| s.receive_latest())
+            .transpose()?
+            .flatten()
+        {
+            controller.scan(&m);
+        }
         let now_ns = monotonic_ns();
         let out = controller.period(now_ns);
+        for record in &controller.tables()[tables_logged..] {
+            log::info!("sequence table: {}", TableEntry::from(record));
+        }
+        tables_logged = controller.tables().len();
         stats.periods += 1;
         let header = Header::at(now_ns);
         let (flipper, wheel) = match &out {

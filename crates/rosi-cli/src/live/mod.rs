@@ -36,37 +36,45 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-/// The obstacle the sequence is tuned for: its table of thresholds and references.
+/// The obstacle the sequence is tuned for: its table of thresholds and references, or the
+/// choice of the table from the laser profile of the obstacle ahead.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Preset {
     /// The thesis' 0.14 m step (Table 5.2), default speed [`STEP_SPEED`].
     Step,
     /// The thesis' AS68 rail (Table 5.4), default speed [`RAIL_SPEED`].
     Rail,
+    /// The step or the rail table, chosen from the 2D laser's profile of each obstacle as
+    /// the robot approaches it, the rail table until then ([`Config::choosing`]); default
+    /// speed [`STEP_SPEED`], the slower, since the obstacle is not known when the run starts.
+    Auto,
 }
 
 impl Preset {
-    /// The sequence table of the preset.
-    pub fn sequence(self) -> SequenceConfig {
+    /// The controller configuration of the preset (the default parameters with its table or
+    /// its choice).
+    pub fn config(self) -> Config {
         match self {
-            Preset::Step => SequenceConfig::thesis_step(),
-            Preset::Rail => SequenceConfig::thesis_rail(),
+            Preset::Step => Config::with_sequence(SequenceConfig::thesis_step()),
+            Preset::Rail => Config::with_sequence(SequenceConfig::thesis_rail()),
+            Preset::Auto => Config::choosing(),
         }
     }
 
     /// The thesis' forward speed for the obstacle, m/s.
     pub fn speed(self) -> f64 {
         match self {
-            Preset::Step => STEP_SPEED,
+            Preset::Step | Preset::Auto => STEP_SPEED,
             Preset::Rail => RAIL_SPEED,
         }
     }
 
-    /// The simulated scenario of the obstacle (the run description of a recording).
+    /// The simulated scenario of the obstacle (the run description of a recording): for
+    /// `Auto` the rail's, whose table is in force until a choice.
     pub fn scenario(self) -> ScenarioKind {
         match self {
             Preset::Step => ScenarioKind::Step,
-            Preset::Rail => ScenarioKind::Rail,
+            Preset::Rail | Preset::Auto => ScenarioKind::Rail,
         }
     }
 }
@@ -144,7 +152,7 @@ pub fn run(
     let config = options
         .config
         .clone()
-        .unwrap_or_else(|| Config::with_sequence(options.preset.sequence()));
+        .unwrap_or_else(|| options.preset.config());
     let speed = options.speed.unwrap_or(options.preset.speed());
     if !speed.is_finite() {
         return Err(LiveError::Speed(speed));

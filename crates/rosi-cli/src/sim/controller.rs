@@ -5,9 +5,10 @@
 //! no I/O); [`run_node`] wraps it as a lock-step participant on the bus.
 
 use crate::sim::mission::Mission;
+use crate::sim::table_choice::{LaserTableChoice, TableRecord};
 use rosi_bus::{
     Bus, BusError, ClockParticipant, ControllerStatus, FlipperCommand, GroundTruth, Header, Imu,
-    JointState, NegotiationState, PoseMsg, TractionCommand,
+    JointState, LaserScan, NegotiationState, PoseMsg, TractionCommand,
 };
 use rosi_kinematics::{FlipperAngles, ModuleId, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer};
 use rosi_pfc::{
@@ -115,6 +116,11 @@ pub struct ControllerLog {
     pub step_errors: u64,
     /// Periods in which the constrained controller fell back to the PFC move.
     pub qp_fallbacks: u64,
+    /// The changes of the sequence table, oldest first (with `[choice]`).
+    pub tables: Vec<TableRecord>,
+    /// Laser scans on the approach (state A) the table choice could not profile (with
+    /// `[choice]`).
+    pub unreadable_scans: u64,
 }
 
 /// The controller without its bus: sequence, flipper control law and mission drive.
@@ -127,6 +133,8 @@ pub struct ControllerCore {
     mission: Mission,
     max_wheel_speed: f64,
     raising_tip_feedforward: bool,
+    /// The table choice from the laser, with `[choice]`.
+    choice: Option<LaserTableChoice>,
     log: ControllerLog,
 }
 
@@ -149,8 +157,14 @@ impl ControllerCore {
                 model.clone(),
             )?)),
         };
+        let choice = config
+            .choice
+            .clone()
+            .map(|c| LaserTableChoice::new(config.sequence.clone(), c, geometry))
+            .transpose()?;
         Ok(Self {
             law,
+            choice,
             sequence: Sequence::new(config.sequence.clone(), limits)?,
             drive: SkidSteer::from_geometry(geometry),
             max_wheel_speed: geometry
@@ -163,6 +177,24 @@ impl ControllerCore {
             mission,
             log: ControllerLog::default(),
         })
+    }
+
+    /// Takes a 2D laser scan for the table choice (ignored without `[choice]`); the next
+    /// [`ControllerCore::update`] uses it.
+    pub fn observe_scan(&mut self, scan: &LaserScan) {
+        if let Some(choice) = &mut self.choice {
+            choice.observe(scan);
+        }
+    }
+
+    /// Whether the controller reads the 2D laser (`[choice]`).
+    pub fn reads_laser(&self) -> bool {
+        self.choice.is_some()
+    }
+
+    /// The changes of the sequence table so far, oldest first.
+    pub fn tables(&self) -> &[TableRecord] {
+        &self.log.tables
     }
 
     /// One control period.
@@ -184,6 +216,16 @@ impl ControllerCore {
                 output: f64::NAN,
                 predicted: f64::NAN,
             };
+        }
+        if let Some((table, record)) = self
+            .choice
+            .as_mut()
+            .and_then(|c| c.update(input.now_ns, self.sequence.state()))
+        {
+            // A table of the validated configuration: retuning to it cannot fail.
+            if self.sequence.retune(table).is_ok() {
+                self.log.tables.push(record);
+            }
         }
         let measurement = self.model.measure(&angles);
         let output = measurement.as_ref().map_or(f64::NAN, |m| m.lift);
@@ -278,6 +320,7 @@ impl ControllerCore {
     pub fn log(&self) -> ControllerLog {
         ControllerLog {
             transitions: self.sequence.transitions().to_vec(),
+            unreadable_scans: self.choice.as_ref().map_or(0, |c| c.unreadable()),
             ..self.log.clone()
         }
     }
@@ -304,6 +347,11 @@ pub fn run_node(
     let mut joints_in = bus.subscriber::<JointState>()?;
     let mut imu_in = bus.subscriber::<Imu>()?;
     let mut truth_in = bus.subscriber::<GroundTruth>()?;
+    let mut scans_in = if core.reads_laser() {
+        Some(bus.subscriber::<LaserScan>()?)
+    } else {
+        None
+    };
     let mut flippers_out = bus.publisher::<FlipperCommand>()?;
     let mut traction_out = bus.publisher::<TractionCommand>()?;
     let mut status_out = bus.publisher::<ControllerStatus>()?;
@@ -330,6 +378,14 @@ pub fn run_node(
         }
         if let Some(m) = truth_in.receive_latest()? {
             input.pose = Some(Pose::from(&m.pose).planar());
+        }
+        if let Some(m) = scans_in
+            .as_mut()
+            .map(|s| s.receive_latest())
+            .transpose()?
+            .flatten()
+        {
+            core.observe_scan(&m);
         }
         let out = core.update(&input);
         seq += 1;

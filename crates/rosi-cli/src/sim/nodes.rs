@@ -1,9 +1,11 @@
-//! The sim node: the simulator as the owner of the lock-step clock on the bus.
+//! The sim node: the simulator as the owner of the lock-step clock on the bus. Before each
+//! tick it publishes the joints, the IMU, the ground truth, a VLP-16 sweep completed since the
+//! last tick and, with the 2D laser on, a scan taken since the last tick.
 
 use crate::sim::report::{Evaluator, Observation};
 use rosi_bus::{
     Bus, BusError, ClockOwner, ControllerStatus, FlipperCommand, GroundTruth, Imu, JointState,
-    NegotiationState, TractionCommand,
+    LaserScan, NegotiationState, TractionCommand,
 };
 use rosi_sim::{Sim, SimError};
 use std::time::Duration;
@@ -57,6 +59,12 @@ pub fn run_sim_node(
     let mut imu_out = bus.publisher::<Imu>()?;
     let mut truth_out = bus.publisher::<GroundTruth>()?;
     let mut clouds_out = crate::sim::odometry::CloudPublisher::new(bus, sim)?;
+    // The 2D laser's scans, with the laser on (the controller's table choice reads them).
+    let mut scans_out = match sim.laser_scan() {
+        Some(_) => Some(bus.publisher::<LaserScan>()?),
+        None => None,
+    };
+    let mut new_scan = false;
     let mut flippers_in = bus.subscriber::<FlipperCommand>()?;
     let mut traction_in = bus.subscriber::<TractionCommand>()?;
     let mut status_in = bus.subscriber::<ControllerStatus>()?;
@@ -69,6 +77,10 @@ pub fn run_sim_node(
         imu_out.publish(sim.imu())?;
         truth_out.publish(sim.ground_truth())?;
         clouds_out.publish(sim)?;
+        if let (Some(out), Some(scan), true) = (&mut scans_out, sim.laser_scan(), new_scan) {
+            out.publish(scan)?;
+        }
+        new_scan = false;
         clock.tick()?;
         if let Some(c) = flippers_in.receive_latest()? {
             sim.set_flipper_speeds(c.speed)?;
@@ -97,7 +109,9 @@ pub fn run_sim_node(
             });
         }
         for _ in 0..steps_per_tick {
-            clouds_out.completed(sim.step().point_cloud);
+            let readings = sim.step();
+            clouds_out.completed(readings.point_cloud);
+            new_scan |= readings.laser_scan;
             evaluator.observe(&observation(sim));
         }
         progress(sim.time_ns() as f64 * 1e-9);

@@ -8,6 +8,7 @@
 //! attitude and contact conditions.
 
 use crate::sim::controller::ControllerLog;
+use crate::sim::table_choice::TableRecord;
 use rosi_pfc::{Cause, FaultCause, State, Transition};
 use serde::Serialize;
 
@@ -217,6 +218,8 @@ impl Evaluator {
             time_to_clear_s: self.cleared,
             sim_time_s: last.map_or(0.0, |o| o.t),
             timeline: log.transitions.iter().map(TimelineEntry::from).collect(),
+            tables: log.tables.iter().map(TableEntry::from).collect(),
+            unreadable_scans: log.unreadable_scans,
             max_abs_pitch_deg: self.max_pitch.to_degrees(),
             max_abs_roll_deg: self.max_roll.to_degrees(),
             max_abs_u_rad_s: self.max_u,
@@ -236,6 +239,10 @@ impl Evaluator {
             odometry: None,
         }
     }
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 fn secs(ns: u64) -> f64 {
@@ -316,6 +323,57 @@ impl From<&Transition> for TimelineEntry {
     }
 }
 
+/// One change of the sequence table (`--preset auto`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TableEntry {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// The table now in force: `step`, `rail`, or `default` (past an obstacle).
+    pub table: String,
+    /// The laser profile of the deciding scan (none for a return to the default).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacle: Option<ProfileEntry>,
+}
+
+/// The laser profile of an obstacle, as the table choice saw it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ProfileEntry {
+    /// Its kind (`StepUp`, `Bump`, ...).
+    pub kind: String,
+    /// Distance of its near edge ahead of base_link, m.
+    pub distance_m: f64,
+    /// Its height, m.
+    pub height_m: f64,
+}
+
+impl From<&TableRecord> for TableEntry {
+    fn from(r: &TableRecord) -> Self {
+        Self {
+            t_s: secs(r.at_ns),
+            table: r.table.map_or("default", |c| c.name()).to_owned(),
+            obstacle: r.obstacle.map(|o| ProfileEntry {
+                kind: format!("{:?}", o.kind),
+                distance_m: o.distance,
+                height_m: o.height,
+            }),
+        }
+    }
+}
+
+impl std::fmt::Display for TableEntry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} at {:.2} s", self.table, self.t_s)?;
+        if let Some(o) = &self.obstacle {
+            write!(
+                f,
+                " ({} {:.3} m high, {:.2} m ahead)",
+                o.kind, o.height_m, o.distance_m
+            )?;
+        }
+        Ok(())
+    }
+}
+
 /// The inspection task's figures.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InspectionResult {
@@ -343,6 +401,13 @@ pub struct Report {
     pub sim_time_s: f64,
     /// The sequence's state changes.
     pub timeline: Vec<TimelineEntry>,
+    /// The changes of the sequence table (`--preset auto`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub tables: Vec<TableEntry>,
+    /// Laser scans on the approach (state A) the table choice could not profile
+    /// (`--preset auto`).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub unreadable_scans: u64,
     /// Largest |pitch| of the chassis, degrees.
     pub max_abs_pitch_deg: f64,
     /// Largest |roll| of the chassis, degrees.
@@ -400,6 +465,16 @@ impl Report {
             out += &format!(", {} at {:.2} s ({})", e.to, e.t_s, e.cause);
         }
         out += "\n";
+        if !self.tables.is_empty() {
+            let tables: Vec<String> = self.tables.iter().map(ToString::to_string).collect();
+            out += &format!("  tables: {}\n", tables.join(", "));
+        }
+        if self.unreadable_scans > 0 {
+            out += &format!(
+                "  {} laser scans on the approach could not be profiled\n",
+                self.unreadable_scans
+            );
+        }
         out += &format!(
             "  max |pitch| {:.1} deg, max |roll| {:.1} deg, max |u| {:.3} rad/s\n",
             self.max_abs_pitch_deg, self.max_abs_roll_deg, self.max_abs_u_rad_s

@@ -5,7 +5,9 @@
 //! The sim plays the robot with a [`RobotEndpoint`]: the profile's topics, its QoS, the ROS 2
 //! type names, and the raw robot conventions through the inverse of the profile's mapping.
 //! Every telemetry period ([`TELEMETRY_PERIOD_S`], 40 Hz) of simulated time it publishes the
-//! flipper positions, track speeds and IMU, applies the latest commands that arrived, and
+//! flipper positions, track speeds and IMU (and a new scan of the 2D laser, at its 10 Hz, as
+//! the robot does, for `rosi-cli run --preset auto`), applies the latest commands that
+//! arrived, and
 //! advances the physics, paced to the wall clock: the controller on the other side runs free,
 //! so the sim cannot wait for it. Nothing is in lock-step, so two runs are not identical.
 //!
@@ -80,7 +82,7 @@ pub fn run(
         goal,
         setup,
         ..
-    } = prepare(config)?;
+    } = prepare(config, true)?;
     let mut robot = RobotEndpoint::start(&profile, NODE_NAME).map_err(Ros2Error::from)?;
     let steps = ((TELEMETRY_PERIOD_S / sim.dt()).round() as u32).max(1);
     let period = Duration::from_nanos(sim.dt_ns() * u64::from(steps));
@@ -127,9 +129,13 @@ pub fn run(
             position: pose.translation.into(),
             pitch: pose.rpy().y,
         });
+        let mut scanned = false;
         for _ in 0..steps {
-            sim.step();
+            scanned |= sim.step().laser_scan;
             evaluator.observe(&observation(&sim));
+        }
+        if let (true, Some(scan)) = (scanned, sim.laser_scan()) {
+            robot.publish_scan(scan).map_err(Ros2Error::from)?;
         }
         progress(sim.time_ns() as f64 * 1e-9);
         next += period;

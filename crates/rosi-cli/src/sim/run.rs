@@ -11,7 +11,9 @@ use crate::sim::report::{
 use rosi_bus::{Bus, BusError, unique_prefix};
 use rosi_kinematics::{Pose, RobotGeometry, rotation_from_rpy};
 use rosi_pfc::{Config, ConfigError, SequenceConfig};
-use rosi_sim::{RAIL_BASE_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError};
+use rosi_sim::{
+    LaserConfig, RAIL_BASE_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError,
+};
 use std::time::Duration;
 
 /// How long a node waits for its peer before the run fails.
@@ -164,8 +166,9 @@ pub(crate) struct Prepared {
     pub(crate) setup: Setup,
 }
 
-/// Sets up the run `config`.
-pub(crate) fn prepare(config: &RunConfig) -> Result<Prepared, RunError> {
+/// Sets up the run `config`, with the 2D laser if `laser` (or if the controller chooses its
+/// table from it).
+pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunError> {
     let geometry = RobotGeometry::rosi();
     let mut scenario = Scenario::new(config.scenario);
     if let Some(h) = config.height {
@@ -174,9 +177,14 @@ pub(crate) fn prepare(config: &RunConfig) -> Result<Prepared, RunError> {
     if let Some(f) = config.friction {
         scenario = scenario.with_friction(f);
     }
+    let controller_config = config.controller_config();
+    // In lock-step, the 2D laser only where the controller chooses its table from its profile.
+    let laser = (laser || controller_config.choice.is_some())
+        .then(|| LaserConfig::mounted(geometry.sensors.laser));
     let mut sensors = SensorConfig::for_geometry(&geometry)
         .without_ray_sensors()
-        .with_lidar(config.odometry.as_ref().map(|o| o.lidar()));
+        .with_lidar(config.odometry.as_ref().map(|o| o.lidar()))
+        .with_laser(laser);
     if let Some(noise) = config.imu_noise {
         sensors.imu.orientation_noise = noise;
     }
@@ -229,7 +237,6 @@ pub(crate) fn prepare(config: &RunConfig) -> Result<Prepared, RunError> {
             )
         }
     };
-    let controller_config = config.controller_config();
     let period = controller_config.pfc.sample_time;
     let steps = (period / sim.dt()).round();
     if steps < 1.0 || (steps * sim.dt() - period).abs() > 1e-9 {
@@ -286,7 +293,7 @@ pub fn run_recording(
         controller_config,
         steps,
         setup,
-    } = prepare(config)?;
+    } = prepare(config, false)?;
     let core = ControllerCore::new(config.controller, &controller_config, &geometry, mission)?;
     let prefix = unique_prefix("sim");
     let recording = crate::record::Recording::start_for(&prefix, config, BUS_TIMEOUT)?;
