@@ -9,7 +9,7 @@
 
 use crate::sim::controller::{ControlInput, ControlOutput, ControllerCore, ControllerLog};
 use crate::sim::report::TableEntry;
-use crate::sim::table_choice::TableRecord;
+use crate::sim::table_choice::{ScanInput, TableRecord};
 use rosi_bus::{
     Bus, BusError, ControllerStatus, FlipperCommand, Header, Imu, JointState, LaserScan,
     TractionCommand,
@@ -129,11 +129,7 @@ pub fn run_node(
 ) -> Result<(ControllerLog, FreeRunStats), BusError> {
     let mut joints_in = bus.subscriber::<JointState>()?;
     let mut imu_in = bus.subscriber::<Imu>()?;
-    let mut scans_in = if controller.reads_laser() {
-        Some(bus.subscriber::<LaserScan>()?)
-    } else {
-        None
-    };
+    let mut scans_in = ScanInput::new(bus, controller.reads_laser())?;
     let mut tables_logged = 0;
     let mut flippers_out = bus.publisher::<FlipperCommand>()?;
     let mut traction_out = bus.publisher::<TractionCommand>()?;
@@ -148,12 +144,7 @@ pub fn run_node(
         if let Some(m) = imu_in.receive_latest()? {
             controller.imu(*m);
         }
-        if let Some(m) = scans_in
-            .as_mut()
-            .map(|s| s.receive_latest())
-            .transpose()?
-            .flatten()
-        {
+        if let Some(m) = scans_in.latest()? {
             controller.scan(&m);
         }
         let now_ns = monotonic_ns();

@@ -5,7 +5,7 @@
 //! no I/O); [`run_node`] wraps it as a lock-step participant on the bus.
 
 use crate::sim::mission::Mission;
-use crate::sim::table_choice::{LaserTableChoice, TableRecord};
+use crate::sim::table_choice::{LaserTableChoice, ScanInput, TableRecord};
 use rosi_bus::{
     Bus, BusError, ClockParticipant, ControllerStatus, FlipperCommand, GroundTruth, Header, Imu,
     JointState, LaserScan, NegotiationState, PoseMsg, TractionCommand,
@@ -347,11 +347,7 @@ pub fn run_node(
     let mut joints_in = bus.subscriber::<JointState>()?;
     let mut imu_in = bus.subscriber::<Imu>()?;
     let mut truth_in = bus.subscriber::<GroundTruth>()?;
-    let mut scans_in = if core.reads_laser() {
-        Some(bus.subscriber::<LaserScan>()?)
-    } else {
-        None
-    };
+    let mut scans_in = ScanInput::new(bus, core.reads_laser())?;
     let mut flippers_out = bus.publisher::<FlipperCommand>()?;
     let mut traction_out = bus.publisher::<TractionCommand>()?;
     let mut status_out = bus.publisher::<ControllerStatus>()?;
@@ -379,12 +375,7 @@ pub fn run_node(
         if let Some(m) = truth_in.receive_latest()? {
             input.pose = Some(Pose::from(&m.pose).planar());
         }
-        if let Some(m) = scans_in
-            .as_mut()
-            .map(|s| s.receive_latest())
-            .transpose()?
-            .flatten()
-        {
+        if let Some(m) = scans_in.latest()? {
             core.observe_scan(&m);
         }
         let out = core.update(&input);

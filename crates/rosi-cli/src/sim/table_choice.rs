@@ -9,13 +9,36 @@
 //! profile cannot read are counted on the approach (state A) only: on the obstacle the laser
 //! tilts with the body and sees no floor ahead, as expected.
 
-use rosi_bus::LaserScan;
+use rosi_bus::{Bus, BusError, LaserScan, Received, Subscriber};
 use rosi_kinematics::{Pose, RobotGeometry};
 use rosi_odom::profile::{Obstacle, ObstacleKind, ProfileConfig, ProfileError, obstacle_in_scan};
 use rosi_pfc::{
     ChoiceConfig, ConfigError, ObstacleClass, SequenceConfig, Sighting, State, TableChange,
     TableChoice,
 };
+
+/// The controller node's laser input: a subscriber to `LaserScan` when the controller reads
+/// the laser, none otherwise (so that runs without `[choice]` open no laser port).
+pub struct ScanInput(Option<Subscriber<LaserScan>>);
+
+impl ScanInput {
+    /// Subscribes on `bus` if `wanted`.
+    pub fn new(bus: &Bus, wanted: bool) -> Result<Self, BusError> {
+        Ok(Self(if wanted {
+            Some(bus.subscriber()?)
+        } else {
+            None
+        }))
+    }
+
+    /// The latest scan received since the last call, if any.
+    pub fn latest(&mut self) -> Result<Option<Received<LaserScan>>, BusError> {
+        match &mut self.0 {
+            Some(subscriber) => subscriber.receive_latest(),
+            None => Ok(None),
+        }
+    }
+}
 
 /// A change of the sequence table, as the controller logs it.
 #[derive(Debug, Clone, Copy, PartialEq)]
