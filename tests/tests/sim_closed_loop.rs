@@ -149,9 +149,9 @@ fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
     use rosi_cli::live::Preset;
     use rosi_cli::sim::sweep::Variation;
     use rosi_sim::RAIL_HEAD_WIDTH;
-    for (scenario, seed, table, kind, wrong) in [
-        (ScenarioKind::Rail, 52, "rail", "Bump", Preset::Step),
-        (ScenarioKind::Step, 3, "step", "StepUp", Preset::Rail),
+    for (scenario, seed, table, wrong) in [
+        (ScenarioKind::Rail, 52, "rail", Preset::Step),
+        (ScenarioKind::Step, 3, "step", Preset::Rail),
     ] {
         let base = RunConfig::new(scenario, ControllerKind::Pfc);
         let varied = Variation::for_run(seed, &base).apply(&base);
@@ -172,7 +172,7 @@ fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
         assert_eq!(tables.len(), 2, "{report}");
         let (chosen, released) = (&tables[0], &tables[1]);
         assert_eq!(chosen["table"], table, "{report}");
-        assert_eq!(chosen["obstacle"]["kind"], kind, "{report}");
+        assert_eq!(chosen["obstacle"]["kind"], table, "{report}");
         assert_eq!(released["table"], "default", "{report}");
         // Chosen on the approach, before the nose rose at the edge; released past it.
         let t = number(chosen, "t_s");
@@ -182,8 +182,9 @@ fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
             number(released, "t_s") > number(&timeline[3], "t_s"),
             "{report}"
         );
-        // The deciding scan's profile: the obstacle's height within 1 cm, its near edge (a
-        // step's face, a rail's head) within 4 cm (twice the profile's target: one scan).
+        // What the laser saw: the obstacle's height (the mean of five scans) within 1 cm, its
+        // near edge (a step's face, a rail's head) in the deciding scan within 4 cm (twice
+        // the profile's target: one scan).
         let height = number(&report, "obstacle_height_m");
         assert!(
             (number(&chosen["obstacle"], "height_m") - height).abs() < 0.01,
@@ -209,4 +210,41 @@ fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
             "{truth} m: {report}"
         );
     }
+}
+
+/// `--preset auto` on a rail higher than the rail table is made for (0.30 m, above its
+/// 0.24 m): refused on the approach, the robot stopped before it, untouched, where the rail
+/// table drives the chassis into it (the test above the one before).
+#[test]
+fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
+    use rosi_cli::live::Preset;
+    let config = RunConfig {
+        height: Some(0.30),
+        config: Some(Preset::Auto.config()),
+        ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
+    };
+    let (report, _) = report_of(&config);
+    assert_eq!(report["success"], Value::Bool(false), "{report}");
+    let tables = report["tables"].as_array().expect("table changes");
+    assert_eq!(tables.len(), 1, "{report}");
+    assert_eq!(tables[0]["table"], "refused", "{report}");
+    assert_eq!(number(&tables[0], "limit_m"), 0.24, "{report}");
+    assert!(
+        (number(&tables[0]["obstacle"], "height_m") - 0.30).abs() < 0.01,
+        "{report}"
+    );
+    let failures = report["failures"].as_array().expect("failures");
+    assert!(
+        failures
+            .iter()
+            .any(|f| f.as_str().is_some_and(|f| f.contains("stopped before it"))),
+        "{report}"
+    );
+    // Stopped on the approach: untouched, the chassis front short of the rail's foot.
+    assert!(report["first_contact_s"].is_null(), "{report}");
+    assert!(number(&report, "min_clearance_m") > 0.3, "{report}");
+    assert!(number(&report, "sim_time_s") < 2.0, "{report}");
+    let timeline = report["timeline"].as_array().expect("a timeline");
+    assert_eq!(timeline.len(), 1, "{report}");
+    assert_eq!(timeline[0]["to"], "Fault", "{report}");
 }

@@ -39,7 +39,7 @@ fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() 
         .find(|l| l.trim_start().starts_with("tables: "))
         .unwrap_or_else(|| panic!("no tables line: {stdout}"));
     assert!(
-        tables.contains("step at") && tables.contains("StepUp") && tables.contains("default at"),
+        tables.contains("step at 0.50 s (step 0.1") && tables.contains("default at"),
         "{tables}"
     );
     let out = rosi_cli(&["sim", "--preset", "auto", "--config", "x.toml"]);

@@ -397,7 +397,7 @@ fn sim_behind_ros2_with_rosi_cli_run_clears_the_obstacle_as_the_lock_step_run_do
     assert!(
         tables
             .first()
-            .is_some_and(|l| l.contains("rail at") && l.contains("Bump")),
+            .is_some_and(|l| l.contains("rail at") && l.contains("(rail 0.1")),
         "{tables:?}\n{context}"
     );
 

@@ -2,6 +2,12 @@
 //! laser profile of the obstacle (rosi-odom's `profile`) votes, while the robot approaches in
 //! state A, for the step table or the rail table ([`ChoiceConfig`]).
 //!
+//! When the sightings agree on a kind, the mean height they measured is checked against what
+//! that kind's table is made for (`max_step_m`, `max_rail_m`): above it the obstacle is
+//! refused ([`TableChange::Refused`]), and the caller stops the robot before it (the
+//! controller of `rosi-cli` latches the sequence's Fault with
+//! [`FaultCause::ObstacleTooHigh`](crate::FaultCause::ObstacleTooHigh)).
+//!
 //! The choice is made once per obstacle and holds while the sequence negotiates it (B, C, D);
 //! when the sequence is back in A after D (past the obstacle) or after a reset from Fault, the
 //! default table is in force again and the next obstacle is chosen afresh. A sighting of the
@@ -14,7 +20,7 @@
 //! use rosi_pfc::{ChoiceConfig, ObstacleClass, SequenceConfig, State, TableChoice, TableChange};
 //!
 //! let mut choice = TableChoice::new(SequenceConfig::thesis_rail(), ChoiceConfig::default())?;
-//! let step = rosi_pfc::Sighting { class: ObstacleClass::Step, distance: 1.5 };
+//! let step = rosi_pfc::Sighting { class: ObstacleClass::Step, distance: 1.5, height: 0.14 };
 //! for _ in 0..4 {
 //!     assert_eq!(choice.update(State::A, Some(step)), None);
 //! }
@@ -53,6 +59,8 @@ pub struct Sighting {
     pub class: ObstacleClass,
     /// Distance along the floor from below the base_link origin to its near edge, m.
     pub distance: f64,
+    /// Height of its top above the floor, m.
+    pub height: f64,
 }
 
 /// A change of the table in force, returned by [`TableChoice::update`].
@@ -62,15 +70,26 @@ pub enum TableChange {
     Chose(Sighting),
     /// The obstacle is behind (or the sequence was reset): the default table is in force.
     Released,
+    /// The sightings agreed on a kind whose table is not made for their height: stop. The
+    /// default table stays in force.
+    Refused {
+        /// The deciding sighting, with the mean height of the agreeing ones.
+        sighting: Sighting,
+        /// The highest obstacle of that kind the table is made for, m.
+        limit: f64,
+    },
 }
 
 /// Where the choice is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Phase {
-    /// In A, no choice yet: the current run of agreeing sightings.
-    Looking(Option<(ObstacleClass, u32)>),
+    /// In A, no choice yet: the current run of agreeing sightings, their count and the sum
+    /// of their heights (m).
+    Looking(Option<(ObstacleClass, u32, f64)>),
     /// In A, chosen.
     Chosen(ObstacleClass),
+    /// In A, the obstacle ahead refused.
+    Refused,
     /// Negotiating the obstacle (not in A): whether a kind's table is in force.
     Negotiating(Option<ObstacleClass>),
 }
@@ -100,7 +119,7 @@ impl TableChoice {
     /// The kind whose table is in force (`None`: the default table).
     pub fn chosen(&self) -> Option<ObstacleClass> {
         match self.phase {
-            Phase::Looking(_) => None,
+            Phase::Looking(_) | Phase::Refused => None,
             Phase::Chosen(class) => Some(class),
             Phase::Negotiating(class) => class,
         }
@@ -122,26 +141,42 @@ impl TableChoice {
             self.phase = Phase::Negotiating(self.chosen());
             return None;
         }
-        match self.phase {
-            Phase::Negotiating(chosen) => {
-                self.phase = Phase::Looking(None);
-                chosen.map(|_| TableChange::Released)
+        if let Phase::Negotiating(chosen) = self.phase {
+            self.phase = Phase::Looking(None);
+            if chosen.is_some() {
+                // One change per period: this period's sighting is not counted.
+                return Some(TableChange::Released);
             }
-            Phase::Chosen(_) => None,
+        }
+        match self.phase {
+            Phase::Negotiating(_) | Phase::Chosen(_) | Phase::Refused => None,
             Phase::Looking(run) => {
                 let s = sighting.filter(|s| {
                     s.distance >= self.config.beyond_m && s.distance <= self.config.within_m
                 })?;
-                let count = match run {
-                    Some((class, n)) if class == s.class => n + 1,
-                    _ => 1,
+                let (count, heights) = match run {
+                    Some((class, n, sum)) if class == s.class => (n + 1, sum + s.height),
+                    _ => (1, s.height),
                 };
-                if count >= self.config.agree {
-                    self.phase = Phase::Chosen(s.class);
-                    Some(TableChange::Chose(s))
+                if count < self.config.agree {
+                    self.phase = Phase::Looking(Some((s.class, count, heights)));
+                    return None;
+                }
+                let sighting = Sighting {
+                    height: heights / f64::from(count),
+                    ..s
+                };
+                let limit = match s.class {
+                    ObstacleClass::Step => self.config.max_step_m,
+                    ObstacleClass::Rail => self.config.max_rail_m,
+                };
+                // Not `<=`: a height that is not a number is refused too.
+                if sighting.height > limit || sighting.height.is_nan() {
+                    self.phase = Phase::Refused;
+                    Some(TableChange::Refused { sighting, limit })
                 } else {
-                    self.phase = Phase::Looking(Some((s.class, count)));
-                    None
+                    self.phase = Phase::Chosen(s.class);
+                    Some(TableChange::Chose(sighting))
                 }
             }
         }
@@ -153,7 +188,11 @@ mod tests {
     use super::*;
 
     fn seen(class: ObstacleClass, distance: f64) -> Option<Sighting> {
-        Some(Sighting { class, distance })
+        Some(Sighting {
+            class,
+            distance,
+            height: 0.14,
+        })
     }
 
     fn choice() -> TableChoice {
@@ -183,6 +222,7 @@ mod tests {
         let decisive = Sighting {
             class: ObstacleClass::Step,
             distance: 1.4,
+            height: 0.14,
         };
         assert_eq!(
             c.update(State::A, Some(decisive)),
@@ -253,6 +293,53 @@ mod tests {
             assert_eq!(c.update(State::A, seen(ObstacleClass::Step, 1.0)), None);
         }
         assert!(c.update(State::A, seen(ObstacleClass::Step, 1.0)).is_some());
+    }
+
+    #[test]
+    fn agreeing_sightings_higher_than_the_table_is_made_for_refuse_the_obstacle() {
+        let mut c = choice();
+        let rail = |height| {
+            Some(Sighting {
+                class: ObstacleClass::Rail,
+                distance: 1.5,
+                height,
+            })
+        };
+        // Mean 0.244 m over the five, above the rail table's 0.24 m, though the last is not.
+        for h in [0.25, 0.25, 0.24, 0.24] {
+            assert_eq!(c.update(State::A, rail(h)), None);
+        }
+        match c.update(State::A, rail(0.24)) {
+            Some(TableChange::Refused { sighting, limit }) => {
+                assert!((sighting.height - 0.244).abs() < 1e-12, "{sighting:?}");
+                assert_eq!(limit, 0.24);
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(c.chosen(), None);
+        assert_eq!(c.table(), &SequenceConfig::thesis_rail());
+        assert_eq!(c.update(State::A, rail(0.1)), None, "refused until left A");
+        // Stopped (Fault), then reset: seen again, refused again.
+        assert_eq!(c.update(State::Fault, None), None);
+        let again: Vec<_> = (0..5).map(|_| c.update(State::A, rail(0.3))).collect();
+        assert!(
+            matches!(again[4], Some(TableChange::Refused { .. })),
+            "{again:?}"
+        );
+        assert_eq!(c.chosen(), None);
+        // A step of 0.215 m is within what the step table is made for (0.22 m).
+        let mut c = choice();
+        for _ in 0..5 {
+            c.update(
+                State::A,
+                Some(Sighting {
+                    class: ObstacleClass::Step,
+                    distance: 1.0,
+                    height: 0.215,
+                }),
+            );
+        }
+        assert_eq!(c.chosen(), Some(ObstacleClass::Step));
     }
 
     #[test]

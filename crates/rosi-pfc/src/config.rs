@@ -491,8 +491,9 @@ impl Default for DriveConfig {
 /// is; [`crate::choice`]): while in state A, sightings of the laser profile of an obstacle
 /// `within_m` to `beyond_m` ahead vote for the step or the rail table, and `agree` sightings of
 /// one kind in a row, with none of the other between them, switch the sequence to that kind's
-/// table. Until then, and again once the robot is past the obstacle (D to A), the sequence
-/// runs [`Config::sequence`].
+/// table, or refuse the obstacle if their mean height is above what that table is made for
+/// (`max_step_m`, `max_rail_m`). Until then, and again once the robot is past the obstacle (D
+/// to A), the sequence runs [`Config::sequence`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChoiceConfig {
@@ -508,6 +509,21 @@ pub struct ChoiceConfig {
     /// Sightings of one kind in a row that decide. Default 5 (half a second of a 10 Hz laser).
     #[serde(default = "default_agree")]
     pub agree: u32,
+    /// The highest step the step table is made for, m: a step the sightings put higher is
+    /// refused (the robot stops before it). Default 0.22, and `max_rail_m` 0.24: for each
+    /// table the highest of the heights tried at which `rosi-cli sim --sweep 20 --height H`
+    /// (speed, friction and IMU varied) cleared at least 15 of 20 and met the chassis in none.
+    /// Steps: 0.20 m (and the sweep's 0.10-0.20 m) 98 of 100, 0.21 m 17, 0.22 m 15, 0.25 m 10
+    /// of 20, every failure left on the edge. Rails: 0.22-0.24 m 20 of 20, 0.25 m 15 (the
+    /// other 5 the chassis on the rail), 0.28 m none. An obstacle at the limit itself is
+    /// refused when the measured mean comes out above it (`--preset auto --height 0.24
+    /// --sweep 20`: 4 of 20 rails refused, the other 16 cleared; at 0.25 m and 0.28 m every
+    /// one refused, none touched).
+    #[serde(default = "default_max_step")]
+    pub max_step_m: f64,
+    /// The highest rail the rail table is made for, m (default 0.24; see `max_step_m`).
+    #[serde(default = "default_max_rail")]
+    pub max_rail_m: f64,
     /// The table for a step up (the step preset if absent).
     #[serde(default = "SequenceConfig::thesis_step")]
     pub step: SequenceConfig,
@@ -525,6 +541,12 @@ fn default_beyond() -> f64 {
 fn default_agree() -> u32 {
     5
 }
+fn default_max_step() -> f64 {
+    0.22
+}
+fn default_max_rail() -> f64 {
+    0.24
+}
 
 impl Default for ChoiceConfig {
     fn default() -> Self {
@@ -532,6 +554,8 @@ impl Default for ChoiceConfig {
             within_m: default_within(),
             beyond_m: default_beyond(),
             agree: default_agree(),
+            max_step_m: default_max_step(),
+            max_rail_m: default_max_rail(),
             step: SequenceConfig::thesis_step(),
             rail: SequenceConfig::thesis_rail(),
         }
@@ -556,6 +580,8 @@ impl ChoiceConfig {
         if self.agree == 0 {
             return Err(ConfigError::invalid(f("agree"), "must be at least 1"));
         }
+        positive(&f("max_step_m"), self.max_step_m)?;
+        positive(&f("max_rail_m"), self.max_rail_m)?;
         self.step.validate(&f("step"))?;
         self.rail.validate(&f("rail"))
     }

@@ -22,8 +22,9 @@
 //! held a robot in D for 35 s on level ground, one rear flipper stuck at +3 deg.
 //!
 //! Any state goes to Fault, at once, on a non-finite input, invalid data, data older than
-//! `stale_periods` control periods, or a flipper outside its joint limits. Fault holds the
-//! flippers and stops traction until [`Sequence::reset`].
+//! `stale_periods` control periods, or a flipper outside its joint limits; and on
+//! [`Sequence::halt`] (the table choice refusing an obstacle too high for its table). Fault
+//! holds the flippers and stops traction until [`Sequence::reset`].
 //!
 //! Beyond the thesis, two optional rules (the creep used by both presets, the descent rule by
 //! the rail's): a state with a
@@ -95,6 +96,14 @@ pub enum FaultCause {
         module: ModuleId,
         /// Its angle, rad.
         angle: f64,
+    },
+    /// The obstacle ahead is higher than the table chosen for it is made for
+    /// ([`TableChange::Refused`](crate::TableChange::Refused), through [`Sequence::halt`]).
+    ObstacleTooHigh {
+        /// Its height, m.
+        height: f64,
+        /// The highest the table is made for, m.
+        limit: f64,
     },
 }
 
@@ -218,6 +227,14 @@ impl Sequence {
     /// Removes and returns the recorded transitions (for a node that publishes them).
     pub fn take_transitions(&mut self) -> Vec<Transition> {
         std::mem::take(&mut self.transitions)
+    }
+
+    /// Latches Fault with `cause` at `now_ns` for a reason found outside the sequence (the
+    /// table choice refusing the obstacle ahead); no effect in Fault.
+    pub fn halt(&mut self, now_ns: u64, cause: FaultCause) {
+        if self.state != State::Fault {
+            self.change(now_ns, State::Fault, Cause::Fault(cause));
+        }
     }
 
     /// Leaves Fault for state A (recorded with [`Cause::Reset`]); no effect in other states.

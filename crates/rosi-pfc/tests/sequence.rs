@@ -383,3 +383,28 @@ fn a_retuned_table_is_in_force_from_the_next_update_and_a_bad_one_is_refused() {
     assert!(seq.retune(bad).is_err());
     assert_eq!(seq.config(), &SequenceConfig::thesis_step());
 }
+
+#[test]
+fn a_halt_latches_fault_with_its_cause_until_reset() {
+    let mut seq = sequence(SequenceConfig::thesis_rail());
+    let mut t = 0.0;
+    let up = FlipperAngles::from([-0.3; 4]);
+    feed(&mut seq, &mut t, 0.0, up, 0.5);
+    let cause = FaultCause::ObstacleTooHigh {
+        height: 0.3,
+        limit: 0.24,
+    };
+    seq.halt(ns(t), cause);
+    assert_eq!(seq.state(), State::Fault);
+    let decision = seq.decision();
+    assert!(!decision.traction_allowed && decision.flippers == FlipperAction::Hold);
+    // Good data does not leave Fault, a second halt records nothing; a reset does.
+    feed(&mut seq, &mut t, 0.0, up, 0.5);
+    seq.halt(ns(t), cause);
+    assert_eq!(seq.state(), State::Fault);
+    let last = seq.transitions().last().unwrap();
+    assert_eq!((last.to, last.cause), (State::Fault, Cause::Fault(cause)));
+    assert_eq!(seq.transitions().len(), 1);
+    seq.reset(ns(t));
+    assert_eq!(seq.state(), State::A);
+}

@@ -12,8 +12,8 @@ use rosi_bus::{
 };
 use rosi_kinematics::{FlipperAngles, ModuleId, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer};
 use rosi_pfc::{
-    Command, Config, ConfigError, FlipperAction, Layout, Pfc, ProcessModel, QpController, Sequence,
-    SequenceInput, Setpoint, State, StepError, Transition,
+    Command, Config, ConfigError, FaultCause, FlipperAction, Layout, Pfc, ProcessModel,
+    QpController, Sequence, SequenceInput, Setpoint, State, StepError, TableChange, Transition,
 };
 use std::time::Duration;
 
@@ -217,15 +217,23 @@ impl ControllerCore {
                 predicted: f64::NAN,
             };
         }
-        if let Some((table, record)) = self
-            .choice
-            .as_mut()
-            .and_then(|c| c.update(input.now_ns, self.sequence.state()))
+        if let Some(choice) = &mut self.choice
+            && let Some(record) = choice.update(input.now_ns, self.sequence.state())
         {
-            // A table of the validated configuration: retuning to it cannot fail.
-            if self.sequence.retune(table).is_ok() {
-                self.log.tables.push(record);
+            match record.change {
+                TableChange::Refused { sighting, limit } => self.sequence.halt(
+                    input.now_ns,
+                    FaultCause::ObstacleTooHigh {
+                        height: sighting.height,
+                        limit,
+                    },
+                ),
+                // Tables of the validated configuration: retuning to one cannot fail.
+                TableChange::Chose(_) | TableChange::Released => {
+                    let _ = self.sequence.retune(choice.table().clone());
+                }
             }
+            self.log.tables.push(record);
         }
         let measurement = self.model.measure(&angles);
         let output = measurement.as_ref().map_or(f64::NAN, |m| m.lift);

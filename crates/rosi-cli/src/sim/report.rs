@@ -9,7 +9,7 @@
 
 use crate::sim::controller::ControllerLog;
 use crate::sim::table_choice::TableRecord;
-use rosi_pfc::{Cause, FaultCause, State, Transition};
+use rosi_pfc::{Cause, FaultCause, Sighting, State, TableChange, Transition};
 use serde::Serialize;
 
 /// Largest admissible |roll|, degrees.
@@ -267,6 +267,9 @@ fn cause_text(cause: &Cause) -> String {
                 secs(*age_ns),
                 secs(*limit_ns)
             ),
+            FaultCause::ObstacleTooHigh { height, limit } => format!(
+                "the obstacle ahead is {height:.3} m high, above the {limit:.2} m its table is made for: stopped before it"
+            ),
             FaultCause::FlipperOutOfLimits { module, angle } => format!(
                 "flipper {} out of its limits at {:.1} deg",
                 module.number(),
@@ -328,34 +331,47 @@ impl From<&Transition> for TimelineEntry {
 pub struct TableEntry {
     /// Simulated time, s.
     pub t_s: f64,
-    /// The table now in force: `step`, `rail`, or `default` (past an obstacle).
+    /// The table now in force: `step`, `rail`, `default` (past an obstacle), or `refused`
+    /// (the obstacle is higher than its table is made for: the robot stops).
     pub table: String,
-    /// The laser profile of the deciding scan (none for a return to the default).
+    /// What the laser saw (none for a return to the default).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub obstacle: Option<ProfileEntry>,
+    pub obstacle: Option<SightingEntry>,
+    /// The highest obstacle of its kind the table is made for, m (when refused).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub limit_m: Option<f64>,
 }
 
-/// The laser profile of an obstacle, as the table choice saw it.
+/// The obstacle the table choice decided on.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ProfileEntry {
-    /// Its kind (`StepUp`, `Bump`, ...).
+pub struct SightingEntry {
+    /// Its kind: `step` or `rail`.
     pub kind: String,
-    /// Distance of its near edge ahead of base_link, m.
+    /// Distance of its near edge ahead of base_link in the deciding scan, m.
     pub distance_m: f64,
-    /// Its height, m.
+    /// Its height, the mean over the agreeing scans, m.
     pub height_m: f64,
 }
 
 impl From<&TableRecord> for TableEntry {
     fn from(r: &TableRecord) -> Self {
+        let seen = |s: &Sighting| SightingEntry {
+            kind: s.class.name().to_owned(),
+            distance_m: s.distance,
+            height_m: s.height,
+        };
+        let (table, obstacle, limit_m) = match &r.change {
+            TableChange::Chose(s) => (s.class.name(), Some(seen(s)), None),
+            TableChange::Released => ("default", None, None),
+            TableChange::Refused { sighting, limit } => {
+                ("refused", Some(seen(sighting)), Some(*limit))
+            }
+        };
         Self {
             t_s: secs(r.at_ns),
-            table: r.table.map_or("default", |c| c.name()).to_owned(),
-            obstacle: r.obstacle.map(|o| ProfileEntry {
-                kind: format!("{:?}", o.kind),
-                distance_m: o.distance,
-                height_m: o.height,
-            }),
+            table: table.to_owned(),
+            obstacle,
+            limit_m,
         }
     }
 }
@@ -364,11 +380,11 @@ impl std::fmt::Display for TableEntry {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} at {:.2} s", self.table, self.t_s)?;
         if let Some(o) = &self.obstacle {
-            write!(
-                f,
-                " ({} {:.3} m high, {:.2} m ahead)",
-                o.kind, o.height_m, o.distance_m
-            )?;
+            write!(f, " ({} {:.3} m high", o.kind, o.height_m)?;
+            if let Some(limit) = self.limit_m {
+                write!(f, ", above the table's {limit:.2} m")?;
+            }
+            write!(f, ", {:.2} m ahead)", o.distance_m)?;
         }
         Ok(())
     }

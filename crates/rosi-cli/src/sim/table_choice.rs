@@ -5,7 +5,9 @@
 //! Each scan on the bus is profiled from the laser's mount on ROSI; a step up votes for the
 //! step table, a bump (a rail) for the rail table; a drop, a rise whose far side is hidden, a
 //! flat floor or a scan the profile cannot read (no floor in view, bad beam angles) does not
-//! vote. The sighting of the latest scan is used once, in the next control period. Scans the
+//! vote. The sighting of the latest scan is used once, in the next control period. An
+//! obstacle higher than its table is made for is refused: the controller then latches the
+//! sequence's Fault (`ObstacleTooHigh`), which stops the robot before it. Scans the
 //! profile cannot read are counted on the approach (state A) only: on the obstacle the laser
 //! tilts with the body and sees no floor ahead, as expected.
 
@@ -45,10 +47,8 @@ impl ScanInput {
 pub struct TableRecord {
     /// Update time of the change, ns.
     pub at_ns: u64,
-    /// The kind whose table is now in force (`None`: the default table, past an obstacle).
-    pub table: Option<ObstacleClass>,
-    /// The profile of the deciding scan (`None` for a return to the default).
-    pub obstacle: Option<Obstacle>,
+    /// The change (with the deciding sighting and the mean height of the agreeing ones).
+    pub change: TableChange,
 }
 
 /// The table choice with the laser it reads.
@@ -91,9 +91,13 @@ impl LaserTableChoice {
         self.unreadable
     }
 
-    /// One control period at `now_ns` in sequence state `state`: the new table and its
-    /// record, if the table changes.
-    pub fn update(&mut self, now_ns: u64, state: State) -> Option<(SequenceConfig, TableRecord)> {
+    /// The table in force.
+    pub fn table(&self) -> &SequenceConfig {
+        self.choice.table()
+    }
+
+    /// One control period at `now_ns` in sequence state `state`: the change of table, if any.
+    pub fn update(&mut self, now_ns: u64, state: State) -> Option<TableRecord> {
         let obstacle = match self.latest.take() {
             Some(Ok(obstacle)) => obstacle,
             Some(Err(_)) => {
@@ -111,17 +115,13 @@ impl LaserTableChoice {
             Some(Sighting {
                 class,
                 distance: o.distance,
+                height: o.height,
             })
         });
         let change = self.choice.update(state, sighting)?;
-        let record = TableRecord {
+        Some(TableRecord {
             at_ns: now_ns,
-            table: self.choice.chosen(),
-            obstacle: match change {
-                TableChange::Chose(_) => obstacle,
-                TableChange::Released => None,
-            },
-        };
-        Some((self.choice.table().clone(), record))
+            change,
+        })
     }
 }
