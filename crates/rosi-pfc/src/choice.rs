@@ -95,8 +95,9 @@ enum Phase {
 }
 
 /// The table choice of one run. Call [`TableChoice::update`] every control period with the
-/// sequence's state and the sighting of a new laser scan, if there is one; apply a returned
-/// change with `Sequence::retune(choice.table().clone())`.
+/// sequence's state and the sighting of a new laser scan, if there is one. Apply a returned
+/// `Chose` or `Released` with `Sequence::retune(choice.table().clone())`; on `Refused` stop
+/// the robot (`Sequence::halt` with `FaultCause::ObstacleTooHigh`).
 #[derive(Debug, Clone)]
 pub struct TableChoice {
     default: SequenceConfig,
@@ -170,7 +171,7 @@ impl TableChoice {
                     ObstacleClass::Step => self.config.max_step_m,
                     ObstacleClass::Rail => self.config.max_rail_m,
                 };
-                // Not `<=`: a height that is not a number is refused too.
+                // A height that is not a number is refused too.
                 if sighting.height > limit || sighting.height.is_nan() {
                     self.phase = Phase::Refused;
                     Some(TableChange::Refused { sighting, limit })
