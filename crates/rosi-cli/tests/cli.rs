@@ -42,6 +42,22 @@ fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() 
         tables.contains("step at 0.50 s (step 0.1") && tables.contains("default at"),
         "{tables}"
     );
+    // A sweep tallies the first change of each run.
+    let out = rosi_cli(&[
+        "sim",
+        "--scenario",
+        "rail",
+        "--preset",
+        "auto",
+        "--sweep",
+        "3",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("first table of each run: step 0, rail 3, refused 0, none 0;"),
+        "{stdout}"
+    );
     let out = rosi_cli(&["sim", "--preset", "auto", "--config", "x.toml"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--config"));

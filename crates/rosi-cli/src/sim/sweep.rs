@@ -123,6 +123,49 @@ pub struct SweepReport {
     pub p90_time_to_clear_s: Option<f64>,
     /// The failed cases, then the slowest, at most five.
     pub worst: Vec<Case>,
+    /// The table choices (`--preset auto`, `[choice]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub choices: Option<ChoiceTally>,
+}
+
+/// The first table change of each run of a sweep that chooses its table from the laser.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ChoiceTally {
+    /// Runs whose first change put the step table in force.
+    pub step: usize,
+    /// ... the rail table.
+    pub rail: usize,
+    /// ... refused the obstacle.
+    pub refused: usize,
+    /// Runs without any change (the default table throughout).
+    pub none: usize,
+    /// Largest error of the sighted height (the mean of the agreeing scans) against the
+    /// obstacle's, m.
+    pub worst_height_error_m: Option<f64>,
+}
+
+impl ChoiceTally {
+    /// The tally of `reports`.
+    fn of<'a>(reports: impl Iterator<Item = &'a Report>) -> Self {
+        let mut tally = Self::default();
+        for report in reports {
+            let Some(first) = report.tables.first() else {
+                tally.none += 1;
+                continue;
+            };
+            match first.table.as_str() {
+                "step" => tally.step += 1,
+                "rail" => tally.rail += 1,
+                _ => tally.refused += 1,
+            }
+            if let Some(o) = &first.obstacle {
+                let error = (o.height_m - report.setup.obstacle_height_m).abs();
+                tally.worst_height_error_m =
+                    Some(tally.worst_height_error_m.map_or(error, |w| w.max(error)));
+            }
+        }
+        tally
+    }
 }
 
 impl SweepReport {
@@ -137,6 +180,17 @@ impl SweepReport {
             t(self.median_time_to_clear_s),
             t(self.p90_time_to_clear_s)
         );
+        if let Some(c) = &self.choices {
+            out += &format!(
+                "  first table of each run: step {}, rail {}, refused {}, none {}; worst error of the sighted height {}\n",
+                c.step,
+                c.rail,
+                c.refused,
+                c.none,
+                c.worst_height_error_m
+                    .map_or("-".to_owned(), |e| format!("{:.2} cm", 100.0 * e))
+            );
+        }
         for c in &self.worst {
             let v = &c.variation;
             out += &format!(
@@ -252,6 +306,11 @@ pub fn sweep(
                 variation: *variation,
             })
             .collect(),
+        choices: base
+            .controller_config()
+            .choice
+            .is_some()
+            .then(|| ChoiceTally::of(results.iter().map(|r| &r.2))),
     })
 }
 
