@@ -13,8 +13,13 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 const MAX_PUBLISHERS: usize = 4;
 /// Subscribers one topic may have (controller, odometry, recorder, ...).
 const MAX_SUBSCRIBERS: usize = 8;
-/// Samples a subscriber queues before the oldest is dropped.
-const BUFFER_SIZE: usize = 4;
+/// Bytes of samples a subscriber queues before the oldest is dropped: a free-running
+/// subscriber (the recorder of `rosi-cli run`) must ride out a burst, such as the telemetry a
+/// paced robot sends at once after a stall of the machine, while a queue of VLP-16 clouds stays
+/// a few megabytes.
+const QUEUE_BYTES: usize = 256 * 1024;
+/// Fewest and most samples a subscriber queues: 64 is 1.6 s of 40 Hz telemetry.
+const BUFFER_SIZES: (usize, usize) = (4, 64);
 /// Samples a subscriber may hold at once.
 const MAX_BORROWED: usize = 2;
 
@@ -40,7 +45,7 @@ impl<T: Message> Topic<T> {
             .publish_subscribe::<T>()
             .max_publishers(MAX_PUBLISHERS)
             .max_subscribers(MAX_SUBSCRIBERS)
-            .subscriber_max_buffer_size(BUFFER_SIZE)
+            .subscriber_max_buffer_size(buffer_size::<T>())
             .subscriber_max_borrowed_samples(MAX_BORROWED)
             .history_size(0)
             .enable_safe_overflow(true)
@@ -63,6 +68,11 @@ impl<T: Message> Topic<T> {
             .map_err(|e| service_error(&name, e))?;
         Ok(Self { name, data, event })
     }
+}
+
+/// Samples a subscriber of `T` queues: [`QUEUE_BYTES`] of them, within [`BUFFER_SIZES`].
+pub(crate) fn buffer_size<T>() -> usize {
+    (QUEUE_BYTES / size_of::<T>().max(1)).clamp(BUFFER_SIZES.0, BUFFER_SIZES.1)
 }
 
 /// A service failure of `name`.

@@ -8,6 +8,7 @@
 mod liveness;
 mod lockstep;
 mod peer;
+mod queue;
 #[path = "../../src/bin/rosi-bus-peer/scenario.rs"]
 mod scenario;
 mod two_process;
