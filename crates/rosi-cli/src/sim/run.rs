@@ -11,9 +11,7 @@ use crate::sim::report::{
 use rosi_bus::{Bus, BusError, unique_prefix};
 use rosi_kinematics::{Pose, RobotGeometry, rotation_from_rpy};
 use rosi_pfc::{Config, ConfigError, SequenceConfig};
-use rosi_sim::{
-    LaserConfig, RAIL_BASE_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError,
-};
+use rosi_sim::{RAIL_BASE_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError};
 use std::time::Duration;
 
 /// How long a node waits for its peer before the run fails.
@@ -178,10 +176,12 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
         scenario = scenario.with_friction(f);
     }
     let controller_config = config.controller_config();
+    let all = SensorConfig::for_geometry(&geometry);
     // In lock-step, the 2D laser only where the controller chooses its table from its profile.
-    let laser = (laser || controller_config.choice.is_some())
-        .then(|| LaserConfig::mounted(geometry.sensors.laser));
-    let mut sensors = SensorConfig::for_geometry(&geometry)
+    let laser = all
+        .laser
+        .filter(|_| laser || controller_config.choice.is_some());
+    let mut sensors = all
         .without_ray_sensors()
         .with_lidar(config.odometry.as_ref().map(|o| o.lidar()))
         .with_laser(laser);
