@@ -149,37 +149,35 @@ impl TableChoice {
                 return Some(TableChange::Released);
             }
         }
-        match self.phase {
-            Phase::Negotiating(_) | Phase::Chosen(_) | Phase::Refused => None,
-            Phase::Looking(run) => {
-                let s = sighting.filter(|s| {
-                    s.distance >= self.config.beyond_m && s.distance <= self.config.within_m
-                })?;
-                let (count, heights) = match run {
-                    Some((class, n, sum)) if class == s.class => (n + 1, sum + s.height),
-                    _ => (1, s.height),
-                };
-                if count < self.config.agree {
-                    self.phase = Phase::Looking(Some((s.class, count, heights)));
-                    return None;
-                }
-                let sighting = Sighting {
-                    height: heights / f64::from(count),
-                    ..s
-                };
-                let limit = match s.class {
-                    ObstacleClass::Step => self.config.max_step_m,
-                    ObstacleClass::Rail => self.config.max_rail_m,
-                };
-                // A height that is not a number is refused too.
-                if sighting.height > limit || sighting.height.is_nan() {
-                    self.phase = Phase::Refused;
-                    Some(TableChange::Refused { sighting, limit })
-                } else {
-                    self.phase = Phase::Chosen(s.class);
-                    Some(TableChange::Chose(sighting))
-                }
-            }
+        // Chosen or refused: nothing changes until the sequence leaves A.
+        let Phase::Looking(run) = self.phase else {
+            return None;
+        };
+        let s = sighting
+            .filter(|s| s.distance >= self.config.beyond_m && s.distance <= self.config.within_m)?;
+        let (count, heights) = match run {
+            Some((class, n, sum)) if class == s.class => (n + 1, sum + s.height),
+            _ => (1, s.height),
+        };
+        if count < self.config.agree {
+            self.phase = Phase::Looking(Some((s.class, count, heights)));
+            return None;
+        }
+        let sighting = Sighting {
+            height: heights / f64::from(count),
+            ..s
+        };
+        let limit = match s.class {
+            ObstacleClass::Step => self.config.max_step_m,
+            ObstacleClass::Rail => self.config.max_rail_m,
+        };
+        // A height that is not a number is refused too.
+        if sighting.height > limit || sighting.height.is_nan() {
+            self.phase = Phase::Refused;
+            Some(TableChange::Refused { sighting, limit })
+        } else {
+            self.phase = Phase::Chosen(s.class);
+            Some(TableChange::Chose(sighting))
         }
     }
 }
