@@ -9,7 +9,7 @@
 
 use crate::sim::controller::ControllerLog;
 use crate::sim::table_choice::TableRecord;
-use rosi_pfc::{Cause, FaultCause, Sighting, State, TableChange, Transition};
+use rosi_pfc::{Cause, FaultCause, ObstacleClass, Sighting, State, TableChange, Transition};
 use serde::Serialize;
 
 /// Largest admissible |roll|, degrees.
@@ -326,14 +326,39 @@ impl From<&Transition> for TimelineEntry {
     }
 }
 
+/// The table in force after a change, as the report names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TableName {
+    /// The step's.
+    Step,
+    /// The rail's.
+    Rail,
+    /// The default, past an obstacle.
+    Default,
+    /// None: the obstacle is higher than its table is made for, and the robot stops.
+    Refused,
+}
+
+impl TableName {
+    /// The name used in the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            TableName::Step => "step",
+            TableName::Rail => "rail",
+            TableName::Default => "default",
+            TableName::Refused => "refused",
+        }
+    }
+}
+
 /// One change of the sequence table (`--preset auto`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TableEntry {
     /// Simulated time, s.
     pub t_s: f64,
-    /// The table now in force: `step`, `rail`, `default` (past an obstacle), or `refused`
-    /// (the obstacle is higher than its table is made for: the robot stops).
-    pub table: String,
+    /// The table now in force.
+    pub table: TableName,
     /// What the laser saw (none for a return to the default).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub obstacle: Option<SightingEntry>,
@@ -361,15 +386,22 @@ impl From<&TableRecord> for TableEntry {
             height_m: s.height,
         };
         let (table, obstacle, limit_m) = match &r.change {
-            TableChange::Chose(s) => (s.class.name(), Some(seen(s)), None),
-            TableChange::Released => ("default", None, None),
+            TableChange::Chose(s) => (
+                match s.class {
+                    ObstacleClass::Step => TableName::Step,
+                    ObstacleClass::Rail => TableName::Rail,
+                },
+                Some(seen(s)),
+                None,
+            ),
+            TableChange::Released => (TableName::Default, None, None),
             TableChange::Refused { sighting, limit } => {
-                ("refused", Some(seen(sighting)), Some(*limit))
+                (TableName::Refused, Some(seen(sighting)), Some(*limit))
             }
         };
         Self {
             t_s: secs(r.at_ns),
-            table: table.to_owned(),
+            table,
             obstacle,
             limit_m,
         }
@@ -378,7 +410,7 @@ impl From<&TableRecord> for TableEntry {
 
 impl std::fmt::Display for TableEntry {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} at {:.2} s", self.table, self.t_s)?;
+        write!(f, "{} at {:.2} s", self.table.name(), self.t_s)?;
         if let Some(o) = &self.obstacle {
             write!(f, " ({} {:.3} m high", o.kind, o.height_m)?;
             if let Some(limit) = self.limit_m {

@@ -3,7 +3,7 @@
 //! Case `i` of a sweep from seed `s` uses seed `s + i`; its [`Variation`] is a pure function of
 //! that seed, so `rosi-cli sim --seed S --vary` re-runs any one case exactly.
 
-use crate::sim::report::Report;
+use crate::sim::report::{Report, TableName};
 use crate::sim::run::{RunConfig, RunError, run};
 use serde::Serialize;
 use std::sync::Mutex;
@@ -153,10 +153,12 @@ impl ChoiceTally {
                 tally.none += 1;
                 continue;
             };
-            match first.table.as_str() {
-                "step" => tally.step += 1,
-                "rail" => tally.rail += 1,
-                _ => tally.refused += 1,
+            match first.table {
+                TableName::Step => tally.step += 1,
+                TableName::Rail => tally.rail += 1,
+                TableName::Refused => tally.refused += 1,
+                // A release follows a choice: never a run's first change.
+                TableName::Default => {}
             }
             if let Some(o) = &first.obstacle {
                 let error = (o.height_m - report.setup.obstacle_height_m).abs();
