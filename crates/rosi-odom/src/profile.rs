@@ -251,11 +251,12 @@ pub fn find_obstacle(
     let run = config.min_run.max(1);
     // Points from the floor's start on, in beam order (increasing distance ahead).
     let order: Vec<&ProfilePoint> = ahead.iter().filter(|p| p.x >= floor_start).collect();
-    let first_run = |from: usize, test: &dyn Fn(f64) -> bool| -> Option<usize> {
-        (from..order.len().saturating_sub(run - 1))
+    // The first of `run` consecutive points whose levels all pass `test`.
+    let first_run = |test: &dyn Fn(f64) -> bool| -> Option<usize> {
+        (0..order.len().saturating_sub(run - 1))
             .find(|&i| order[i..i + run].iter().all(|p| test(level(p))))
     };
-    if let Some(start) = first_run(0, &|v| v > 1.0) {
+    if let Some(start) = first_run(&|v| v > 1.0) {
         // The floor is back after the peak: a run of returns near the floor level again.
         let rest: Vec<f64> = order[start..].iter().map(|p| floor.h(p)).collect();
         let peak = start
@@ -275,7 +276,7 @@ pub fn find_obstacle(
             .collect();
         return Ok(Some(measure_rise(&above, back.is_some(), &floor, config)));
     }
-    let Some(drop) = first_run(0, &|v| v < -1.0) else {
+    let Some(drop) = first_run(&|v| v < -1.0) else {
         return Ok(None);
     };
     let below: Vec<&ProfilePoint> = order[drop..]
