@@ -358,12 +358,19 @@ fn bad_creep_and_descent_settings_are_rejected_naming_the_field() {
     assert!(e.contains("sequence.states.C.creep.speed"), "{e}");
 }
 
-#[test]
-fn a_retuned_table_is_in_force_from_the_next_update_and_a_bad_one_is_refused() {
+/// A sequence on the rail table level in A for 0.5 s, flippers up (-0.3 rad): it, the time
+/// reached, s, and the angles.
+fn level_in_a() -> (Sequence, f64, FlipperAngles) {
     let mut seq = sequence(SequenceConfig::thesis_rail());
     let mut t = 0.0;
     let up = FlipperAngles::from([-0.3; 4]);
     feed(&mut seq, &mut t, 0.0, up, 0.5);
+    (seq, t, up)
+}
+
+#[test]
+fn a_retuned_table_is_in_force_from_the_next_update_and_a_bad_one_is_refused() {
+    let (mut seq, mut t, up) = level_in_a();
     let lift = |seq: &Sequence| match seq.decision().flippers {
         FlipperAction::Track(p) => p.lift,
         FlipperAction::Hold => f64::NAN,
@@ -386,10 +393,7 @@ fn a_retuned_table_is_in_force_from_the_next_update_and_a_bad_one_is_refused() {
 
 #[test]
 fn a_halt_latches_fault_with_its_cause_until_reset() {
-    let mut seq = sequence(SequenceConfig::thesis_rail());
-    let mut t = 0.0;
-    let up = FlipperAngles::from([-0.3; 4]);
-    feed(&mut seq, &mut t, 0.0, up, 0.5);
+    let (mut seq, mut t, up) = level_in_a();
     let cause = FaultCause::ObstacleTooHigh {
         height: 0.3,
         limit: 0.24,
