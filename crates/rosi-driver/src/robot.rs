@@ -4,13 +4,12 @@
 //!
 //! [`RobotEndpoint`] is the mirror of the [`Bridge`](crate::Bridge): it publishes flipper
 //! positions, track speeds, the IMU and the 2D laser's scans on the profile's telemetry
-//! topics and subscribes to
-//! its command topics, with the same QoS and ROS 2 type names. It takes and gives values in
-//! the project's conventions and goes through the inverse of the profile's mapping
-//! ([`mapping::angles_to_raw`], [`mapping::speeds_to_raw`], [`mapping::imu_from_bus`],
-//! [`mapping::laser_scan_from_bus`];
-//! commands back with [`mapping::speeds_from_raw`]), so what is on the wire is the raw robot
-//! convention the driver expects.
+//! topics and subscribes to its command topics, with the same QoS and ROS 2 type names. It
+//! takes and gives values in the project's conventions and goes through the inverse of the
+//! profile's mapping ([`mapping::angles_to_raw`], [`mapping::speeds_to_raw`],
+//! [`mapping::imu_from_bus`], [`mapping::laser_scan_from_bus`]; commands back with
+//! [`mapping::speeds_from_raw`]), so what is on the wire is the raw robot convention the
+//! driver expects.
 
 use crate::bridge::{BridgeError, TopicStats, drain, publisher, qos, ros_node, subscription};
 use crate::mapping;

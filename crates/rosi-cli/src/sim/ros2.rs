@@ -7,9 +7,9 @@
 //! Every telemetry period ([`TELEMETRY_PERIOD_S`], 40 Hz) of simulated time it publishes the
 //! flipper positions, track speeds and IMU (and a new scan of the 2D laser, at its 10 Hz, as
 //! the robot does, for `rosi-cli run --preset auto`), applies the latest commands that
-//! arrived, and
-//! advances the physics, paced to the wall clock: the controller on the other side runs free,
-//! so the sim cannot wait for it. Nothing is in lock-step, so two runs are not identical.
+//! arrived, and advances the physics, paced to the wall clock: the controller on the other
+//! side runs free, so the sim cannot wait for it. Nothing is in lock-step, so two runs are not
+//! identical.
 //!
 //! The sim starts its clock when the first command with a non-zero speed arrives (the
 //! controller has discovered the robot and drives it; until then it publishes the initial
