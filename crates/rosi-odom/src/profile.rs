@@ -178,7 +178,9 @@ pub struct ProfileConfig {
     pub top_tolerance: f64,
     /// The top (or lower floor) is measured within this beyond the near edge, m.
     pub top_window: f64,
-    /// After a rise, returns lower than this above the floor mean the floor is back, m.
+    /// After a rise, returns lower than this above the floor mean the floor is back; at a
+    /// drop, returns less deep than this below it are the floor's edge (the lower floor is
+    /// measured from the first deeper return, if any), m.
     pub floor_return: f64,
     /// The floor line must start within this of the nearest return ahead, m.
     pub floor_reach: f64,
@@ -274,7 +276,12 @@ pub fn find_obstacle(
             .copied()
             .filter(|p| level(p) > 1.0)
             .collect();
-        return Ok(Some(measure_rise(&above, back.is_some(), &floor, config)));
+        // Empty when the floor is back at once: returns just above the threshold and below
+        // `floor_return` (the floor's far end at a drop, against a floor line tilted by the
+        // lower floor beyond it), not an obstacle.
+        if !above.is_empty() {
+            return Ok(Some(measure_rise(&above, back.is_some(), &floor, config)));
+        }
     }
     let Some(drop) = first_run(&|v| v < -1.0) else {
         return Ok(None);
@@ -508,8 +515,16 @@ fn measure_drop(
     } else {
         0.0
     };
-    // The lower floor: the median height of the points below, near the lowest.
-    let first_below = below.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min);
+    // The lower floor: the median height of the points below, near the lowest, from the
+    // first one deeper than `floor_return` if any (the first below can be a noisy return of
+    // the floor's own edge, short of the lower floor, which is seen only beyond the shadow).
+    let deep = below.iter().filter(|p| h(p) < -config.floor_return);
+    let first_deep = deep.map(|p| u(p)).fold(f64::INFINITY, f64::min);
+    let first_below = if first_deep.is_finite() {
+        first_deep
+    } else {
+        below.iter().map(|p| u(p)).fold(f64::INFINITY, f64::min)
+    };
     let near: Vec<f64> = below
         .iter()
         .filter(|p| u(p) <= first_below + config.top_window)

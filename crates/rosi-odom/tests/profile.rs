@@ -116,6 +116,39 @@ fn step_down_depth_and_distance() {
     check(terrain, ObstacleKind::StepDown, d, -0.14);
 }
 
+/// A deeper drop, whose lower floor is seen only some 0.35 m beyond its edge, over many noise
+/// seeds: a floor return at the edge that the noise puts a centimetre low must not be taken
+/// for the lower floor (it once gave a 0.20 m drop as 1.5 cm deep). Asserted: 95 % within
+/// 1 cm, none beyond 2 cm.
+#[test]
+fn a_deep_drop_is_measured_on_its_lower_floor() {
+    let z = floor_z(&RobotGeometry::rosi());
+    let g = RobotGeometry::rosi();
+    for d in [1.0, 1.15] {
+        let terrain = vec![
+            Point2::new(-1.0, z),
+            Point2::new(d, z),
+            Point2::new(d, z - 0.20),
+            Point2::new(10.0, z - 0.20),
+        ];
+        let mut within = 0;
+        for seed in 0..300 {
+            let ranges = scan(&terrain, seed);
+            let (points, _) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
+            let o = find_obstacle(&points, laser_xz(&g), &ProfileConfig::default())
+                .expect("profile")
+                .expect("an obstacle");
+            assert_eq!(o.kind, ObstacleKind::StepDown, "seed {seed}: {o:?}");
+            let error = (o.height + 0.20).abs();
+            assert!(error < 0.02, "seed {seed}: {o:?}");
+            within += usize::from(error < 0.01);
+        }
+        // On 2026-12-18: 298 of 300 within 1 cm at both distances, worst 1.16 cm (before the
+        // fix one scan at 1.15 m was 18.5 cm off).
+        assert!(within >= 285, "{within} of 300 within 1 cm");
+    }
+}
+
 /// The thesis' rail: 0.18 m high, base 0.15 m wide (0.03 m thick), web 0.02 m, head
 /// 0.075 m wide (0.045 m thick), centred at `c`.
 fn rail(z: f64, c: f64) -> Vec<Point2<f64>> {
