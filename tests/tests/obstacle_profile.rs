@@ -27,6 +27,13 @@ const CASES: [(ScenarioKind, f64); 6] = [
     (ScenarioKind::Rail, 0.22),
 ];
 
+/// Drops (the `drop` scenario's platform edge), the default 0.14 m, shallower and deeper.
+const DROPS: [(ScenarioKind, f64); 3] = [
+    (ScenarioKind::Drop, 0.10),
+    (ScenarioKind::Drop, 0.14),
+    (ScenarioKind::Drop, 0.20),
+];
+
 /// What one scan gave.
 struct Seen {
     /// The estimate (`None`: no obstacle found).
@@ -93,7 +100,18 @@ fn seen(scenario: Scenario, gap: f64, seed: u64) -> Seen {
 fn kind_of(kind: ScenarioKind) -> ObstacleKind {
     match kind {
         ScenarioKind::Rail => ObstacleKind::Bump,
+        ScenarioKind::Drop => ObstacleKind::StepDown,
         _ => ObstacleKind::StepUp,
+    }
+}
+
+/// The height of the obstacle's top above the floor the robot stands on (negative for a
+/// drop, as the profile gives it), m, for an obstacle `height` m high or deep.
+fn top(kind: ScenarioKind, height: f64) -> f64 {
+    if kind == ScenarioKind::Drop {
+        -height
+    } else {
+        height
     }
 }
 
@@ -109,35 +127,48 @@ fn quantile(values: &[f64], q: f64) -> f64 {
 struct Errors {
     heights: Vec<f64>,
     distances: Vec<f64>,
+    /// The true distance of each scan's obstacle, m.
+    ahead: Vec<f64>,
 }
 
+/// The tolerances of a test: in height, m, and in distance for an obstacle this far ahead, m.
+struct Tolerance {
+    height: f64,
+    distance: fn(f64) -> f64,
+}
+
+/// The issue's targets for steps and rails: height within 1 cm, distance within 2 cm.
+const TARGETS: Tolerance = Tolerance {
+    height: 0.01,
+    distance: |_| 0.02,
+};
+
 impl Errors {
-    /// Adds the estimate `o` of an obstacle `height` m high seen as `s`; returns its signed
-    /// errors in height and distance, m.
+    /// Adds the estimate `o` of an obstacle whose top is `height` m above the floor seen as
+    /// `s`; returns its signed errors in height and distance, m.
     fn add(&mut self, height: f64, s: &Seen, o: &Obstacle) -> (f64, f64) {
         let (dh, dd) = (o.height - height, o.distance - s.distance);
         self.heights.push(dh.abs());
         self.distances.push(dd.abs());
+        self.ahead.push(s.distance);
         (dh, dd)
     }
 
-    /// Prints the statistics and asserts them: 95 % of the scans within both the issue's 1 cm
-    /// (height) and 2 cm (distance), and no gross error (none beyond twice that; a wrong
-    /// surface, such as a rail's far side or its floor, is off by the 7.5 cm of its head or
-    /// more).
-    fn assert_within_targets(&self) {
+    /// Prints the statistics and asserts them: 95 % of the scans within both tolerances, and
+    /// no gross error (none beyond twice either; a wrong surface, such as a rail's far side or
+    /// its floor, is off by the 7.5 cm of its head or more).
+    fn assert_within(&self, tolerance: &Tolerance) {
         let (heights, distances) = (&self.heights, &self.distances);
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let within = heights
-            .iter()
-            .zip(distances)
-            .filter(|&(&h, &d)| h < 0.01 && d < 0.02)
+        let scans = || heights.iter().zip(distances).zip(&self.ahead);
+        let within = scans()
+            .filter(|&((&h, &d), &a)| h < tolerance.height && d < (tolerance.distance)(a))
             .count();
         let (h95, d95) = (quantile(heights, 0.95), quantile(distances, 0.95));
         let (h_worst, d_worst) = (quantile(heights, 1.0), quantile(distances, 1.0));
         println!(
             "{} scans: height mean {:.4} m, p95 {h95:.4} m, worst {h_worst:.4} m; distance mean \
-             {:.4} m, p95 {d95:.4} m, worst {d_worst:.4} m; {within} within 1 cm and 2 cm",
+             {:.4} m, p95 {d95:.4} m, worst {d_worst:.4} m; {within} within tolerance",
             heights.len(),
             mean(heights),
             mean(distances)
@@ -147,18 +178,24 @@ impl Errors {
             "{within} of {} within",
             heights.len()
         );
-        assert!(
-            h_worst < 0.02 && d_worst < 0.04,
-            "worst {h_worst} m, {d_worst} m"
-        );
+        for ((&h, &d), &a) in scans() {
+            assert!(
+                h < 2.0 * tolerance.height && d < 2.0 * (tolerance.distance)(a),
+                "{h} m, {d} m off at {a} m"
+            );
+        }
     }
 }
 
-/// Every obstacle of [`CASES`] at each of `gaps` (m) for noise seeds 1-3, at rest: `check`
+/// Every obstacle of `cases` at each of `gaps` (m) for noise seeds 1-3, at rest: `check`
 /// gets the scenario kind, the obstacle height (m), the gap, what was seen and the estimate
 /// (an obstacle must be found).
-fn at_rest(gaps: &[f64], mut check: impl FnMut(ScenarioKind, f64, f64, &Seen, &Obstacle)) {
-    for (kind, height) in CASES {
+fn at_rest(
+    cases: &[(ScenarioKind, f64)],
+    gaps: &[f64],
+    mut check: impl FnMut(ScenarioKind, f64, f64, &Seen, &Obstacle),
+) {
+    for &(kind, height) in cases {
         for &gap in gaps {
             for seed in 1..=3 {
                 let s = seen(Scenario::new(kind).with_height(height), gap, seed);
@@ -177,28 +214,32 @@ fn at_rest(gaps: &[f64], mut check: impl FnMut(ScenarioKind, f64, f64, &Seen, &O
 /// extent (see the last test); nearer than about 0.65 m the raised front flippers touch the
 /// obstacle and tilt the robot (see the next test).
 ///
-/// Asserted: every kind right, and [`Errors::assert_within_targets`]. On 2026-12-18: heights
+/// Asserted: every kind right, and [`Errors::assert_within`] the issue's [`TARGETS`]. On 2026-12-18: heights
 /// mean 0.22 cm, worst 1.05 cm (a 0.20 m step at 0.7 m), distances mean 0.51 cm, worst 2.11 cm
 /// (a 0.12 m rail at 2 m, whose head is a 3 cm face hit by two or three beams there); 88 of
 /// the 90 within both targets.
 #[test]
 fn the_simulated_laser_measures_steps_and_rails() {
     let mut errors = Errors::default();
-    at_rest(&[0.7, 1.0, 1.5, 2.0, 2.5], |kind, height, gap, s, o| {
-        let (dh, dd) = errors.add(height, s, o);
-        println!(
-            "{kind} {height:.2} m, {:.3} m ahead: {:?} height {:.4} ({dh:+.4}) m, distance \
+    at_rest(
+        &CASES,
+        &[0.7, 1.0, 1.5, 2.0, 2.5],
+        |kind, height, gap, s, o| {
+            let (dh, dd) = errors.add(top(kind, height), s, o);
+            println!(
+                "{kind} {height:.2} m, {:.3} m ahead: {:?} height {:.4} ({dh:+.4}) m, distance \
              {:.4} ({dd:+.4}) m",
-            s.distance, o.kind, o.height, o.distance
-        );
-        assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
-        assert!(
-            s.pitch.abs() < 0.5f64.to_radians(),
-            "not level: {}",
-            s.pitch
-        );
-    });
-    errors.assert_within_targets();
+                s.distance, o.kind, o.height, o.distance
+            );
+            assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+            assert!(
+                s.pitch.abs() < 0.5f64.to_radians(),
+                "not level: {}",
+                s.pitch
+            );
+        },
+    );
+    errors.assert_within(&TARGETS);
 }
 
 /// Half a metre before the obstacle the raised front flippers rest on it and the robot leans
@@ -208,7 +249,7 @@ fn the_simulated_laser_measures_steps_and_rails() {
 /// than that strip, and taken for the floor it hid every step at 0.5-0.7 m ("no obstacle").
 #[test]
 fn an_obstacle_close_ahead_is_not_taken_for_the_floor() {
-    at_rest(&[0.5, 0.6], |kind, height, gap, _, o| {
+    at_rest(&CASES, &[0.5, 0.6], |kind, height, gap, _, o| {
         assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
         assert!(
             (o.height - height).abs() < 0.02,
@@ -225,8 +266,14 @@ fn an_obstacle_close_ahead_is_not_taken_for_the_floor() {
 /// steps 1.8-2.3 m ahead, where a face or a rail's head gets one to three returns.
 #[test]
 fn the_profile_holds_on_the_approach() {
+    on_the_approach(&CASES).assert_within(&TARGETS);
+}
+
+/// The errors of every scan on the way to each obstacle of `cases`, driving at 0.13 m/s from
+/// 2.5 m to 0.7 m before it; each scan must find the obstacle, of its kind.
+fn on_the_approach(cases: &[(ScenarioKind, f64)]) -> Errors {
     let mut errors = Errors::default();
-    for (kind, height) in CASES {
+    for &(kind, height) in cases {
         let (mut sim, laser) = settled(Scenario::new(kind).with_height(height), 2.6, 7);
         sim.set_body_velocity(0.13, 0.0).expect("a valid speed");
         loop {
@@ -249,7 +296,7 @@ fn the_profile_holds_on_the_approach() {
                 "{kind} {height} m at {:.3} m: {o:?}",
                 s.distance
             );
-            let (dh, dd) = errors.add(height, &s, &o);
+            let (dh, dd) = errors.add(top(kind, height), &s, &o);
             if dh.abs() >= 0.01 || dd.abs() >= 0.02 {
                 println!(
                     "{kind} {height:.2} m, {:.3} m ahead, pitch {:.2} deg: height {dh:+.4} m, \
@@ -260,7 +307,41 @@ fn the_profile_holds_on_the_approach() {
             }
         }
     }
-    errors.assert_within_targets();
+    errors
+}
+
+/// The tolerances of a drop. Its depth as a step's height. Its edge is seen only as the last
+/// floor return before the drop's shadow, and lies anywhere up to the next beam's return had
+/// the floor gone on: half the beams' spacing on the floor (0.36 deg from 0.43 m up: 1.7 cm
+/// at 1 m, 6 cm at 2 m, 9 cm at 2.5 m) plus the range noise along the floor (1 cm).
+const DROP_TOLERANCE: Tolerance = Tolerance {
+    height: 0.01,
+    distance: |ahead| {
+        let laser_height: f64 = 0.43;
+        0.5 * (ahead * ahead + laser_height * laser_height) / laser_height * 0.36f64.to_radians()
+            + 0.01
+    },
+};
+
+/// Drops of 0.10, 0.14 and 0.20 m, 0.7-2.5 m ahead at rest (three noise seeds) and on the
+/// approach: every scan a step down, within [`DROP_TOLERANCE`]. On 2026-12-18, at rest 45
+/// scans: depths worst 0.98 cm, distances worst 4.24 cm (2.5 m ahead), 43 within; on the
+/// approach 402 scans: depths mean 0.24 cm, worst 1.55 cm, distances mean 1.06 cm, worst
+/// 4.78 cm, 385 (96 %) within. (Before a fix in the profile, the floor's far end at a 0.10 m
+/// drop 0.97 m ahead read as a bump of no extent there.)
+#[test]
+fn the_profile_measures_drops() {
+    let mut errors = Errors::default();
+    at_rest(
+        &DROPS,
+        &[0.7, 1.0, 1.5, 2.0, 2.5],
+        |kind, height, gap, s, o| {
+            assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+            errors.add(top(kind, height), s, o);
+        },
+    );
+    errors.assert_within(&DROP_TOLERANCE);
+    on_the_approach(&DROPS).assert_within(&DROP_TOLERANCE);
 }
 
 /// 3-3.5 m ahead a rail's far side lies in its shadow (the laser is 0.43 m above the floor):
@@ -268,7 +349,7 @@ fn the_profile_holds_on_the_approach() {
 /// a step is a step.
 #[test]
 fn a_rail_whose_far_side_is_hidden_is_not_called_a_step() {
-    at_rest(&[3.0, 3.5], |kind, height, gap, _, o| {
+    at_rest(&CASES, &[3.0, 3.5], |kind, height, gap, _, o| {
         let expected: &[ObstacleKind] = match kind {
             ScenarioKind::Rail => &[ObstacleKind::Bump, ObstacleKind::Rise],
             _ => &[ObstacleKind::StepUp],

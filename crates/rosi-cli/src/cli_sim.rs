@@ -20,6 +20,8 @@ pub enum ScenarioArg {
     Step,
     /// The 0.18 m AS68 rail.
     Rail,
+    /// Down the 0.14 m edge of a platform.
+    Drop,
     /// The inspection hall: to the inspection point over the rail and back.
     Inspection,
 }
@@ -30,6 +32,7 @@ impl From<ScenarioArg> for ScenarioKind {
             ScenarioArg::Flat => ScenarioKind::Flat,
             ScenarioArg::Step => ScenarioKind::Step,
             ScenarioArg::Rail => ScenarioKind::Rail,
+            ScenarioArg::Drop => ScenarioKind::Drop,
             ScenarioArg::Inspection => ScenarioKind::Inspection,
         }
     }
@@ -60,8 +63,8 @@ pub enum PresetArg {
     Step,
     /// The 0.18 m AS68 rail's table.
     Rail,
-    /// The step's or the rail's table, chosen from the 2D laser's profile of the obstacle
-    /// ahead (the rail's until then).
+    /// The step's, the rail's or the drop's table, chosen from the 2D laser's profile of the
+    /// obstacle ahead (the rail's until then).
     Auto,
 }
 
@@ -95,8 +98,8 @@ pub struct SimArgs {
     #[arg(long)]
     config: Option<PathBuf>,
     /// The sequence table (default: the scenario's: the step's on the step and flat ground,
-    /// the rail's otherwise); `auto` chooses it from the 2D laser (turned on) as the robot
-    /// approaches each obstacle.
+    /// `auto` on the drop, which only the laser sees coming, the rail's otherwise); `auto`
+    /// chooses it from the 2D laser (turned on) as the robot approaches each obstacle.
     #[arg(long, value_enum, conflicts_with = "config")]
     preset: Option<PresetArg>,
     /// Obstacle height, m (default: the scenario's).

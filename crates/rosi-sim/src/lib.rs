@@ -67,8 +67,9 @@ pub use config::{DEFAULT_PHYSICS_RATE_HZ, SimConfig};
 pub use error::SimError;
 pub use scenario::{
     DEFAULT_FRICTION, HALL_LENGTH, HALL_WALL_HEIGHT, HALL_WALL_THICKNESS, HALL_WIDTH, HALL_X_MIN,
-    MAX_FRICTION, OBSTACLE_WIDTH, RAIL_BASE_FRACTION, RAIL_BASE_WIDTH, RAIL_HEAD_FRACTION,
-    RAIL_HEAD_WIDTH, RAIL_WEB_WIDTH, STEP_LENGTH, Scenario, ScenarioKind,
+    MAX_FRICTION, OBSTACLE_WIDTH, PLATFORM_LENGTH, PLATFORM_WIDTH, RAIL_BASE_FRACTION,
+    RAIL_BASE_WIDTH, RAIL_HEAD_FRACTION, RAIL_HEAD_WIDTH, RAIL_WEB_WIDTH, STEP_LENGTH, Scenario,
+    ScenarioKind,
 };
 pub use sensors::{EncoderConfig, ImuConfig, LaserConfig, LidarConfig, SensorConfig};
 pub use world::{Readings, Sim};

@@ -15,6 +15,10 @@ pub const DEFAULT_FRICTION: f64 = 0.9;
 pub const MAX_FRICTION: f64 = 2.0;
 /// Length of the step block along x, m (a plateau the whole robot fits on).
 pub const STEP_LENGTH: f64 = 2.5;
+/// Length along x of the `drop` scenario's platform, m (it ends at the edge).
+pub const PLATFORM_LENGTH: f64 = 10.0;
+/// Width across the route of the `drop` scenario's platform, m.
+pub const PLATFORM_WIDTH: f64 = 10.0;
 /// Width of the step block and the rail across the route (along y) in `step` and `rail`, m.
 pub const OBSTACLE_WIDTH: f64 = 4.0;
 /// Width of the rail foot (base flange), m (AS68-like profile, DESIGN.md).
@@ -47,6 +51,9 @@ pub enum ScenarioKind {
     Step,
     /// An AS68-like rail profile (0.18 m high by default) across the route.
     Rail,
+    /// A drop: the robot starts on a platform whose edge (0.14 m high by default) is across
+    /// the route, and drives down onto the floor beyond it.
+    Drop,
     /// An industrial hall (about 30 x 12 m) with walls, pillars, cabinets, a conveyor
     /// structure, a rail across the route and an inspection point.
     Inspection,
@@ -54,10 +61,11 @@ pub enum ScenarioKind {
 
 impl ScenarioKind {
     /// Every scenario, in the order they are listed to the user.
-    pub const ALL: [ScenarioKind; 4] = [
+    pub const ALL: [ScenarioKind; 5] = [
         ScenarioKind::Flat,
         ScenarioKind::Step,
         ScenarioKind::Rail,
+        ScenarioKind::Drop,
         ScenarioKind::Inspection,
     ];
 
@@ -67,6 +75,7 @@ impl ScenarioKind {
             ScenarioKind::Flat => "flat",
             ScenarioKind::Step => "step",
             ScenarioKind::Rail => "rail",
+            ScenarioKind::Drop => "drop",
             ScenarioKind::Inspection => "inspection",
         }
     }
@@ -75,7 +84,7 @@ impl ScenarioKind {
     pub fn default_height(self) -> f64 {
         match self {
             ScenarioKind::Flat => 0.0,
-            ScenarioKind::Step => 0.14,
+            ScenarioKind::Step | ScenarioKind::Drop => 0.14,
             ScenarioKind::Rail | ScenarioKind::Inspection => 0.18,
         }
     }
@@ -84,7 +93,7 @@ impl ScenarioKind {
     pub fn default_distance(self) -> f64 {
         match self {
             ScenarioKind::Flat => 0.0,
-            ScenarioKind::Step | ScenarioKind::Rail => 1.2,
+            ScenarioKind::Step | ScenarioKind::Rail | ScenarioKind::Drop => 1.2,
             ScenarioKind::Inspection => 8.0,
         }
     }
@@ -213,6 +222,13 @@ impl Scenario {
                 builder.ground(Vector3::zeros(), 60.0, 60.0);
                 builder.rail(x0, 0.0, OBSTACLE_WIDTH, h);
             }
+            ScenarioKind::Drop => {
+                builder.floor(Vector3::new(0.0, 0.0, -h), 60.0, 60.0);
+                builder.block(
+                    Vector3::new(x0 - PLATFORM_LENGTH / 2.0, 0.0, -h / 2.0),
+                    Vector3::new(PLATFORM_LENGTH, PLATFORM_WIDTH, h),
+                );
+            }
             ScenarioKind::Inspection => {
                 inspection_point = Some(builder.hall(x0, h));
             }
@@ -259,8 +275,13 @@ impl TerrainBuilder<'_> {
 
     /// The ground slab, its top face at z = 0, centred at `center` (x, y).
     fn ground(&mut self, center: Vector3<f64>, length: f64, width: f64) {
+        self.floor(Vector3::new(center.x, center.y, 0.0), length, width);
+    }
+
+    /// A ground slab 1 m thick, the centre of its top face at `top`.
+    fn floor(&mut self, top: Vector3<f64>, length: f64, width: f64) {
         self.cuboid(
-            Vector3::new(center.x, center.y, -0.5),
+            Vector3::new(top.x, top.y, top.z - 0.5),
             Vector3::new(length, width, 1.0),
         );
     }

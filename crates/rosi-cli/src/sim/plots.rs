@@ -7,8 +7,8 @@ use plotters::prelude::*;
 use rosi_bus::NegotiationState;
 use rosi_kinematics::RobotGeometry;
 use rosi_sim::{
-    RAIL_BASE_FRACTION, RAIL_BASE_WIDTH, RAIL_HEAD_FRACTION, RAIL_HEAD_WIDTH, RAIL_WEB_WIDTH,
-    STEP_LENGTH, Scenario, ScenarioKind,
+    PLATFORM_LENGTH, RAIL_BASE_FRACTION, RAIL_BASE_WIDTH, RAIL_HEAD_FRACTION, RAIL_HEAD_WIDTH,
+    RAIL_WEB_WIDTH, STEP_LENGTH, Scenario, ScenarioKind,
 };
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -106,6 +106,7 @@ fn obstacle_profile(scenario: &Scenario) -> Vec<Vec<(f64, f64)>> {
     match scenario.kind {
         ScenarioKind::Flat => Vec::new(),
         ScenarioKind::Step => vec![rect(x0, x0 + STEP_LENGTH, 0.0, h)],
+        ScenarioKind::Drop => vec![rect(x0 - PLATFORM_LENGTH, x0, -h, 0.0)],
         ScenarioKind::Rail | ScenarioKind::Inspection => {
             let (base, head) = (RAIL_BASE_FRACTION * h, RAIL_HEAD_FRACTION * h);
             vec![

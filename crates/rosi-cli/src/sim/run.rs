@@ -74,7 +74,7 @@ impl RunConfig {
     /// The forward speed of the run, m/s.
     pub fn speed(&self) -> f64 {
         self.speed.unwrap_or(match self.scenario {
-            ScenarioKind::Step => STEP_SPEED,
+            ScenarioKind::Step | ScenarioKind::Drop => STEP_SPEED,
             _ => RAIL_SPEED,
         })
     }
@@ -89,11 +89,15 @@ impl RunConfig {
 
     /// The controller configuration of the run.
     pub fn controller_config(&self) -> Config {
-        self.config.clone().unwrap_or_else(|| {
-            Config::with_sequence(match self.scenario {
-                ScenarioKind::Step | ScenarioKind::Flat => SequenceConfig::thesis_step(),
-                ScenarioKind::Rail | ScenarioKind::Inspection => SequenceConfig::thesis_rail(),
-            })
+        self.config.clone().unwrap_or_else(|| match self.scenario {
+            ScenarioKind::Step | ScenarioKind::Flat => {
+                Config::with_sequence(SequenceConfig::thesis_step())
+            }
+            ScenarioKind::Rail | ScenarioKind::Inspection => {
+                Config::with_sequence(SequenceConfig::thesis_rail())
+            }
+            // Only the laser sees a drop coming: the pitch tells of it once the front is over.
+            ScenarioKind::Drop => Config::choosing(),
         })
     }
 }
@@ -207,7 +211,7 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
             },
             Mission::Straight { speed },
         ),
-        ScenarioKind::Step => (
+        ScenarioKind::Step | ScenarioKind::Drop => (
             Goal::Cross {
                 finish_x: scenario.obstacle_distance + BEYOND_OBSTACLE_M,
             },
