@@ -169,8 +169,14 @@ fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
         let report: Value = serde_json::from_str(&outcome.report.to_json()).expect("JSON");
         assert_crossed(&report);
         let tables = report["tables"].as_array().expect("table changes");
-        assert_eq!(tables.len(), 2, "{report}");
         let (chosen, released) = (&tables[0], &tables[1]);
+        // On the step's top the laser may then see its far end (2.5 m on): a drop, the next
+        // obstacle.
+        let next: Vec<&Value> = tables[2..].iter().map(|t| &t["table"]).collect();
+        assert!(
+            next.is_empty() || (scenario == ScenarioKind::Step && next == ["drop"]),
+            "{report}"
+        );
         assert_eq!(chosen["table"], table, "{report}");
         assert_eq!(chosen["obstacle"]["kind"], table, "{report}");
         assert_eq!(released["table"], "default", "{report}");
@@ -247,4 +253,37 @@ fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
     let timeline = report["timeline"].as_array().expect("a timeline");
     assert_eq!(timeline.len(), 1, "{report}");
     assert_eq!(timeline[0]["to"], "Fault", "{report}");
+}
+
+/// The `drop` scenario (a platform's 0.14 m edge across the route; `sim --scenario drop`
+/// chooses from the laser by default): the drop is seen on the approach, the body lifted on
+/// the flippers before the edge and lowered once past it, the chassis untouched. A fixed table
+/// meets the drop only when the nose tips over it, and the chassis lands on the edge (`sim
+/// --scenario drop --preset step --sweep 100`: none of 100 crossed; with the laser all 100).
+#[test]
+fn a_drop_seen_by_the_laser_is_descended_on_the_flippers_untouched() {
+    use rosi_cli::live::Preset;
+    let base = RunConfig::new(ScenarioKind::Drop, ControllerKind::Pfc);
+    let (report, _) = report_of(&base);
+    assert_crossed(&report);
+    let tables = report["tables"].as_array().expect("table changes");
+    assert_eq!(tables[0]["table"], "drop", "{report}");
+    assert_eq!(tables[0]["obstacle"]["kind"], "drop", "{report}");
+    assert!(
+        (number(&tables[0]["obstacle"], "height_m") - 0.14).abs() < 0.01,
+        "{report}"
+    );
+    let timeline = report["timeline"].as_array().expect("a timeline");
+    let cause = |i: usize| timeline[i]["cause"].as_str().unwrap_or_default();
+    assert_eq!(timeline[0]["to"], "B", "{report}");
+    assert!(cause(0).starts_with("drop seen"), "{report}");
+    assert_eq!(timeline[2]["to"], "D", "{report}");
+    assert!(cause(2).starts_with("past the drop"), "{report}");
+    let fixed = RunConfig {
+        config: Some(Preset::Step.config()),
+        ..base
+    };
+    let (report, _) = report_of(&fixed);
+    assert_eq!(report["success"], Value::Bool(false), "{report}");
+    assert!(report["first_contact_s"].is_number(), "{report}");
 }

@@ -22,8 +22,8 @@ pub struct RunArgs {
     /// The flipper control law.
     #[arg(long, value_enum, default_value = "pfc")]
     controller: ControllerArg,
-    /// The obstacle the sequence is tuned for; `auto` chooses the step's or the rail's table
-    /// from the robot's 2D laser (its scans on the profile's laser topic) as the robot
+    /// The obstacle the sequence is tuned for; `auto` chooses the step's, the rail's or the
+    /// drop's table from the robot's 2D laser (its scans on the profile's laser topic) as the robot
     /// approaches each obstacle.
     #[arg(long, value_enum, default_value = "rail")]
     preset: PresetArg,

@@ -1,20 +1,23 @@
 //! Choosing the sequence table from the obstacle ahead (the thesis' future work, ch. 6): the
 //! laser profile of the obstacle (rosi-odom's `profile`) votes, while the robot approaches in
-//! state A, for the step table or the rail table ([`ChoiceConfig`]).
+//! state A, for the step table, the rail table or the drop table ([`ChoiceConfig`]).
 //!
-//! When the sightings agree on a kind, the mean height they measured is checked against what
-//! that kind's table is made for (`max_step_m`, `max_rail_m`): above it the obstacle is
-//! refused ([`TableChange::Refused`]), and the caller stops the robot before it (the
-//! controller of `rosi-cli` latches the sequence's Fault with
-//! [`FaultCause::ObstacleTooHigh`](crate::FaultCause::ObstacleTooHigh)).
+//! When the sightings agree on a kind, the mean height (a drop's depth) they measured is
+//! checked against what that kind's table is made for (`max_step_m`, `max_rail_m`,
+//! `max_drop_m`): above it the obstacle is refused ([`TableChange::Refused`]), and the caller
+//! stops the robot before it (the controller of `rosi-cli` latches the sequence's Fault with
+//! [`FaultCause::ObstacleTooHigh`](crate::FaultCause::ObstacleTooHigh)). A drop chosen is
+//! also where the sequence must start: the caller then calls
+//! [`Sequence::expect_drop`](crate::Sequence::expect_drop) with the sighting's distance, as
+//! the pitch tells of a drop only once the front is over it.
 //!
 //! The choice is made once per obstacle and holds while the sequence negotiates it (B, C, D);
 //! when the sequence is back in A after D (past the obstacle) or after a reset from Fault, the
-//! default table is in force again and the next obstacle is chosen afresh. A sighting of the
-//! other kind restarts the count; sightings outside the distance window, and profiles that
-//! are neither kind (a drop, a rise whose far side is hidden, flat floor), are not counted and
-//! do not restart it. If no choice is made before the nose rises at the edge, the default
-//! table negotiates the obstacle.
+//! default table is in force again and the next obstacle is chosen afresh. A sighting of
+//! another kind restarts the count; sightings outside the distance window, and profiles of
+//! none of the kinds (a rise whose far side is hidden, flat floor), are not counted and do
+//! not restart it. If no choice is made before the nose rises at the edge, the default table
+//! negotiates the obstacle.
 //!
 //! ```
 //! use rosi_pfc::{ChoiceConfig, ObstacleClass, SequenceConfig, State, TableChoice, TableChange};
@@ -40,6 +43,8 @@ pub enum ObstacleClass {
     Step,
     /// The terrain rises and comes back down within a short width (a rail).
     Rail,
+    /// The terrain drops and stays down (a step down, the edge of a platform).
+    Drop,
 }
 
 impl ObstacleClass {
@@ -48,6 +53,7 @@ impl ObstacleClass {
         match self {
             ObstacleClass::Step => "step",
             ObstacleClass::Rail => "rail",
+            ObstacleClass::Drop => "drop",
         }
     }
 }
@@ -59,7 +65,8 @@ pub struct Sighting {
     pub class: ObstacleClass,
     /// Distance along the floor from below the base_link origin to its near edge, m.
     pub distance: f64,
-    /// Height of its top above the floor, m.
+    /// Height of its top above the floor, m; for a drop, the depth of the lower floor below
+    /// it (positive).
     pub height: f64,
 }
 
@@ -96,8 +103,9 @@ enum Phase {
 
 /// The table choice of one run. Call [`TableChoice::update`] every control period with the
 /// sequence's state and the sighting of a new laser scan, if there is one. Apply a returned
-/// `Chose` or `Released` with `Sequence::retune(choice.table().clone())`; on `Refused` stop
-/// the robot (`Sequence::halt` with `FaultCause::ObstacleTooHigh`).
+/// `Chose` or `Released` with `Sequence::retune(choice.table().clone())`, and after a `Chose`
+/// of a drop call `Sequence::expect_drop`; on `Refused` stop the robot (`Sequence::halt` with
+/// `FaultCause::ObstacleTooHigh`).
 #[derive(Debug, Clone)]
 pub struct TableChoice {
     default: SequenceConfig,
@@ -132,6 +140,7 @@ impl TableChoice {
             None => &self.default,
             Some(ObstacleClass::Step) => &self.config.step,
             Some(ObstacleClass::Rail) => &self.config.rail,
+            Some(ObstacleClass::Drop) => &self.config.drop,
         }
     }
 
@@ -170,6 +179,7 @@ impl TableChoice {
         let limit = match s.class {
             ObstacleClass::Step => self.config.max_step_m,
             ObstacleClass::Rail => self.config.max_rail_m,
+            ObstacleClass::Drop => self.config.max_drop_m,
         };
         // A height that is not a number is refused too.
         if sighting.height > limit || sighting.height.is_nan() {
@@ -342,6 +352,36 @@ mod tests {
     }
 
     #[test]
+    fn drops_choose_the_drop_table_and_one_too_deep_is_refused() {
+        let drop = |height| {
+            Some(Sighting {
+                class: ObstacleClass::Drop,
+                distance: 1.2,
+                height,
+            })
+        };
+        let mut c = choice();
+        for _ in 0..4 {
+            assert_eq!(c.update(State::A, drop(0.14)), None);
+        }
+        assert_eq!(
+            c.update(State::A, drop(0.14)),
+            Some(TableChange::Chose(drop(0.14).unwrap()))
+        );
+        assert_eq!(c.chosen(), Some(ObstacleClass::Drop));
+        assert_eq!(c.table(), &SequenceConfig::drop_table());
+        let max = ChoiceConfig::default().max_drop_m;
+        let mut c = choice();
+        let refused: Vec<_> = (0..5)
+            .map(|_| c.update(State::A, drop(max + 0.01)))
+            .collect();
+        assert!(
+            matches!(refused[4], Some(TableChange::Refused { limit, .. }) if limit == max),
+            "{refused:?}"
+        );
+    }
+
+    #[test]
     fn a_bad_choice_configuration_names_its_field() {
         let bad = |c: ChoiceConfig| match TableChoice::new(SequenceConfig::thesis_rail(), c)
             .unwrap_err()
@@ -367,5 +407,13 @@ mod tests {
             ..ChoiceConfig::default()
         };
         assert_eq!(bad(within), "choice.within_m");
+        let mut ungated = ChoiceConfig::default();
+        ungated.drop.descend_after_m = None;
+        assert_eq!(bad(ungated), "choice.drop.descend_after_m");
+        let deep = ChoiceConfig {
+            max_drop_m: 0.0,
+            ..ChoiceConfig::default()
+        };
+        assert_eq!(bad(deep), "choice.max_drop_m");
     }
 }

@@ -385,6 +385,8 @@ fn default_debounce() -> f64 {
 pub const STEP_PRESET: &str = include_str!("../presets/step.toml");
 /// The thesis' rail preset (Tables 5.4, 5.5 sim), TOML.
 pub const RAIL_PRESET: &str = include_str!("../presets/rail.toml");
+/// The drop preset (beyond the thesis: a step down seen ahead by the laser), TOML.
+pub const DROP_PRESET: &str = include_str!("../presets/drop.toml");
 
 impl SequenceConfig {
     /// Parses and validates a sequence table given as the whole text.
@@ -407,6 +409,14 @@ impl SequenceConfig {
     /// The thesis' rail task (AS68 rail, 0.18 m), lift references mapped per the crate docs.
     pub fn thesis_rail() -> Self {
         Self::preset(RAIL_PRESET)
+    }
+
+    /// A drop seen ahead by the laser (beyond the thesis): the step table's lifts, with the
+    /// descent `descend_after_m` past the edge (for [`Sequence::expect_drop`]).
+    ///
+    /// [`Sequence::expect_drop`]: crate::Sequence::expect_drop
+    pub fn drop_table() -> Self {
+        Self::preset(DROP_PRESET)
     }
 
     fn preset(text: &str) -> Self {
@@ -489,10 +499,10 @@ impl Default for DriveConfig {
 
 /// Choosing the sequence table from the obstacle ahead (beyond the thesis, whose future work it
 /// is; [`crate::choice`]): while in state A, sightings of the laser profile of an obstacle
-/// `within_m` to `beyond_m` ahead vote for the step or the rail table, and `agree` sightings of
-/// one kind in a row, with none of the other between them, switch the sequence to that kind's
-/// table, or refuse the obstacle if their mean height is above what that table is made for
-/// (`max_step_m`, `max_rail_m`). Until then, and again once the robot is past the obstacle (D
+/// `within_m` to `beyond_m` ahead vote for the step, the rail or the drop table, and `agree`
+/// sightings of one kind in a row, with none of another between them, switch the sequence to
+/// that kind's table, or refuse the obstacle if their mean height (a drop's depth) is above
+/// what that table is made for (`max_step_m`, `max_rail_m`, `max_drop_m`). Until then, and again once the robot is past the obstacle (D
 /// to A), the sequence runs [`Config::sequence`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -524,12 +534,26 @@ pub struct ChoiceConfig {
     /// The highest rail the rail table is made for, m (default 0.24; see `max_step_m`).
     #[serde(default = "default_max_rail")]
     pub max_rail_m: f64,
+    /// The deepest drop the drop table is made for, m. Default 0.30, by the rule of
+    /// `max_step_m` (`rosi-cli sim --scenario drop --sweep 20 --height H` with this limit
+    /// lifted): 0.20-0.30 m 20 of 20 (the least clearance between the chassis and the
+    /// platform's edge 3.0 cm at 0.30 m, 3.9 cm at 0.28 m; shallower, the 4.9 cm of the
+    /// chassis above the platform on its wheels), 0.32 m 19 (one chassis on the edge), 0.34 m
+    /// none.
+    #[serde(default = "default_max_drop")]
+    pub max_drop_m: f64,
     /// The table for a step up (the step preset if absent).
     #[serde(default = "SequenceConfig::thesis_step")]
     pub step: SequenceConfig,
     /// The table for a bump such as a rail (the rail preset if absent).
     #[serde(default = "SequenceConfig::thesis_rail")]
     pub rail: SequenceConfig,
+    /// The table for a drop (the drop preset if absent): on choosing it the body is lifted
+    /// before the edge ([`Sequence::expect_drop`]); its `descend_after_m` must be set.
+    ///
+    /// [`Sequence::expect_drop`]: crate::Sequence::expect_drop
+    #[serde(default = "SequenceConfig::drop_table")]
+    pub drop: SequenceConfig,
 }
 
 fn default_within() -> f64 {
@@ -547,6 +571,9 @@ fn default_max_step() -> f64 {
 fn default_max_rail() -> f64 {
     0.24
 }
+fn default_max_drop() -> f64 {
+    0.3
+}
 
 impl Default for ChoiceConfig {
     fn default() -> Self {
@@ -556,8 +583,10 @@ impl Default for ChoiceConfig {
             agree: default_agree(),
             max_step_m: default_max_step(),
             max_rail_m: default_max_rail(),
+            max_drop_m: default_max_drop(),
             step: SequenceConfig::thesis_step(),
             rail: SequenceConfig::thesis_rail(),
+            drop: SequenceConfig::drop_table(),
         }
     }
 }
@@ -582,8 +611,17 @@ impl ChoiceConfig {
         }
         positive(&f("max_step_m"), self.max_step_m)?;
         positive(&f("max_rail_m"), self.max_rail_m)?;
+        positive(&f("max_drop_m"), self.max_drop_m)?;
         self.step.validate(&f("step"))?;
-        self.rail.validate(&f("rail"))
+        self.rail.validate(&f("rail"))?;
+        self.drop.validate(&f("drop"))?;
+        if self.drop.descend_after_m.is_none() {
+            return Err(ConfigError::invalid(
+                f("drop.descend_after_m"),
+                "must be set: the descent of a drop starts that far past its edge",
+            ));
+        }
+        Ok(())
     }
 }
 

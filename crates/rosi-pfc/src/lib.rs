@@ -79,8 +79,9 @@
 //! # Choosing the table from the obstacle ahead
 //!
 //! With a [`ChoiceConfig`] ([`Config::choice`], `[choice]` in a file), a [`TableChoice`] picks
-//! the step or the rail table from the laser profile of the obstacle ahead while the robot
-//! approaches in A, and puts it in force through [`Sequence::retune`] ([`choice`]).
+//! the step, the rail or the drop table from the laser profile of the obstacle ahead while the
+//! robot approaches in A, and puts it in force through [`Sequence::retune`] ([`choice`]); a
+//! drop also starts the sequence before its edge ([`Sequence::expect_drop`]).
 //!
 //! # Limits
 //!

@@ -13,6 +13,13 @@
 //! | C | D | pitch > theta_pt (nose down past the edge; with `descend_after_m`, that far past it) |
 //! | D | A | level and flippers up (mean angle < `flipper_down_angle`) |
 //!
+//! and, beyond the thesis, for a drop seen ahead by the laser ([`Sequence::expect_drop`]):
+//!
+//! | from | to | condition |
+//! |---|---|---|
+//! | A | B | a drop seen ahead (at once: the body is lifted before the edge) |
+//! | C | D | base_link `descend_after_m` past the drop's edge, whatever the pitch (debounced) |
+//!
 //! "Level" is `theta_nt + hysteresis < pitch < theta_pt - hysteresis`. The thesis' flipper
 //! condition `theta_f < pi/2` (resp. `> pi/2`) is, in the rosi-kinematics convention, the tips
 //! above (below) the pivots, i.e. `theta < 0` (`> 0`): `flipper_down_angle_deg = 0`. The
@@ -33,6 +40,7 @@
 //! reaches the obstacle; and with `descend_after_m`, C goes to D only once the robot has driven
 //! that far since A to B, so the front flippers' drop past a rail does not start the descent.
 
+use crate::choice::ObstacleClass;
 use crate::config::{SequenceConfig, StateParams};
 use crate::error::ConfigError;
 use rosi_kinematics::{FlipperAngles, JointLimits, ModuleId};
@@ -97,10 +105,12 @@ pub enum FaultCause {
         /// Its angle, rad.
         angle: f64,
     },
-    /// The obstacle ahead is higher than the table chosen for it is made for
+    /// The obstacle ahead is higher (a drop: deeper) than the table chosen for it is made for
     /// ([`TableChange::Refused`](crate::TableChange::Refused), through [`Sequence::halt`]).
     ObstacleTooHigh {
-        /// Its height, m.
+        /// Its kind.
+        class: ObstacleClass,
+        /// Its height (a drop's depth), m.
         height: f64,
         /// The highest the table is made for, m.
         limit: f64,
@@ -125,10 +135,29 @@ pub enum Cause {
         /// Pitch at the transition, rad.
         pitch: f64,
     },
+    /// The robot drove `descend_after_m` past the edge of a drop seen ahead (C to D).
+    PastDrop {
+        /// Pitch at the transition, rad.
+        pitch: f64,
+    },
     /// A fault.
     Fault(FaultCause),
     /// An explicit reset from Fault.
     Reset,
+    /// A drop was seen ahead ([`Sequence::expect_drop`]): lift the body before its edge.
+    DropAhead {
+        /// Distance from below the base_link origin to the edge when it was seen, m.
+        distance: f64,
+    },
+}
+
+/// Where the edge of the obstacle being negotiated is, in `travelled` (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Edge {
+    /// The nose rose at it (A to B): `travelled` then.
+    Touched(f64),
+    /// A drop seen ahead ([`Sequence::expect_drop`]): `travelled` with base_link above it.
+    Seen(f64),
 }
 
 /// A recorded state change.
@@ -177,8 +206,8 @@ pub struct Sequence {
     /// Whether the lift has come within the creep's `within` of the reference since the state
     /// began.
     lifted: bool,
-    /// `travelled` when the nose rose at the edge (A to B).
-    edge_at: Option<f64>,
+    /// The edge of the obstacle being negotiated, from its A to B.
+    edge: Option<Edge>,
     transitions: Vec<Transition>,
 }
 
@@ -193,7 +222,7 @@ impl Sequence {
             state: State::A,
             pending: None,
             lifted: false,
-            edge_at: None,
+            edge: None,
             transitions: Vec::new(),
         })
     }
@@ -234,6 +263,23 @@ impl Sequence {
     pub fn halt(&mut self, now_ns: u64, cause: FaultCause) {
         if self.state != State::Fault {
             self.change(now_ns, State::Fault, Cause::Fault(cause));
+        }
+    }
+
+    /// Starts negotiating a drop seen `distance` m ahead (from below the base_link origin to
+    /// its edge, e.g. the laser profile's step down) when the robot had driven `travelled` m:
+    /// in state A, goes to B at once ([`Cause::DropAhead`]), so the flippers
+    /// lift the body before the edge as over a rail; C goes to D once base_link is
+    /// `descend_after_m` past the edge, whatever the pitch (the chassis is then over the
+    /// lower floor). No effect in other states, or with a non-finite `distance` or
+    /// `travelled`. The table in force should be the drop's ([`ChoiceConfig::drop`]), which
+    /// sets `descend_after_m`; without it C goes to D at once.
+    ///
+    /// [`ChoiceConfig::drop`]: crate::ChoiceConfig::drop
+    pub fn expect_drop(&mut self, now_ns: u64, travelled: f64, distance: f64) {
+        if self.state == State::A && travelled.is_finite() && distance.is_finite() {
+            self.edge = Some(Edge::Seen(travelled + distance));
+            self.change(now_ns, State::B, Cause::DropAhead { distance });
         }
     }
 
@@ -292,7 +338,7 @@ impl Sequence {
                 let debounce_ns = (self.config.debounce * 1e9) as u64;
                 if now_ns.saturating_sub(since) >= debounce_ns {
                     if next == State::B {
-                        self.edge_at = Some(input.travelled);
+                        self.edge = Some(Edge::Touched(input.travelled));
                     }
                     self.change(now_ns, next, cause);
                 }
@@ -311,7 +357,11 @@ impl Sequence {
     /// Whether C may go to D: the robot has driven `descend_after_m` since the edge (always
     /// true without that setting; never with a non-finite distance).
     fn far_enough_past_edge(&self, travelled: f64) -> bool {
-        match (self.config.descend_after_m, self.edge_at) {
+        let edge = match self.edge {
+            Some(Edge::Touched(at) | Edge::Seen(at)) => Some(at),
+            None => None,
+        };
+        match (self.config.descend_after_m, edge) {
             (None, _) => true,
             (Some(d), Some(edge)) => travelled - edge >= d,
             (Some(_), None) => false,
@@ -367,6 +417,13 @@ impl Sequence {
             State::A if nose_up => Some((State::B, Cause::NoseUp { pitch })),
             State::A if nose_down => Some((State::D, Cause::NoseDown { pitch })),
             State::B if level && flippers_down => Some((State::C, Cause::Level { pitch })),
+            // Past a drop seen ahead, the body is over the lower floor whatever its pitch.
+            State::C
+                if matches!(self.edge, Some(Edge::Seen(_)))
+                    && self.far_enough_past_edge(input.travelled) =>
+            {
+                Some((State::D, Cause::PastDrop { pitch }))
+            }
             State::C if nose_down && self.far_enough_past_edge(input.travelled) => {
                 Some((State::D, Cause::NoseDown { pitch }))
             }

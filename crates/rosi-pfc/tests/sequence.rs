@@ -395,6 +395,7 @@ fn a_retuned_table_is_in_force_from_the_next_update_and_a_bad_one_is_refused() {
 fn a_halt_latches_fault_with_its_cause_until_reset() {
     let (mut seq, mut t, up) = level_in_a();
     let cause = FaultCause::ObstacleTooHigh {
+        class: rosi_pfc::ObstacleClass::Rail,
         height: 0.3,
         limit: 0.24,
     };
@@ -411,4 +412,48 @@ fn a_halt_latches_fault_with_its_cause_until_reset() {
     assert_eq!(seq.transitions().len(), 1);
     seq.reset(ns(t));
     assert_eq!(seq.state(), State::A);
+}
+
+#[test]
+fn a_drop_seen_ahead_lifts_the_body_before_it_and_descends_past_its_edge() {
+    let config = SequenceConfig::drop_table();
+    let past = config.descend_after_m.expect("the drop table gates D");
+    let mut seq = sequence(config.clone());
+    let mut t = 0.0;
+    feed_rail(&mut seq, &mut t, 0.0, 0.25, 0.0);
+    // Non-finite sightings are ignored; a drop 1.2 m ahead at 0.1 m travelled: B at once.
+    seq.expect_drop(ns(t), 0.1, f64::NAN);
+    seq.expect_drop(ns(t), f64::INFINITY, 1.2);
+    assert_eq!(seq.state(), State::A);
+    seq.expect_drop(ns(t), 0.1, 1.2);
+    assert_eq!(seq.state(), State::B);
+    let last = *seq.transitions().last().unwrap();
+    assert_eq!(last.cause, Cause::DropAhead { distance: 1.2 });
+    assert_eq!(seq.decision().speed_limit, Some(0.07));
+    // Another sighting outside A changes nothing.
+    seq.expect_drop(ns(t), 0.2, 0.5);
+    assert_eq!(seq.transitions().len(), 1);
+    // Lifted level on flat floor: C.
+    feed_rail(&mut seq, &mut t, 0.0, 0.75, 0.5);
+    assert_eq!(seq.state(), State::C);
+    // The front tips go down the edge (nose down) before base_link is `past` beyond it
+    // (the edge is at 1.3 m travelled): still C.
+    feed_rail(&mut seq, &mut t, 8.0, 0.75, 1.3 + past - 0.05);
+    assert_eq!(seq.state(), State::C);
+    // `past` beyond the edge: D, level or not (here level: the rear tips already down).
+    feed_rail(&mut seq, &mut t, 0.0, 0.75, 1.3 + past + 0.01);
+    assert_eq!(seq.state(), State::D);
+    assert!(matches!(
+        seq.transitions().last().unwrap().cause,
+        Cause::PastDrop { .. }
+    ));
+    // Flippers up, level: A, and the next obstacle is the pitch's again (a rail's nose-up
+    // edge starts B, and C waits for `past` from there).
+    feed(&mut seq, &mut t, 0.0, FlipperAngles::repeat(-0.3), 0.5);
+    assert_eq!(seq.state(), State::A);
+    feed_rail(&mut seq, &mut t, -6.0, 0.3, 3.0);
+    assert_eq!(seq.state(), State::B);
+    feed_rail(&mut seq, &mut t, 0.0, 0.75, 3.1);
+    feed_rail(&mut seq, &mut t, 0.0, 0.75, 3.0 + past + 0.1);
+    assert_eq!(seq.state(), State::C, "level: no nose-down descent");
 }

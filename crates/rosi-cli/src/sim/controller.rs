@@ -12,8 +12,9 @@ use rosi_bus::{
 };
 use rosi_kinematics::{FlipperAngles, ModuleId, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer};
 use rosi_pfc::{
-    Command, Config, ConfigError, FaultCause, FlipperAction, Layout, Pfc, ProcessModel,
-    QpController, Sequence, SequenceInput, Setpoint, State, StepError, TableChange, Transition,
+    Command, Config, ConfigError, FaultCause, FlipperAction, Layout, ObstacleClass, Pfc,
+    ProcessModel, QpController, Sequence, SequenceInput, Setpoint, State, StepError, TableChange,
+    Transition,
 };
 use std::time::Duration;
 
@@ -224,12 +225,21 @@ impl ControllerCore {
                 TableChange::Refused { sighting, limit } => self.sequence.halt(
                     input.now_ns,
                     FaultCause::ObstacleTooHigh {
+                        class: sighting.class,
                         height: sighting.height,
                         limit,
                     },
                 ),
                 // Tables of the validated configuration: retuning to one cannot fail.
-                TableChange::Chose(_) | TableChange::Released => {
+                TableChange::Chose(sighting) => {
+                    let _ = self.sequence.retune(choice.table().clone());
+                    if sighting.class == ObstacleClass::Drop {
+                        let travelled = self.travelled(&input.joints);
+                        self.sequence
+                            .expect_drop(input.now_ns, travelled, sighting.distance);
+                    }
+                }
+                TableChange::Released => {
                     let _ = self.sequence.retune(choice.table().clone());
                 }
             }

@@ -255,6 +255,10 @@ fn cause_text(cause: &Cause) -> String {
         Cause::NoseUp { pitch } => format!("nose up, pitch {:.1} deg", pitch.to_degrees()),
         Cause::NoseDown { pitch } => format!("nose down, pitch {:.1} deg", pitch.to_degrees()),
         Cause::Level { pitch } => format!("level, pitch {:.1} deg", pitch.to_degrees()),
+        Cause::DropAhead { distance } => format!("drop seen {distance:.2} m ahead"),
+        Cause::PastDrop { pitch } => {
+            format!("past the drop, pitch {:.1} deg", pitch.to_degrees())
+        }
         Cause::Reset => "reset".to_owned(),
         Cause::Fault(f) => match f {
             FaultCause::NonFinitePitch => "non-finite pitch".to_owned(),
@@ -267,9 +271,19 @@ fn cause_text(cause: &Cause) -> String {
                 secs(*age_ns),
                 secs(*limit_ns)
             ),
-            FaultCause::ObstacleTooHigh { height, limit } => format!(
-                "the obstacle ahead is {height:.3} m high, above the {limit:.2} m its table is made for: stopped before it"
-            ),
+            FaultCause::ObstacleTooHigh {
+                class,
+                height,
+                limit,
+            } => {
+                let (kind, extent) = match class {
+                    ObstacleClass::Drop => ("drop", "deep"),
+                    ObstacleClass::Step | ObstacleClass::Rail => ("obstacle", "high"),
+                };
+                format!(
+                    "the {kind} ahead is {height:.3} m {extent}, beyond the {limit:.2} m its table is made for: stopped before it"
+                )
+            }
             FaultCause::FlipperOutOfLimits { module, angle } => format!(
                 "flipper {} out of its limits at {:.1} deg",
                 module.number(),
@@ -334,6 +348,8 @@ pub enum TableName {
     Step,
     /// The rail's.
     Rail,
+    /// The drop's.
+    Drop,
     /// The default, past an obstacle.
     Default,
     /// None: the obstacle is higher than its table is made for, and the robot stops.
@@ -346,6 +362,7 @@ impl TableName {
         match self {
             TableName::Step => "step",
             TableName::Rail => "rail",
+            TableName::Drop => "drop",
             TableName::Default => "default",
             TableName::Refused => "refused",
         }
@@ -370,11 +387,11 @@ pub struct TableEntry {
 /// The obstacle the table choice decided on.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SightingEntry {
-    /// Its kind: `step` or `rail`.
+    /// Its kind: `step`, `rail` or `drop`.
     pub kind: String,
     /// Distance of its near edge ahead of base_link in the deciding scan, m.
     pub distance_m: f64,
-    /// Its height, the mean over the agreeing scans, m.
+    /// Its height (a drop's depth), the mean over the agreeing scans, m.
     pub height_m: f64,
 }
 
@@ -390,6 +407,7 @@ impl From<&TableRecord> for TableEntry {
                 match s.class {
                     ObstacleClass::Step => TableName::Step,
                     ObstacleClass::Rail => TableName::Rail,
+                    ObstacleClass::Drop => TableName::Drop,
                 },
                 Some(seen(s)),
                 None,
@@ -412,7 +430,12 @@ impl std::fmt::Display for TableEntry {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} at {:.2} s", self.table.name(), self.t_s)?;
         if let Some(o) = &self.obstacle {
-            write!(f, " ({} {:.3} m high", o.kind, o.height_m)?;
+            let extent = if o.kind == ObstacleClass::Drop.name() {
+                "deep"
+            } else {
+                "high"
+            };
+            write!(f, " ({} {:.3} m {extent}", o.kind, o.height_m)?;
             if let Some(limit) = self.limit_m {
                 write!(f, ", above the table's {limit:.2} m")?;
             }

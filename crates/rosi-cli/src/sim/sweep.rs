@@ -135,6 +135,8 @@ pub struct ChoiceTally {
     pub step: usize,
     /// ... the rail table.
     pub rail: usize,
+    /// ... the drop table.
+    pub drop: usize,
     /// ... refused the obstacle.
     pub refused: usize,
     /// Runs without any change (the default table throughout).
@@ -156,6 +158,7 @@ impl ChoiceTally {
             match first.table {
                 TableName::Step => tally.step += 1,
                 TableName::Rail => tally.rail += 1,
+                TableName::Drop => tally.drop += 1,
                 TableName::Refused => tally.refused += 1,
                 // A release follows a choice: never a run's first change.
                 TableName::Default => {}
@@ -184,9 +187,10 @@ impl SweepReport {
         );
         if let Some(c) = &self.choices {
             out += &format!(
-                "  first table of each run: step {}, rail {}, refused {}, none {}; worst error of the sighted height {}\n",
+                "  first table of each run: step {}, rail {}, drop {}, refused {}, none {}; worst error of the sighted height {}\n",
                 c.step,
                 c.rail,
+                c.drop,
                 c.refused,
                 c.none,
                 c.worst_height_error_m

@@ -3,11 +3,13 @@
 //! configuration.
 //!
 //! Each scan on the bus is profiled from the laser's mount on ROSI; a step up votes for the
-//! step table, a bump (a rail) for the rail table; a drop, a rise whose far side is hidden, a
-//! flat floor or a scan the profile cannot read (no floor in view, bad beam angles) does not
-//! vote. The sighting of the latest scan is used once, in the next control period. An
-//! obstacle higher than its table is made for is refused: the controller then latches the
-//! sequence's Fault (`ObstacleTooHigh`), which stops the robot before it. Scans the
+//! step table, a bump (a rail) for the rail table, a step down for the drop table (the
+//! controller then starts the sequence before the edge, `Sequence::expect_drop`); a rise
+//! whose far side is hidden, a flat floor or a scan the profile cannot read (no floor in view,
+//! bad beam angles) does not vote. The sighting of the latest scan is used once, in the next
+//! control period. An obstacle higher (deeper) than its table is made for is refused: the
+//! controller then latches the sequence's Fault (`ObstacleTooHigh`), which stops the robot
+//! before it. Scans the
 //! profile cannot read are counted on the approach (state A) only: on the obstacle the laser
 //! tilts with the body and sees no floor ahead, as expected.
 
@@ -107,15 +109,16 @@ impl LaserTableChoice {
             None => None,
         };
         let sighting = obstacle.and_then(|o| {
-            let class = match o.kind {
-                ObstacleKind::StepUp => ObstacleClass::Step,
-                ObstacleKind::Bump => ObstacleClass::Rail,
-                ObstacleKind::StepDown | ObstacleKind::Rise => return None,
+            let (class, height) = match o.kind {
+                ObstacleKind::StepUp => (ObstacleClass::Step, o.height),
+                ObstacleKind::Bump => (ObstacleClass::Rail, o.height),
+                ObstacleKind::StepDown => (ObstacleClass::Drop, -o.height),
+                ObstacleKind::Rise => return None,
             };
             Some(Sighting {
                 class,
                 distance: o.distance,
-                height: o.height,
+                height,
             })
         });
         let change = self.choice.update(state, sighting)?;
