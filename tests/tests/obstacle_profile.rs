@@ -27,6 +27,9 @@ const CASES: [(ScenarioKind, f64); 6] = [
     (ScenarioKind::Rail, 0.22),
 ];
 
+/// Distances ahead of the obstacles at rest, m: the choice's window (0.7-2.0 m) and beyond.
+const AT_REST: [f64; 5] = [0.7, 1.0, 1.5, 2.0, 2.5];
+
 /// Drops (the `drop` scenario's platform edge), the default 0.14 m, shallower and deeper.
 const DROPS: [(ScenarioKind, f64); 3] = [
     (ScenarioKind::Drop, 0.10),
@@ -214,31 +217,27 @@ fn at_rest(
 /// extent (see the last test); nearer than about 0.65 m the raised front flippers touch the
 /// obstacle and tilt the robot (see the next test).
 ///
-/// Asserted: every kind right, and [`Errors::assert_within`] the issue's [`TARGETS`]. On 2026-12-18: heights
-/// mean 0.22 cm, worst 1.05 cm (a 0.20 m step at 0.7 m), distances mean 0.51 cm, worst 2.11 cm
-/// (a 0.12 m rail at 2 m, whose head is a 3 cm face hit by two or three beams there); 88 of
-/// the 90 within both targets.
+/// Asserted: every kind right, and [`Errors::assert_within`] the issue's [`TARGETS`]. On
+/// 2026-12-18: heights mean 0.22 cm, worst 1.05 cm (a 0.20 m step at 0.7 m), distances mean
+/// 0.51 cm, worst 2.11 cm (a 0.12 m rail at 2 m, whose head is a 3 cm face hit by two or three
+/// beams there); 88 of the 90 within both targets.
 #[test]
 fn the_simulated_laser_measures_steps_and_rails() {
     let mut errors = Errors::default();
-    at_rest(
-        &CASES,
-        &[0.7, 1.0, 1.5, 2.0, 2.5],
-        |kind, height, gap, s, o| {
-            let (dh, dd) = errors.add(top(kind, height), s, o);
-            println!(
-                "{kind} {height:.2} m, {:.3} m ahead: {:?} height {:.4} ({dh:+.4}) m, distance \
+    at_rest(&CASES, &AT_REST, |kind, height, gap, s, o| {
+        let (dh, dd) = errors.add(top(kind, height), s, o);
+        println!(
+            "{kind} {height:.2} m, {:.3} m ahead: {:?} height {:.4} ({dh:+.4}) m, distance \
              {:.4} ({dd:+.4}) m",
-                s.distance, o.kind, o.height, o.distance
-            );
-            assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
-            assert!(
-                s.pitch.abs() < 0.5f64.to_radians(),
-                "not level: {}",
-                s.pitch
-            );
-        },
-    );
+            s.distance, o.kind, o.height, o.distance
+        );
+        assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+        assert!(
+            s.pitch.abs() < 0.5f64.to_radians(),
+            "not level: {}",
+            s.pitch
+        );
+    });
     errors.assert_within(&TARGETS);
 }
 
@@ -332,14 +331,10 @@ const DROP_TOLERANCE: Tolerance = Tolerance {
 #[test]
 fn the_profile_measures_drops() {
     let mut errors = Errors::default();
-    at_rest(
-        &DROPS,
-        &[0.7, 1.0, 1.5, 2.0, 2.5],
-        |kind, height, gap, s, o| {
-            assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
-            errors.add(top(kind, height), s, o);
-        },
-    );
+    at_rest(&DROPS, &AT_REST, |kind, height, gap, s, o| {
+        assert_eq!(o.kind, kind_of(kind), "{kind} {height} m at {gap} m: {o:?}");
+        errors.add(top(kind, height), s, o);
+    });
     errors.assert_within(&DROP_TOLERANCE);
     on_the_approach(&DROPS).assert_within(&DROP_TOLERANCE);
 }
