@@ -23,8 +23,8 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value = "pfc")]
     controller: ControllerArg,
     /// The obstacle the sequence is tuned for; `auto` chooses the step's, the rail's or the
-    /// drop's table from the robot's 2D laser (its scans on the profile's laser topic) as the robot
-    /// approaches each obstacle.
+    /// drop's table from the robot's 2D laser (its scans on the profile's laser topic) as the
+    /// robot approaches each obstacle.
     #[arg(long, value_enum, default_value = "rail")]
     preset: PresetArg,
     /// Forward speed, m/s (default: the thesis' 0.11 for the step and auto, 0.13 for the

@@ -502,8 +502,8 @@ impl Default for DriveConfig {
 /// `within_m` to `beyond_m` ahead vote for the step, the rail or the drop table, and `agree`
 /// sightings of one kind in a row, with none of another between them, switch the sequence to
 /// that kind's table, or refuse the obstacle if their mean height (a drop's depth) is above
-/// what that table is made for (`max_step_m`, `max_rail_m`, `max_drop_m`). Until then, and again once the robot is past the obstacle (D
-/// to A), the sequence runs [`Config::sequence`].
+/// what that table is made for (`max_step_m`, `max_rail_m`, `max_drop_m`). Until then, and
+/// again once the robot is past the obstacle (D to A), the sequence runs [`Config::sequence`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChoiceConfig {

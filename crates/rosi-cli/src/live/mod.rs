@@ -45,8 +45,9 @@ pub enum Preset {
     /// The thesis' AS68 rail (Table 5.4), default speed [`RAIL_SPEED`].
     Rail,
     /// The step, the rail or the drop table, chosen from the 2D laser's profile of each
-    /// obstacle as the robot approaches it, the rail table until then ([`Config::choosing`]); default
-    /// speed [`STEP_SPEED`], the slower, since the obstacle is not known when the run starts.
+    /// obstacle as the robot approaches it, the rail table until then ([`Config::choosing`]);
+    /// default speed [`STEP_SPEED`], the slower, since the obstacle is not known when the run
+    /// starts.
     Auto,
 }
 

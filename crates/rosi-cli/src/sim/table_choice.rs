@@ -9,9 +9,8 @@
 //! bad beam angles) does not vote. The sighting of the latest scan is used once, in the next
 //! control period. An obstacle higher (deeper) than its table is made for is refused: the
 //! controller then latches the sequence's Fault (`ObstacleTooHigh`), which stops the robot
-//! before it. Scans the
-//! profile cannot read are counted on the approach (state A) only: on the obstacle the laser
-//! tilts with the body and sees no floor ahead, as expected.
+//! before it. Scans the profile cannot read are counted on the approach (state A) only: on the
+//! obstacle the laser tilts with the body and sees no floor ahead, as expected.
 
 use rosi_bus::{Bus, BusError, LaserScan, Received, Subscriber};
 use rosi_kinematics::{Pose, RobotGeometry};
