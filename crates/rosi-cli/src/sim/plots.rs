@@ -263,21 +263,24 @@ fn trajectory_chart(
     let front: Vec<(f64, f64)> = samples.iter().map(|s| corner(s, size.x / 2.0)).collect();
     let rear: Vec<(f64, f64)> = samples.iter().map(|s| corner(s, -size.x / 2.0)).collect();
     let profile = obstacle_profile(scenario);
+    // Along x the run and the obstacle's near edge (the rest of a step's top or of the drop's
+    // platform, metres long, is cut off); down to the lowest floor.
     let x = range(
         base.iter()
             .chain(&front)
             .chain(&rear)
             .map(|p| p.0)
-            .chain(profile.iter().flatten().map(|p| p.0)),
+            .chain((!profile.is_empty()).then_some(scenario.obstacle_distance)),
         (0.0, 1.0),
     );
+    let z_bottom = profile.iter().flatten().map(|p| p.1).fold(0.0, f64::min) - 0.05;
     let z_top = base.iter().map(|p| p.1).fold(0.5, f64::max) + 0.1;
     let root = root(path)?;
     let mut chart = chart(
         &root,
         "chassis trajectory over the obstacle",
         x,
-        -0.05..z_top,
+        z_bottom..z_top,
         ("x (m)", "z (m)"),
     )?;
     chart
