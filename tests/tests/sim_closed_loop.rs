@@ -260,6 +260,7 @@ fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
 /// the flippers before the edge and lowered once past it, the chassis untouched. A fixed table
 /// meets the drop only when the nose tips over it, and the chassis lands on the edge (`sim
 /// --scenario drop --preset step --sweep 100`: none of 100 crossed; with the laser all 100).
+/// A drop deeper than the drop table is made for is refused, the robot stopped before it.
 #[test]
 fn a_drop_seen_by_the_laser_is_descended_on_the_flippers_untouched() {
     use rosi_cli::live::Preset;
@@ -281,9 +282,29 @@ fn a_drop_seen_by_the_laser_is_descended_on_the_flippers_untouched() {
     assert!(cause(2).starts_with("past the drop"), "{report}");
     let fixed = RunConfig {
         config: Some(Preset::Step.config()),
-        ..base
+        ..base.clone()
     };
     let (report, _) = report_of(&fixed);
     assert_eq!(report["success"], Value::Bool(false), "{report}");
     assert!(report["first_contact_s"].is_number(), "{report}");
+    // Deeper than the drop table is made for (0.30 m): refused, stopped before the edge.
+    let deep = RunConfig {
+        height: Some(0.40),
+        ..base
+    };
+    let (report, _) = report_of(&deep);
+    assert_eq!(report["success"], Value::Bool(false), "{report}");
+    assert_eq!(report["tables"][0]["table"], "refused", "{report}");
+    assert!(
+        (number(&report["tables"][0]["obstacle"], "height_m") - 0.40).abs() < 0.01,
+        "{report}"
+    );
+    assert!(report["first_contact_s"].is_null(), "{report}");
+    let failures = report["failures"].as_array().expect("failures");
+    assert!(
+        failures.iter().any(|f| f
+            .as_str()
+            .is_some_and(|f| f.contains("the drop ahead is") && f.contains("m deep"))),
+        "{report}"
+    );
 }
