@@ -1,7 +1,9 @@
 //! Terrain and scenarios: the fixed world the robot drives in.
 //!
-//! World frame: z up, the ground's top face at z = 0; the default start puts base_link at the
-//! origin facing +x, so obstacles stand at `x = obstacle_distance` across the route (along y).
+//! World frame: z up, the ground the robot starts on with its top face at z = 0 (in `drop`,
+//! the platform; the floor beyond its edge is at z = -height); the default start puts
+//! base_link at the origin facing +x, so obstacles stand at `x = obstacle_distance` across the
+//! route (along y).
 
 use crate::error::{SimError, check_min};
 use nalgebra::Vector3;
@@ -89,7 +91,8 @@ impl ScenarioKind {
         }
     }
 
-    /// Default x of the obstacle (near face of the step, centre line of the rail), m.
+    /// Default x of the obstacle (near face of the step, centre line of the rail, the
+    /// platform's edge), m.
     pub fn default_distance(self) -> f64 {
         match self {
             ScenarioKind::Flat => 0.0,
@@ -124,10 +127,10 @@ impl FromStr for ScenarioKind {
 pub struct Scenario {
     /// Which world.
     pub kind: ScenarioKind,
-    /// Obstacle height, m (ignored by `flat`).
+    /// Obstacle height (the drop's depth), m (ignored by `flat`).
     pub obstacle_height: f64,
     /// x of the obstacle in the world frame, m: the near face of the step, the centre line of
-    /// the rail (ignored by `flat`).
+    /// the rail, the platform's edge (ignored by `flat`).
     pub obstacle_distance: f64,
     /// Friction coefficient of the ground and obstacles against the tracks, in (0, 2].
     pub friction: f64,
