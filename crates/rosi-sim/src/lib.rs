@@ -1,7 +1,7 @@
 //! Deterministic, headless rapier3d simulation of ROSI: the robot from the URDF model of
-//! `rosi-kinematics`, the `flat`, `step`, `rail` and `inspection` scenarios, tracks as conveyor
-//! belts, and simulated encoders, IMU, ground truth, VLP-16 and 2D laser filling the bus
-//! messages of `rosi-bus`.
+//! `rosi-kinematics`, the `flat`, `step`, `rail`, `drop` and `inspection` scenarios, tracks as
+//! conveyor belts, and simulated encoders, IMU, ground truth, VLP-16 and 2D laser filling the
+//! bus messages of `rosi-bus`.
 //!
 //! # Frames, units, time
 //!

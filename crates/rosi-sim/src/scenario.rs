@@ -147,7 +147,8 @@ impl Scenario {
         }
     }
 
-    /// The scenario called `name` (`flat`, `step`, `rail`, `drop`, `inspection`) with its defaults.
+    /// The scenario called `name` (`flat`, `step`, `rail`, `drop`, `inspection`) with its
+    /// defaults.
     pub fn named(name: &str) -> Result<Self, SimError> {
         Ok(Self::new(name.parse()?))
     }
