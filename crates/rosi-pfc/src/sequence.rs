@@ -160,6 +160,15 @@ enum Edge {
     Seen(f64),
 }
 
+impl Edge {
+    /// `travelled` at the edge, m.
+    fn at(self) -> f64 {
+        match self {
+            Edge::Touched(at) | Edge::Seen(at) => at,
+        }
+    }
+}
+
 /// A recorded state change.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transition {
@@ -357,11 +366,7 @@ impl Sequence {
     /// Whether C may go to D: the robot has driven `descend_after_m` since the edge (always
     /// true without that setting; never with a non-finite distance).
     fn far_enough_past_edge(&self, travelled: f64) -> bool {
-        let edge = match self.edge {
-            Some(Edge::Touched(at) | Edge::Seen(at)) => Some(at),
-            None => None,
-        };
-        match (self.config.descend_after_m, edge) {
+        match (self.config.descend_after_m, self.edge.map(Edge::at)) {
             (None, _) => true,
             (Some(d), Some(edge)) => travelled - edge >= d,
             (Some(_), None) => false,
