@@ -35,9 +35,12 @@
 use crate::config::{ChoiceConfig, SequenceConfig};
 use crate::error::ConfigError;
 use crate::sequence::State;
+use serde::Serialize;
 
-/// The kinds of obstacle the choice tells apart, each with its table.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// The kinds of obstacle the choice tells apart, each with its table (serialised as its
+/// [`ObstacleClass::name`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum ObstacleClass {
     /// The terrain rises and stays up.
     Step,

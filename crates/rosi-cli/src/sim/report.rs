@@ -249,6 +249,14 @@ fn secs(ns: u64) -> f64 {
     ns as f64 * 1e-9
 }
 
+/// How an obstacle of `class` measures: a drop is deep, the others high.
+fn extent(class: ObstacleClass) -> &'static str {
+    match class {
+        ObstacleClass::Drop => "deep",
+        ObstacleClass::Step | ObstacleClass::Rail => "high",
+    }
+}
+
 /// A person's wording of a transition cause.
 fn cause_text(cause: &Cause) -> String {
     match cause {
@@ -276,12 +284,13 @@ fn cause_text(cause: &Cause) -> String {
                 height,
                 limit,
             } => {
-                let (kind, extent) = match class {
-                    ObstacleClass::Drop => ("drop", "deep"),
-                    ObstacleClass::Step | ObstacleClass::Rail => ("obstacle", "high"),
+                let kind = match class {
+                    ObstacleClass::Drop => "drop",
+                    ObstacleClass::Step | ObstacleClass::Rail => "obstacle",
                 };
                 format!(
-                    "the {kind} ahead is {height:.3} m {extent}, beyond the {limit:.2} m its table is made for: stopped before it"
+                    "the {kind} ahead is {height:.3} m {}, beyond the {limit:.2} m its table is made for: stopped before it",
+                    extent(*class)
                 )
             }
             FaultCause::FlipperOutOfLimits { module, angle } => format!(
@@ -388,7 +397,7 @@ pub struct TableEntry {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SightingEntry {
     /// Its kind: `step`, `rail` or `drop`.
-    pub kind: String,
+    pub kind: ObstacleClass,
     /// Distance of its near edge ahead of base_link in the deciding scan, m.
     pub distance_m: f64,
     /// Its height (a drop's depth), the mean over the agreeing scans, m.
@@ -398,7 +407,7 @@ pub struct SightingEntry {
 impl From<&TableRecord> for TableEntry {
     fn from(r: &TableRecord) -> Self {
         let seen = |s: &Sighting| SightingEntry {
-            kind: s.class.name().to_owned(),
+            kind: s.class,
             distance_m: s.distance,
             height_m: s.height,
         };
@@ -430,12 +439,8 @@ impl std::fmt::Display for TableEntry {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} at {:.2} s", self.table.name(), self.t_s)?;
         if let Some(o) = &self.obstacle {
-            let extent = if o.kind == ObstacleClass::Drop.name() {
-                "deep"
-            } else {
-                "high"
-            };
-            write!(f, " ({} {:.3} m {extent}", o.kind, o.height_m)?;
+            let (kind, extent) = (o.kind.name(), extent(o.kind));
+            write!(f, " ({kind} {:.3} m {extent}", o.height_m)?;
             if let Some(limit) = self.limit_m {
                 write!(f, ", above the table's {limit:.2} m")?;
             }
