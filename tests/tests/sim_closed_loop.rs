@@ -140,6 +140,37 @@ fn steps_that_met_the_chassis_before_the_creep_are_crossed() {
     }
 }
 
+/// Cases of `sim --scenario step --sweep 100` (0.196 and 0.195 m at friction 0.61) in which
+/// the rear flippers' tracks slip on the step's edge: the robot stays there level on its
+/// flippers. Waiting for the nose to drop (the thesis), it is not 1 m past the step within the
+/// 60 s; descending 1.2 m past the edge (`descend_at_latest_m`) sets the rear wheels on the
+/// edge, which they climb.
+#[test]
+fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
+    use rosi_cli::sim::sweep::Variation;
+    use rosi_pfc::{Config, SequenceConfig};
+    for seed in [75, 76] {
+        let base = RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc);
+        let varied = Variation::for_run(seed, &base).apply(&base);
+        let (report, _) = report_of(&varied);
+        assert_crossed(&report);
+        let timeline = report["timeline"].as_array().expect("a timeline");
+        let descent = timeline.iter().find(|e| e["to"] == "D").expect("a descent");
+        let cause = descent["cause"].as_str().expect("a cause");
+        assert!(cause.starts_with("rear at the edge"), "{report}");
+        let mut thesis = SequenceConfig::thesis_step();
+        thesis.descend_at_latest_m = None;
+        let waiting = RunConfig {
+            config: Some(Config::with_sequence(thesis)),
+            ..varied
+        };
+        let (waited, _) = report_of(&waiting);
+        assert_eq!(waited["success"], Value::Bool(false), "{waited}");
+        assert!(waited["first_contact_s"].is_null(), "{waited}");
+        assert!(waited["time_to_clear_s"].is_null(), "{waited}");
+    }
+}
+
 /// `--preset auto`: the controller chooses the step's or the rail's table from the 2D laser's
 /// profile of the obstacle ahead. Cases of `sim --sweep 100` that the other obstacle's table
 /// fails (checked here too): rail seed 52 (0.198 m) with the step table lowers the chassis onto

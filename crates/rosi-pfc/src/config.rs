@@ -361,6 +361,14 @@ pub struct SequenceConfig {
     /// ([`SequenceInput::travelled`](crate::SequenceInput::travelled)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub descend_after_m: Option<f64>,
+    /// Distance since the nose rose at the edge (A to B) after which C goes to D whatever the
+    /// pitch, m; `None` (the thesis): C waits for the nose to drop. Some 0.85-0.9 m after the
+    /// first touch the rear flippers meet the edge; the nose drops as they climb it, unless
+    /// their tracks slip on it (low friction, a high edge), which holds the robot there, the
+    /// encoders counting on. Raising the flippers then sets the rear wheels on the edge, which
+    /// they climb. Not less than `descend_after_m`. From the wheel encoders, as that one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub descend_at_latest_m: Option<f64>,
     /// Per-state alpha and lift reference.
     pub states: StateTable,
 }
@@ -455,6 +463,15 @@ impl SequenceConfig {
         non_negative(&f("limit_tolerance_deg"), self.limit_tolerance_deg)?;
         if let Some(d) = self.descend_after_m {
             positive(&f("descend_after_m"), d)?;
+        }
+        if let Some(latest) = self.descend_at_latest_m {
+            positive(&f("descend_at_latest_m"), latest)?;
+            if let Some(after) = self.descend_after_m.filter(|&after| latest < after) {
+                return Err(ConfigError::invalid(
+                    f("descend_at_latest_m"),
+                    format!("must not be less than descend_after_m ({after}), got {latest}"),
+                ));
+            }
         }
         if !(self.flipper_down_angle_deg.is_finite() && self.flipper_down_angle_deg.abs() < 90.0) {
             return Err(ConfigError::invalid(

@@ -34,10 +34,10 @@
 //! | rail | B, C | 0.86 m | 65.7 deg | pivots 0.41 m up, chassis bottom 0.33 m up |
 //!
 //! so the tables are shipped unchanged in this definition ([`SequenceConfig::thesis_step`],
-//! [`SequenceConfig::thesis_rail`], `presets/*.toml`; beyond them the presets add the creep and
-//! the rail's descent rule of [`sequence`]). In the paired layout the second output is
-//! the body pitch relative to the tip plane, REP 103 (positive nose down), as
-//! [`rosi_kinematics::Mobility::pitch`].
+//! [`SequenceConfig::thesis_rail`], `presets/*.toml`; beyond them the presets add the creep,
+//! the rail's earliest descent and both presets' latest descent of [`sequence`]). In the
+//! paired layout the second output is the body pitch relative to the tip plane, REP 103
+//! (positive nose down), as [`rosi_kinematics::Mobility::pitch`].
 //!
 //! # Use from a node, every 0.05 s
 //!

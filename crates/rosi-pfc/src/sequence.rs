@@ -11,6 +11,7 @@
 //! | A | D | pitch > theta_pt (nose down at a drop: keep the flippers raised) |
 //! | B | C | level and flippers down (mean angle > `flipper_down_angle`) |
 //! | C | D | pitch > theta_pt (nose down past the edge; with `descend_after_m`, that far past it) |
+//! | C | D | with `descend_at_latest_m`: that far past the edge, whatever the pitch |
 //! | D | A | level and flippers up (mean angle < `flipper_down_angle`) |
 //!
 //! and, beyond the thesis, for a drop seen ahead by the laser ([`Sequence::expect_drop`]):
@@ -33,12 +34,15 @@
 //! [`Sequence::halt`] (the table choice refusing an obstacle too high for its table). Fault
 //! holds the flippers and stops traction until [`Sequence::reset`].
 //!
-//! Beyond the thesis, two optional rules (the creep used by both presets, the descent rule by
-//! the rail's): a state with a
+//! Beyond the thesis, three optional rules (the creep and the latest descent used by both
+//! presets, the earliest descent by the rail's): a state with a
 //! [`Creep`](crate::Creep) limits the forward speed until the measured lift first comes within
 //! `creep.within` of the state's reference, so the body is high enough when the chassis
-//! reaches the obstacle; and with `descend_after_m`, C goes to D only once the robot has driven
-//! that far since A to B, so the front flippers' drop past a rail does not start the descent.
+//! reaches the obstacle; with `descend_after_m`, C goes to D only once the robot has driven
+//! that far since A to B, so the front flippers' drop past a rail does not start the descent;
+//! and with `descend_at_latest_m`, C goes to D once the robot has driven that far since A to B
+//! even if the nose has not dropped: the rear flippers' tracks are then slipping on the edge,
+//! and the rear wheels, set down on it, climb it.
 
 use crate::choice::ObstacleClass;
 use crate::config::{SequenceConfig, StateParams};
@@ -75,7 +79,7 @@ pub struct SequenceInput {
     /// states with a [`Creep`](crate::Creep), which lasts while the lift is unknown.
     pub lift: f64,
     /// Distance driven forward, m, from the wheel encoders (any origin: only differences are
-    /// used). Read only with `descend_after_m`.
+    /// used). Read only with `descend_after_m` or `descend_at_latest_m`.
     pub travelled: f64,
 }
 
@@ -137,6 +141,12 @@ pub enum Cause {
     },
     /// The robot drove `descend_after_m` past the edge of a drop seen ahead (C to D).
     PastDrop {
+        /// Pitch at the transition, rad.
+        pitch: f64,
+    },
+    /// The robot drove `descend_at_latest_m` since the nose rose at the edge and the nose has
+    /// not dropped (C to D): the rear flippers are at the edge, their tracks slipping on it.
+    RearAtEdge {
         /// Pitch at the transition, rad.
         pitch: f64,
     },
@@ -373,6 +383,15 @@ impl Sequence {
         }
     }
 
+    /// Whether C must go to D whatever the pitch: the robot has driven `descend_at_latest_m`
+    /// since the nose rose at the edge (never without that setting, or for a drop seen ahead).
+    fn at_latest_descent(&self, travelled: f64) -> bool {
+        match (self.config.descend_at_latest_m, self.edge) {
+            (Some(latest), Some(Edge::Touched(at))) => travelled - at >= latest,
+            _ => false,
+        }
+    }
+
     fn fault(&self, now_ns: u64, input: &SequenceInput) -> Option<FaultCause> {
         if !input.pitch.is_finite() {
             return Some(FaultCause::NonFinitePitch);
@@ -428,6 +447,9 @@ impl Sequence {
                     && self.far_enough_past_edge(input.travelled) =>
             {
                 Some((State::D, Cause::PastDrop { pitch }))
+            }
+            State::C if self.at_latest_descent(input.travelled) => {
+                Some((State::D, Cause::RearAtEdge { pitch }))
             }
             State::C if nose_down && self.far_enough_past_edge(input.travelled) => {
                 Some((State::D, Cause::NoseDown { pitch }))

@@ -19,13 +19,14 @@ fn ns(t: f64) -> u64 {
 }
 
 /// Body pitch of a step climb (REP 103): level approach, nose up while the front climbs the edge,
-/// level on top of the flippers, nose down as the centre of mass passes the edge, level again.
+/// level on top of the flippers, nose down as the rear climbs the edge, level again. At the
+/// 0.13 m/s of `climb` the nose drops 0.95 m past where B began (0.87-1.02 m in simulation).
 fn climb_pitch(t: f64) -> f64 {
     let deg: f64 = match t {
         t if t < 3.0 => 0.0,
         t if t < 5.0 => -12.0,
-        t if t < 14.0 => 0.0,
-        t if t < 16.0 => 10.0,
+        t if t < 10.5 => 0.0,
+        t if t < 12.5 => 10.0,
         _ => 0.0,
     };
     deg.to_radians()
@@ -336,11 +337,48 @@ fn the_rail_preset_creeps_until_lifted_and_descends_only_past_the_edge() {
     feed_rail(&mut seq, &mut t, 6.0, lifted, 1.0 + past + 0.05);
     assert_eq!(seq.state(), State::D);
     // The step has the creep (a lower step tips the nose up nearer its face) and no
-    // descent rule (a step's far side is a drop, which the pitch alone tells).
+    // earliest descent (a step's far side is a drop, which the pitch alone tells).
     let step = SequenceConfig::thesis_step();
     assert!(step.descend_after_m.is_none());
+    assert!(step.descend_at_latest_m.is_some());
     assert!(step.states.b.creep.is_some() && step.states.c.creep.is_some());
     assert!(step.states.a.creep.is_none() && step.states.d.creep.is_none());
+}
+
+/// Both presets: a robot held level at the edge (the rear flippers' tracks slipping on it)
+/// descends once it has driven `descend_at_latest_m` since B began, and not before; a nose
+/// that drops earlier descends as in the thesis (on the rail, past `descend_after_m`).
+#[test]
+fn a_robot_held_level_at_the_edge_descends_at_the_latest_distance() {
+    for config in [SequenceConfig::thesis_step(), SequenceConfig::thesis_rail()] {
+        let latest = config
+            .descend_at_latest_m
+            .expect("the presets descend at the latest");
+        let earliest = config.descend_after_m.unwrap_or(0.0);
+        let lifted = config.states.c.lift;
+        let in_c = |t: &mut f64| {
+            let mut seq = sequence(config.clone());
+            feed_rail(&mut seq, t, 0.0, 0.3, 0.0);
+            // Nose up with 1.0 m travelled: B, then level on the flippers: C.
+            feed_rail(&mut seq, t, -6.0, lifted, 1.0);
+            feed_rail(&mut seq, t, 0.0, lifted, 1.1);
+            assert_eq!(seq.state(), State::C);
+            seq
+        };
+        let mut t = 0.0;
+        let mut held = in_c(&mut t);
+        feed_rail(&mut held, &mut t, 0.0, lifted, 1.0 + latest - 0.01);
+        assert_eq!(held.state(), State::C, "{latest} m not yet driven");
+        feed_rail(&mut held, &mut t, 0.0, lifted, 1.0 + latest + 0.01);
+        assert_eq!(held.state(), State::D);
+        let last = held.transitions().last().unwrap();
+        assert!(matches!(last.cause, Cause::RearAtEdge { .. }), "{last:?}");
+        let mut dropped = in_c(&mut t);
+        feed_rail(&mut dropped, &mut t, 6.0, lifted, 1.0 + earliest + 0.05);
+        assert_eq!(dropped.state(), State::D);
+        let last = dropped.transitions().last().unwrap();
+        assert!(matches!(last.cause, Cause::NoseDown { .. }), "{last:?}");
+    }
 }
 
 #[test]
@@ -349,6 +387,16 @@ fn bad_creep_and_descent_settings_are_rejected_naming_the_field() {
     c.descend_after_m = Some(-1.0);
     let e = c.validate("sequence").unwrap_err().to_string();
     assert!(e.contains("sequence.descend_after_m"), "{e}");
+    for latest in [0.0, f64::NAN, 0.8] {
+        let mut c = SequenceConfig::thesis_rail();
+        c.descend_at_latest_m = Some(latest);
+        let e = c.validate("sequence").unwrap_err().to_string();
+        assert!(e.contains("sequence.descend_at_latest_m"), "{latest}: {e}");
+    }
+    let mut c = SequenceConfig::thesis_rail();
+    c.descend_at_latest_m = Some(0.9);
+    c.validate("sequence")
+        .expect("the latest descent may equal the earliest");
     let mut c = SequenceConfig::thesis_rail();
     c.states.c.creep = Some(rosi_pfc::Creep {
         speed: 0.0,

@@ -267,6 +267,9 @@ fn cause_text(cause: &Cause) -> String {
         Cause::PastDrop { pitch } => {
             format!("past the drop, pitch {:.1} deg", pitch.to_degrees())
         }
+        Cause::RearAtEdge { pitch } => {
+            format!("rear at the edge, pitch {:.1} deg", pitch.to_degrees())
+        }
         Cause::Reset => "reset".to_owned(),
         Cause::Fault(f) => match f {
             FaultCause::NonFinitePitch => "non-finite pitch".to_owned(),
