@@ -352,16 +352,11 @@ impl From<&Transition> for TimelineEntry {
     }
 }
 
-/// The table in force after a change, as the report names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
+/// The table in force after a change, as the report names it (serialised as its name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TableName {
-    /// The step's.
-    Step,
-    /// The rail's.
-    Rail,
-    /// The drop's.
-    Drop,
+    /// The table of an obstacle of this kind, chosen for it.
+    Chosen(ObstacleClass),
     /// The default, past an obstacle.
     Default,
     /// None: the obstacle is higher than its table is made for, and the robot stops.
@@ -369,15 +364,19 @@ pub enum TableName {
 }
 
 impl TableName {
-    /// The name used in the report.
+    /// The name used in the report: the obstacle kind's, `default` or `refused`.
     pub fn name(self) -> &'static str {
         match self {
-            TableName::Step => "step",
-            TableName::Rail => "rail",
-            TableName::Drop => "drop",
+            TableName::Chosen(class) => class.name(),
             TableName::Default => "default",
             TableName::Refused => "refused",
         }
+    }
+}
+
+impl Serialize for TableName {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.name())
     }
 }
 
@@ -415,15 +414,7 @@ impl From<&TableRecord> for TableEntry {
             height_m: s.height,
         };
         let (table, obstacle, limit_m) = match &r.change {
-            TableChange::Chose(s) => (
-                match s.class {
-                    ObstacleClass::Step => TableName::Step,
-                    ObstacleClass::Rail => TableName::Rail,
-                    ObstacleClass::Drop => TableName::Drop,
-                },
-                Some(seen(s)),
-                None,
-            ),
+            TableChange::Chose(s) => (TableName::Chosen(s.class), Some(seen(s)), None),
             TableChange::Released => (TableName::Default, None, None),
             TableChange::Refused { sighting, limit } => {
                 (TableName::Refused, Some(seen(sighting)), Some(*limit))

@@ -5,6 +5,7 @@
 
 use crate::sim::report::{Report, TableName};
 use crate::sim::run::{RunConfig, RunError, run};
+use rosi_pfc::ObstacleClass;
 use serde::Serialize;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -156,9 +157,9 @@ impl ChoiceTally {
                 continue;
             };
             match first.table {
-                TableName::Step => tally.step += 1,
-                TableName::Rail => tally.rail += 1,
-                TableName::Drop => tally.drop += 1,
+                TableName::Chosen(ObstacleClass::Step) => tally.step += 1,
+                TableName::Chosen(ObstacleClass::Rail) => tally.rail += 1,
+                TableName::Chosen(ObstacleClass::Drop) => tally.drop += 1,
                 TableName::Refused => tally.refused += 1,
                 // A release follows a choice: never a run's first change.
                 TableName::Default => {}
