@@ -4,7 +4,7 @@
 // Tests fail by panicking.
 #![allow(clippy::panic)]
 
-use rosi_cli::sim::{ControllerKind, RunConfig, run};
+use rosi_cli::sim::{ControllerKind, RunConfig, run, sweep};
 use rosi_sim::ScenarioKind;
 use serde_json::Value;
 
@@ -130,13 +130,9 @@ fn the_inspection_task_reaches_the_point_and_returns_with_both_controllers() {
 /// 0.122 m/s: a lower step tips the nose up nearer its face); each now crossed.
 #[test]
 fn steps_that_met_the_chassis_before_the_creep_are_crossed() {
-    use rosi_cli::sim::sweep::Variation;
+    let base = RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc);
     for seed in [23, 32, 64] {
-        let base = RunConfig {
-            seed,
-            ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
-        };
-        assert_crossed(&report_of(&Variation::for_run(seed, &base).apply(&base)).0);
+        assert_crossed(&report_of(&sweep::case(&base, seed)).0);
     }
 }
 
@@ -147,11 +143,10 @@ fn steps_that_met_the_chassis_before_the_creep_are_crossed() {
 /// edge, which they climb.
 #[test]
 fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
-    use rosi_cli::sim::sweep::Variation;
     use rosi_pfc::{Config, SequenceConfig};
+    let base = RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc);
     for seed in [75, 76] {
-        let base = RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc);
-        let varied = Variation::for_run(seed, &base).apply(&base);
+        let varied = sweep::case(&base, seed);
         let (report, _) = report_of(&varied);
         assert_crossed(&report);
         let timeline = report["timeline"].as_array().expect("a timeline");
@@ -178,14 +173,12 @@ fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
 #[test]
 fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
     use rosi_cli::live::Preset;
-    use rosi_cli::sim::sweep::Variation;
     use rosi_sim::RAIL_HEAD_WIDTH;
     for (scenario, seed, table, wrong) in [
         (ScenarioKind::Rail, 52, "rail", Preset::Step),
         (ScenarioKind::Step, 3, "step", Preset::Rail),
     ] {
-        let base = RunConfig::new(scenario, ControllerKind::Pfc);
-        let varied = Variation::for_run(seed, &base).apply(&base);
+        let varied = sweep::case(&RunConfig::new(scenario, ControllerKind::Pfc), seed);
         let wrong_table = RunConfig {
             config: Some(wrong.config()),
             ..varied.clone()

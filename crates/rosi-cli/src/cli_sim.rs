@@ -230,7 +230,7 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         return Ok(report.successes == report.runs);
     }
     let run_config = if args.vary {
-        sweep::Variation::for_run(args.seed, &run_config).apply(&run_config)
+        sweep::case(&run_config, args.seed)
     } else {
         run_config
     };

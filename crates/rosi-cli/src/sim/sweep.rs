@@ -94,6 +94,15 @@ impl Variation {
     }
 }
 
+/// The run of case `seed` of a sweep of `base` (and of `sim --seed S --vary`): `base` with the
+/// noise seed `seed` and the variation of `seed` ([`Variation::for_run`]).
+pub fn case(base: &RunConfig, seed: u64) -> RunConfig {
+    RunConfig {
+        seed,
+        ..Variation::for_run(seed, base).apply(base)
+    }
+}
+
 /// A worst case of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Case {
@@ -251,14 +260,10 @@ pub fn sweep(
                         return;
                     }
                     let seed = base.seed + i as u64;
-                    let variation = Variation::for_run(seed, base);
-                    let config = RunConfig {
-                        seed,
-                        ..variation.apply(base)
-                    };
-                    match run(&config, &mut |_| {}) {
+                    match run(&case(base, seed), &mut |_| {}) {
                         Ok(outcome) => {
                             if let Ok(mut r) = results.lock() {
+                                let variation = Variation::for_run(seed, base);
                                 r.push((seed, variation, outcome.report));
                             }
                         }
