@@ -323,8 +323,9 @@ impl<'a> Recorder<'a> {
                         return Ok(());
                     }
                     if last_progress.elapsed() > timeout {
+                        // It joined before tick 0: `ticks` numbers the tick it waits for.
                         return Err(BusError::Timeout {
-                            what: "clock tick for the recorder".to_owned(),
+                            what: format!("clock tick {ticks} for the recorder"),
                             timeout,
                         }
                         .into());

@@ -107,7 +107,7 @@ impl ClockOwner {
 
     /// Waits until every participant has joined (lock-step only; returns at once otherwise).
     pub fn wait_for_participants(&mut self) -> Result<(), BusError> {
-        self.collect(|member, ack| {
+        self.collect("joining", |member, ack| {
             if ack.tick == ClockAck::HELLO {
                 member.ready = true;
             }
@@ -142,7 +142,8 @@ impl ClockOwner {
         }
         self.clock.publish(&clock)?;
         let tick = self.tick;
-        self.collect(|member, ack| match ack.tick {
+        let awaited = format!("acknowledgement of tick {tick}");
+        self.collect(&awaited, |member, ack| match ack.tick {
             t if t == tick => {
                 member.ready = true;
                 Ok(())
@@ -158,9 +159,11 @@ impl ClockOwner {
         Ok(clock)
     }
 
-    /// Receives acknowledgements, handing each to `on_ack`, until every member is `ready`.
+    /// Receives acknowledgements, handing each to `on_ack`, until every member is `ready`;
+    /// `awaited` says what is awaited in the errors ("acknowledgement of tick 7").
     fn collect(
         &mut self,
+        awaited: &str,
         mut on_ack: impl FnMut(&mut Member, &ClockAck) -> Result<(), BusError>,
     ) -> Result<(), BusError> {
         let mut last_progress = Instant::now();
@@ -187,13 +190,13 @@ impl ClockOwner {
             for member in self.members.iter_mut().filter(|m| !m.ready) {
                 if member.acks.liveness(Duration::MAX) == Liveness::Gone {
                     return Err(BusError::Gone {
-                        what: format!("lock-step participant {}", member.name),
+                        what: format!("lock-step participant {} ({awaited})", member.name),
                     });
                 }
             }
             if last_progress.elapsed() > self.timeout {
                 return Err(BusError::Timeout {
-                    what: format!("participant {}", self.members[pending].name),
+                    what: format!("participant {}'s {awaited}", self.members[pending].name),
                     timeout: self.timeout,
                 });
             }
@@ -208,6 +211,8 @@ pub struct ClockParticipant {
     clock: Subscriber<Clock>,
     acks: Publisher<ClockAck>,
     timeout: Duration,
+    /// The last tick received.
+    last_tick: Option<u64>,
 }
 
 impl ClockParticipant {
@@ -227,6 +232,7 @@ impl ClockParticipant {
             clock,
             acks,
             timeout,
+            last_tick: None,
         })
     }
 
@@ -240,6 +246,7 @@ impl ClockParticipant {
         let start = Instant::now();
         loop {
             if let Some(clock) = self.clock.wait(LIVENESS_PERIOD)? {
+                self.last_tick = Some(clock.tick);
                 return Ok(*clock);
             }
             if self.clock.liveness(Duration::MAX) == Liveness::Gone {
@@ -248,8 +255,12 @@ impl ClockParticipant {
                 });
             }
             if start.elapsed() > self.timeout {
+                let awaited = match self.last_tick {
+                    Some(tick) => format!("tick {}", tick + 1),
+                    None => "the first tick".to_owned(),
+                };
                 return Err(BusError::Timeout {
-                    what: format!("clock tick for {}", self.name),
+                    what: format!("clock {awaited} for {}", self.name),
                     timeout: self.timeout,
                 });
             }

@@ -1,9 +1,9 @@
 //! Lock-step runs are deterministic under CPU load, a run after `kill -9` of a previous one
-//! works, and a participant that dies is reported.
+//! works, a participant that dies is reported, and a silent one is timed out naming the tick.
 
 use crate::peer::Peer;
 use crate::scenario;
-use rosi_bus::{Bus, BusError, Clock, ClockOwner, unique_prefix};
+use rosi_bus::{Bus, BusError, Clock, ClockOwner, ClockParticipant, unique_prefix};
 use std::time::{Duration, Instant};
 
 const TICKS: u64 = 300;
@@ -102,5 +102,41 @@ fn ticking_before_the_participants_joined_is_an_error() {
     match clock.tick() {
         Err(BusError::Protocol(reason)) => assert!(reason.contains("late"), "{reason}"),
         other => panic!("expected a protocol error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_silent_peer_is_timed_out_naming_the_tick_awaited() {
+    let prefix = unique_prefix("silent");
+    let timeout = Duration::from_millis(200);
+    let owner_bus = Bus::open(&prefix, "owner").unwrap();
+    let mut owner = ClockOwner::lock_step(&owner_bus, &["quiet"], 1, timeout).unwrap();
+    // The participant answers tick 0, receives tick 1 without answering it, then waits for
+    // tick 2, which the owner (still there, timing out on tick 1) never sends.
+    let participant_prefix = prefix.clone();
+    let participant = std::thread::spawn(move || {
+        let bus = Bus::open(&participant_prefix, "quiet").unwrap();
+        let mut clock = ClockParticipant::join(&bus, "quiet", timeout).unwrap();
+        let first = clock.next_tick().unwrap();
+        clock.ack(&first).unwrap();
+        let second = clock.next_tick().unwrap();
+        ((first.tick, second.tick), clock.next_tick().map(|c| c.tick))
+    });
+    owner.wait_for_participants().unwrap();
+    assert_eq!(owner.tick().unwrap().tick, 0);
+    let owner_result = owner.tick();
+    let (received, participant_result) = participant.join().unwrap();
+    assert_eq!(received, (0, 1));
+    match owner_result {
+        Err(BusError::Timeout { what, .. }) => {
+            assert!(what.contains("quiet") && what.contains("tick 1"), "{what}");
+        }
+        other => panic!("expected the owner to time out, got {other:?}"),
+    }
+    match participant_result {
+        Err(BusError::Timeout { what, .. }) => {
+            assert!(what.contains("quiet") && what.contains("tick 2"), "{what}");
+        }
+        other => panic!("expected the participant to time out, got {other:?}"),
     }
 }

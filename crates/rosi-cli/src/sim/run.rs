@@ -125,9 +125,15 @@ pub enum RunError {
     /// The sim node failed.
     #[error("sim node: {0}")]
     SimNode(#[from] NodeError),
-    /// The controller node failed.
-    #[error("controller node: {0}")]
-    Controller(BusError),
+    /// The controller node failed, with the sim node's error if it failed too: two nodes that
+    /// time out waiting for each other both fail, and either may have stopped first.
+    #[error("controller node: {source}{}", also_failed(sim.as_deref()))]
+    Controller {
+        /// The controller's error.
+        source: BusError,
+        /// The sim node's error, if it failed too.
+        sim: Option<Box<NodeError>>,
+    },
     /// The controller thread panicked.
     #[error("the controller node panicked")]
     ControllerPanic,
@@ -140,6 +146,12 @@ pub enum RunError {
     /// The run behind ROS 2 failed.
     #[error(transparent)]
     Ros2(#[from] crate::sim::ros2::Ros2Error),
+}
+
+/// The sim node's error beside the controller's, if there is one.
+fn also_failed(sim: Option<&NodeError>) -> String {
+    sim.map(|e| format!("; the sim node too: {e}"))
+        .unwrap_or_default()
 }
 
 /// A finished run: the report and the recorded control periods.
@@ -329,9 +341,19 @@ pub fn run_recording(
         Err(e) => (Err(NodeError::from(e)), None),
     };
     let controller_result = handle.join().map_err(|_| RunError::ControllerPanic)?;
-    // A dead controller makes the sim node fail too: report the root cause.
     drop(sim_bus);
-    let log = controller_result.map_err(RunError::Controller)?;
+    // A dead controller makes the sim node fail too; which one stopped first only the two
+    // errors together can tell (a tick the controller waited for against the one the sim node
+    // sent), so both are reported.
+    let log = match controller_result {
+        Ok(log) => log,
+        Err(source) => {
+            return Err(RunError::Controller {
+                source,
+                sim: sim_result.err().map(Box::new),
+            });
+        }
+    };
     let odometry = odometry.map(odometry::OdometryThread::join).transpose()?;
     let samples = sim_result?;
     let recorded = recording
@@ -346,4 +368,37 @@ pub fn run_recording(
         scenario,
     };
     Ok((outcome, recorded))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_controller_failure_reports_the_sim_nodes_failure_beside_it() {
+        let timeout = |what: &str| BusError::Timeout {
+            what: what.to_owned(),
+            timeout: BUS_TIMEOUT,
+        };
+        let both = RunError::Controller {
+            source: timeout("clock tick 8 for controller"),
+            sim: Some(Box::new(NodeError::Bus(timeout(
+                "participant controller's acknowledgement of tick 7",
+            )))),
+        };
+        assert_eq!(
+            both.to_string(),
+            "controller node: timed out after 10s waiting for clock tick 8 for controller; the \
+             sim node too: bus: timed out after 10s waiting for participant controller's \
+             acknowledgement of tick 7"
+        );
+        let alone = RunError::Controller {
+            source: timeout("clock tick 8 for controller"),
+            sim: None,
+        };
+        assert_eq!(
+            alone.to_string(),
+            "controller node: timed out after 10s waiting for clock tick 8 for controller"
+        );
+    }
 }
