@@ -119,7 +119,7 @@ pub struct SimArgs {
     vary: bool,
     /// Run this many seeded variations (seeds --seed, --seed + 1, ...) on every core and
     /// report their statistics; --height, --speed and --friction, if given, stay fixed.
-    #[arg(long)]
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     sweep: Option<usize>,
     /// Print the report as one JSON object instead of the summary.
     #[arg(long)]

@@ -65,14 +65,32 @@ fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() 
 
 #[test]
 fn a_bad_argument_is_one_clear_message_and_status_2() {
-    let out = rosi_cli(&["sim", "--scenario", "rail", "--height=-1"]);
+    for (args, says) in [
+        (vec!["--height=-1"], "obstacle height"),
+        // Refused before the run starts, not by the simulator once the wheels turn.
+        (vec!["--speed", "nan"], "invalid forward speed NaN m/s"),
+        (vec!["--speed=-0.1"], "invalid forward speed -0.1 m/s"),
+        (vec!["--speed", "0"], "invalid forward speed 0 m/s"),
+        (vec!["--speed", "1.5"], "at most ROSI's 1 m/s"),
+        (
+            vec!["--speed", "0", "--sweep", "2"],
+            "invalid forward speed 0 m/s",
+        ),
+    ] {
+        let out = rosi_cli(&[&["sim", "--scenario", "rail"], &args[..]].concat());
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.starts_with("rosi-cli: ") && stderr.contains(says),
+            "{args:?}: {stderr}"
+        );
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(out.stdout.is_empty(), "{args:?}: no run: {out:?}");
+    }
+    // A sweep of no runs is refused by the argument parser.
+    let out = rosi_cli(&["sim", "--sweep", "0"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.starts_with("rosi-cli: ") && stderr.contains("obstacle height"),
-        "{stderr}"
-    );
-    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--sweep"));
 }
 
 #[test]

@@ -20,6 +20,7 @@ pub mod controller;
 
 use crate::record::{self, FreeRecording, RecordedRun, RecordingError};
 use crate::sim::controller::{ControllerKind, ControllerLog};
+use crate::sim::mission::{SpeedError, forward_speed};
 use crate::sim::run::{RAIL_SPEED, STEP_SPEED};
 use crate::sim::{ControllerCore, Mission};
 use controller::{FreeRunStats, FreeRunning};
@@ -103,9 +104,9 @@ pub enum LiveError {
     /// The controller refused its configuration.
     #[error("controller configuration: {0}")]
     Config(#[from] ConfigError),
-    /// The forward speed is not a finite number.
-    #[error("the forward speed {0} m/s is not finite")]
-    Speed(f64),
+    /// The forward speed is not one ROSI can drive.
+    #[error(transparent)]
+    Speed(#[from] SpeedError),
     /// The sample time is not a positive duration.
     #[error("the sample time {0} s is not a positive duration")]
     SampleTime(f64),
@@ -154,10 +155,10 @@ pub fn run(
         .config
         .clone()
         .unwrap_or_else(|| options.preset.config());
-    let speed = options.speed.unwrap_or(options.preset.speed());
-    if !speed.is_finite() {
-        return Err(LiveError::Speed(speed));
-    }
+    let speed = forward_speed(
+        options.speed.unwrap_or(options.preset.speed()),
+        &RobotGeometry::rosi(),
+    )?;
     let period = Duration::try_from_secs_f64(config.pfc.sample_time)
         .ok()
         .filter(|p| !p.is_zero())

@@ -1,8 +1,32 @@
 //! What the tracks do while the sequence handles the flippers: drive straight ahead, or the
 //! inspection task's route with the waypoint follower of `rosi-kinematics`.
 
-use rosi_kinematics::{FollowerCommand, FollowerConfig, Pose2, Waypoint, WaypointFollower};
+use rosi_kinematics::{
+    FollowerCommand, FollowerConfig, Pose2, RobotGeometry, Waypoint, WaypointFollower,
+};
 use rosi_pfc::State;
+
+/// A forward speed the robot cannot drive a negotiation at.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("invalid forward speed {speed} m/s: must be > 0 and at most ROSI's {max} m/s")]
+pub struct SpeedError {
+    /// The speed asked for, m/s.
+    pub speed: f64,
+    /// The robot's largest linear speed, m/s.
+    pub max: f64,
+}
+
+/// `speed`, m/s, if it is a forward speed the robot of `geometry` can drive: positive (the
+/// sequence meets the obstacle with the front flippers) and at most its largest linear speed.
+pub fn forward_speed(speed: f64, geometry: &RobotGeometry) -> Result<f64, SpeedError> {
+    let max = geometry.drive.max_linear_speed;
+    // Written so that NaN fails too.
+    if speed > 0.0 && speed <= max {
+        Ok(speed)
+    } else {
+        Err(SpeedError { speed, max })
+    }
+}
 
 /// The drive of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -125,6 +149,20 @@ impl Route {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_forward_speed_is_positive_and_within_the_robots_limit() {
+        let rosi = RobotGeometry::rosi();
+        let max = rosi.drive.max_linear_speed;
+        for ok in [0.05, 0.13, max] {
+            assert_eq!(forward_speed(ok, &rosi), Ok(ok));
+        }
+        for bad in [0.0, -0.1, max + 1e-9, f64::NAN, f64::INFINITY] {
+            let e = forward_speed(bad, &rosi).unwrap_err();
+            assert_eq!(e.max, max);
+            assert!(e.speed == bad || bad.is_nan() && e.speed.is_nan(), "{e}");
+        }
+    }
 
     /// Drives an ideal unicycle with the route's commands for `steps` periods of `dt`.
     fn drive(route: &mut Route, pose: &mut Pose2, dt: f64, steps: usize) -> Vec<Pose2> {

@@ -1,7 +1,7 @@
 //! One simulated run: the scenario, the two nodes on a bus of their own, the report.
 
 use crate::sim::controller::{self, ControllerCore, ControllerKind, ControllerLog};
-use crate::sim::mission::{Mission, Route};
+use crate::sim::mission::{Mission, Route, SpeedError, forward_speed};
 use crate::sim::nodes::{self, NodeError, Sample};
 use crate::sim::odometry;
 use crate::sim::report::{
@@ -114,6 +114,9 @@ pub enum RunError {
     /// The route could not be built.
     #[error("route: {0}")]
     Route(#[from] rosi_kinematics::ControlError),
+    /// The forward speed is not one ROSI can drive.
+    #[error(transparent)]
+    Speed(#[from] SpeedError),
     /// The control period is not a whole number of physics steps.
     #[error("the control period {period} s is not a whole number of physics steps of {dt} s")]
     Period {
@@ -215,7 +218,7 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
         .with_sensors(sensors.clone());
     let start = sim_config.start;
     let sim = Sim::with_geometry(sim_config, geometry.clone())?;
-    let speed = config.speed();
+    let speed = forward_speed(config.speed(), &geometry)?;
     let (goal, mission) = match scenario.kind {
         ScenarioKind::Flat => (
             Goal::Cross {
