@@ -58,6 +58,11 @@ fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() 
         stdout.contains("first table of each run: step 0, rail 3, drop 0, refused 0, none 0;"),
         "{stdout}"
     );
+    // How near the chassis came, where it did not touch.
+    assert!(
+        stdout.contains("least chassis-obstacle clearance of a success "),
+        "{stdout}"
+    );
     let out = rosi_cli(&["sim", "--preset", "auto", "--config", "x.toml"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");
     assert!(String::from_utf8_lossy(&out.stderr).contains("--config"));

@@ -360,14 +360,18 @@ impl Sim {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Whether the chassis box is in contact with an obstacle (an active contact of the last
-    /// step).
+    /// Whether an obstacle pushed on the chassis box in the last step (a contact of theirs
+    /// carried a normal impulse).
+    ///
+    /// Not rapier's "active" contacts: those include the predictive ones it makes for every
+    /// gap under its prediction distance (2 cm) and that push only if the gap would close
+    /// within the step, so a chassis passing 1.9 cm above a step's edge would count as touching.
     pub fn chassis_touches_obstacle(&self) -> bool {
         let chassis = self.robot.chassis_collider;
         self.world
             .narrow_phase
             .contact_pairs_with(chassis)
-            .filter(|pair| pair.has_any_active_contact())
+            .filter(|pair| pair.total_impulse_magnitude() > 0.0)
             .any(|pair| {
                 let other = if pair.collider1 == chassis {
                     pair.collider2

@@ -112,11 +112,12 @@ fn a_silent_peer_is_timed_out_naming_the_tick_awaited() {
     let owner_bus = Bus::open(&prefix, "owner").unwrap();
     let mut owner = ClockOwner::lock_step(&owner_bus, &["quiet"], 1, timeout).unwrap();
     // The participant answers tick 0, receives tick 1 without answering it, then waits for
-    // tick 2, which the owner (still there, timing out on tick 1) never sends.
+    // tick 2, which the owner (still there, timing out on tick 1) never sends. It waits
+    // longer than the owner, so that the owner times out on it and does not see it leave.
     let participant_prefix = prefix.clone();
     let participant = std::thread::spawn(move || {
         let bus = Bus::open(&participant_prefix, "quiet").unwrap();
-        let mut clock = ClockParticipant::join(&bus, "quiet", timeout).unwrap();
+        let mut clock = ClockParticipant::join(&bus, "quiet", 3 * timeout).unwrap();
         let first = clock.next_tick().unwrap();
         clock.ack(&first).unwrap();
         let second = clock.next_tick().unwrap();

@@ -68,7 +68,8 @@ pub struct Observation {
     pub pitch: f64,
     /// Distance between the chassis box and the nearest obstacle, m (infinite without one).
     pub clearance: f64,
-    /// Whether the chassis box is in contact with an obstacle.
+    /// Whether an obstacle pushed on the chassis box in the last step (rosi-sim's
+    /// `chassis_touches_obstacle`; not a contact rapier only predicts).
     pub touching: bool,
 }
 

@@ -131,6 +131,11 @@ pub struct SweepReport {
     pub median_time_to_clear_s: Option<f64>,
     /// 90th percentile of the time to clear over the successful cases, s.
     pub p90_time_to_clear_s: Option<f64>,
+    /// The least chassis-obstacle clearance of a successful case, m: how near the chassis came
+    /// to touching where it did not.
+    pub min_clearance_m: Option<f64>,
+    /// 10th percentile of the successful cases' least clearances, m.
+    pub p10_clearance_m: Option<f64>,
     /// The failed cases, then the slowest, at most five.
     pub worst: Vec<Case>,
     /// The table choices (`--preset auto`, `[choice]`).
@@ -195,6 +200,13 @@ impl SweepReport {
             t(self.median_time_to_clear_s),
             t(self.p90_time_to_clear_s)
         );
+        if let (Some(least), Some(p10)) = (self.min_clearance_m, self.p10_clearance_m) {
+            out += &format!(
+                "  least chassis-obstacle clearance of a success {:.2} cm, 10th percentile {:.2} cm\n",
+                100.0 * least,
+                100.0 * p10
+            );
+        }
         if let Some(c) = &self.choices {
             out += &format!(
                 "  first table of each run: step {}, rail {}, drop {}, refused {}, none {}; worst error of the sighted height {}\n",
@@ -291,6 +303,12 @@ pub fn sweep(
         .filter_map(|r| r.2.time_to_clear_s)
         .collect();
     times.sort_by(f64::total_cmp);
+    let mut clearances: Vec<f64> = results
+        .iter()
+        .filter(|r| r.2.success)
+        .filter_map(|r| r.2.min_clearance_m)
+        .collect();
+    clearances.sort_by(f64::total_cmp);
     let successes = results.iter().filter(|r| r.2.success).count();
     // Failures first, then the slowest successes.
     let mut worst: Vec<&(u64, Variation, Report)> = results.iter().collect();
@@ -307,6 +325,8 @@ pub fn sweep(
         success_rate: successes as f64 / results.len().max(1) as f64,
         median_time_to_clear_s: quantile(&times, 0.5),
         p90_time_to_clear_s: quantile(&times, 0.9),
+        min_clearance_m: clearances.first().copied(),
+        p10_clearance_m: quantile(&clearances, 0.1),
         worst: worst
             .into_iter()
             .take(WORST_CASES)
