@@ -537,15 +537,19 @@ pub struct ChoiceConfig {
     #[serde(default = "default_agree")]
     pub agree: u32,
     /// The highest step the step table is made for, m: a step the sightings put higher is
-    /// refused (the robot stops before it). Default 0.22, and `max_rail_m` 0.24: for each
-    /// table the highest of the heights tried at which `rosi-cli sim --sweep 20 --height H`
-    /// (speed, friction and IMU varied) cleared at least 15 of 20 and met the chassis in none.
-    /// Steps: 0.20 m (and the sweep's 0.10-0.20 m) 98 of 100, 0.21 m 17, 0.22 m 15, 0.25 m 10
-    /// of 20, every failure left on the edge. Rails: 0.22-0.24 m 20 of 20, 0.25 m 15 (the
-    /// other 5 the chassis on the rail), 0.28 m none. An obstacle at the limit itself is
-    /// refused when the measured mean comes out above it (`--preset auto --height 0.24
-    /// --sweep 20`: 4 of 20 rails refused, the other 16 cleared; at 0.25 m and 0.28 m every
-    /// one refused, none touched).
+    /// refused (the robot stops before it). Default 0.22, and `max_rail_m` 0.24: with
+    /// `rosi-cli sim --sweep 20 --height H` (speed, friction and IMU varied; 2026-12-18,
+    /// session 14) each table clears 20 of 20 there, the chassis at the least 3.5 cm (step)
+    /// and 2.0 cm (rail) from the obstacle. Steps: 0.20 m 20 (2.9 cm), 0.22 m 20 (3.5 cm),
+    /// 0.23 m 18, 0.24 m 16, 0.25 m 13, 0.26 m 9 of 20, every failure left on the edge.
+    /// Rails: 0.20 m 3.3 cm, 0.22 m 2.9 cm, 0.24 m 2.0 cm, 0.26 m 1.1 cm, 0.28 m 0.06 cm (20
+    /// of 20 each), 0.29 m none (the chassis on the rail). The limits were set when the
+    /// simulator still counted a contact it predicted within 2 cm as a touch, by the highest
+    /// height that cleared at least 15 of 20 without one; that rule would now give 0.24 m and
+    /// 0.28 m, and they are kept for the margin. An obstacle at the limit itself is refused
+    /// when the measured mean comes out above it (`--preset auto --height 0.24 --sweep 20`:
+    /// 4 of 20 rails refused, the other 16 cleared; at 0.25 m and 0.28 m every one refused,
+    /// none touched).
     #[serde(default = "default_max_step")]
     pub max_step_m: f64,
     /// The highest rail the rail table is made for, m (default 0.24; see `max_step_m`).
@@ -553,10 +557,10 @@ pub struct ChoiceConfig {
     pub max_rail_m: f64,
     /// The deepest drop the drop table is made for, m. Default 0.30, by the rule of
     /// `max_step_m` (`rosi-cli sim --scenario drop --sweep 20 --height H` with this limit
-    /// lifted): 0.20-0.30 m 20 of 20 (the least clearance between the chassis and the
-    /// platform's edge 3.0 cm at 0.30 m, 3.9 cm at 0.28 m; shallower, the 4.9 cm of the
-    /// chassis above the platform on its wheels), 0.32 m 19 (one chassis on the edge), 0.34 m
-    /// none.
+    /// lifted): 0.20-0.34 m 20 of 20, the least clearance between the chassis and the
+    /// platform's edge 3.7 cm at 0.28 m, 2.8 cm at 0.30 m, 1.7 cm at 0.32 m and 0.5 cm at
+    /// 0.34 m (shallower, the 4.9 cm of the chassis above the platform on its wheels). With
+    /// the old contact test (see `max_step_m`) 0.32 m had cleared 19 and 0.34 m none.
     #[serde(default = "default_max_drop")]
     pub max_drop_m: f64,
     /// The table for a step up (the step preset if absent).
@@ -679,9 +683,9 @@ impl Config {
     /// The default parameters choosing the table from the obstacle ahead
     /// ([`ChoiceConfig::default`]), with the rail table until a choice. Each table is worse
     /// on the other's obstacle (`rosi-cli sim --sweep 100`, heights 0.10-0.20 m): the rail
-    /// table clears 90 of 100 steps (where the step table clears 98; the failures high steps
-    /// at low friction, left on the edge), the step table 95 of 100 rails (the rail table 100;
-    /// the failures the chassis lowered onto the rail). Left on the edge is the safer failure.
+    /// table clears 92 of 100 steps (where the step table clears 100; the failures high steps
+    /// at low friction, left on the edge), the step table 99 of 100 rails (the rail table 100;
+    /// the failure the chassis lowered onto the rail). Left on the edge is the safer failure.
     pub fn choosing() -> Self {
         Self {
             choice: Some(ChoiceConfig::default()),
