@@ -251,6 +251,20 @@ fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
     Some(sorted[rank - 1])
 }
 
+/// The values `field` gives for the successful runs of `results`, sorted.
+fn of_successes(
+    results: &[(u64, Variation, Report)],
+    field: impl Fn(&Report) -> Option<f64>,
+) -> Vec<f64> {
+    let mut values: Vec<f64> = results
+        .iter()
+        .filter(|r| r.2.success)
+        .filter_map(|r| field(&r.2))
+        .collect();
+    values.sort_by(f64::total_cmp);
+    values
+}
+
 /// Runs `n` variations of `base` (seeds `base.seed ..`) on `threads` threads; `progress` gets
 /// the number of finished runs.
 pub fn sweep(
@@ -297,18 +311,8 @@ pub fn sweep(
     }
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|r| r.0);
-    let mut times: Vec<f64> = results
-        .iter()
-        .filter(|r| r.2.success)
-        .filter_map(|r| r.2.time_to_clear_s)
-        .collect();
-    times.sort_by(f64::total_cmp);
-    let mut clearances: Vec<f64> = results
-        .iter()
-        .filter(|r| r.2.success)
-        .filter_map(|r| r.2.min_clearance_m)
-        .collect();
-    clearances.sort_by(f64::total_cmp);
+    let times = of_successes(&results, |r| r.time_to_clear_s);
+    let clearances = of_successes(&results, |r| r.min_clearance_m);
     let successes = results.iter().filter(|r| r.2.success).count();
     // Failures first, then the slowest successes.
     let mut worst: Vec<&(u64, Variation, Report)> = results.iter().collect();
