@@ -151,6 +151,21 @@ pub enum RunError {
     Ros2(#[from] crate::sim::ros2::Ros2Error),
 }
 
+impl RunError {
+    /// Whether the run stopped on the bus, a node timing out on another or seeing it leave,
+    /// rather than on its configuration or the simulation. A case is deterministic, so a rerun
+    /// gives its result unless the stall comes back (a sweep reruns such a case once).
+    pub fn is_bus_stall(&self) -> bool {
+        let stall = |e: &BusError| matches!(e, BusError::Timeout { .. } | BusError::Gone { .. });
+        match self {
+            RunError::Controller { source, .. } => stall(source),
+            RunError::SimNode(NodeError::Bus(e)) => stall(e),
+            RunError::Odometry(odometry::OdometryError::Bus(e)) => stall(e),
+            _ => false,
+        }
+    }
+}
+
 /// The sim node's error beside the controller's, if there is one.
 fn also_failed(sim: Option<&NodeError>) -> String {
     sim.map(|e| format!("; the sim node too: {e}"))
@@ -403,5 +418,22 @@ mod tests {
             alone.to_string(),
             "controller node: timed out after 10s waiting for clock tick 8 for controller"
         );
+        assert!(both.is_bus_stall() && alone.is_bus_stall());
+    }
+
+    #[test]
+    fn only_a_node_waiting_on_the_bus_in_vain_is_a_stall() {
+        let gone = BusError::Gone {
+            what: "clock owner".to_owned(),
+        };
+        assert!(RunError::SimNode(NodeError::Bus(gone)).is_bus_stall());
+        let refused = RunError::Controller {
+            source: BusError::Protocol("tick 3 acknowledged during tick 4".to_owned()),
+            sim: None,
+        };
+        assert!(!refused.is_bus_stall());
+        assert!(!RunError::ControllerPanic.is_bus_stall());
+        let speed = forward_speed(0.0, &RobotGeometry::rosi()).unwrap_err();
+        assert!(!RunError::Speed(speed).is_bus_stall());
     }
 }

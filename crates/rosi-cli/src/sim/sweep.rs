@@ -118,6 +118,16 @@ pub struct Case {
     pub variation: Variation,
 }
 
+/// A case of a sweep that stopped on a bus stall ([`RunError::is_bus_stall`]) and was run
+/// again; the sweep's figures are the second run's.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Rerun {
+    /// The case's seed.
+    pub seed: u64,
+    /// What stopped the first run.
+    pub error: String,
+}
+
 /// The statistics of a sweep.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepReport {
@@ -141,6 +151,9 @@ pub struct SweepReport {
     /// The table choices (`--preset auto`, `[choice]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub choices: Option<ChoiceTally>,
+    /// The cases run a second time after a bus stall.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub rerun: Vec<Rerun>,
 }
 
 /// The first table change of each run of a sweep that chooses its table from the laser.
@@ -219,6 +232,12 @@ impl SweepReport {
                     .map_or("-".to_owned(), |e| format!("{:.2} cm", 100.0 * e))
             );
         }
+        for r in &self.rerun {
+            out += &format!(
+                "  seed {} run again after a bus stall: {}\n",
+                r.seed, r.error
+            );
+        }
         for c in &self.worst {
             let v = &c.variation;
             out += &format!(
@@ -277,6 +296,7 @@ pub fn sweep(
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<(u64, Variation, Report)>> = Mutex::new(Vec::with_capacity(n));
     let first_error: Mutex<Option<RunError>> = Mutex::new(None);
+    let rerun: Mutex<Vec<Rerun>> = Mutex::new(Vec::new());
     std::thread::scope(|scope| {
         for _ in 0..threads.clamp(1, n.max(1)) {
             scope.spawn(|| {
@@ -286,7 +306,20 @@ pub fn sweep(
                         return;
                     }
                     let seed = base.seed + i as u64;
-                    match run(&case(base, seed), &mut |_| {}) {
+                    let config = case(base, seed);
+                    let outcome = match run(&config, &mut |_| {}) {
+                        Err(e) if e.is_bus_stall() => {
+                            if let Ok(mut r) = rerun.lock() {
+                                r.push(Rerun {
+                                    seed,
+                                    error: e.to_string(),
+                                });
+                            }
+                            run(&config, &mut |_| {})
+                        }
+                        outcome => outcome,
+                    };
+                    match outcome {
                         Ok(outcome) => {
                             if let Ok(mut r) = results.lock() {
                                 let variation = Variation::for_run(seed, base);
@@ -309,6 +342,8 @@ pub fn sweep(
     if let Some(e) = first_error.into_inner().ok().flatten() {
         return Err(e);
     }
+    let mut rerun = rerun.into_inner().unwrap_or_default();
+    rerun.sort_by_key(|r| r.seed);
     let mut results = results.into_inner().unwrap_or_default();
     results.sort_by_key(|r| r.0);
     let times = of_successes(&results, |r| r.time_to_clear_s);
@@ -347,6 +382,7 @@ pub fn sweep(
             .choice
             .is_some()
             .then(|| ChoiceTally::of(results.iter().map(|r| &r.2))),
+        rerun,
     })
 }
 
