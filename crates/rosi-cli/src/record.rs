@@ -4,7 +4,7 @@
 //! rebuilds the same controller and knows whether the odometry ran).
 
 use crate::sim::controller::{CONTROLLER_NODE, ControllerKind};
-use crate::sim::mission::Mission;
+use crate::sim::mission::{Mission, forward_speed};
 use crate::sim::odometry::{ODOMETRY_NODE, OdometryThread};
 use crate::sim::run::RunConfig;
 use rosi_bag::recorder::{self, Mode, RECORDER_NODE, RecordError, RecordSummary, Recorder};
@@ -250,9 +250,11 @@ impl RecordedRun {
             "qp" => ControllerKind::Qp,
             other => return Err(format!("unknown controller {other:?}")),
         };
-        let speed = get("speed_m_s")?
+        let speed: f64 = get("speed_m_s")?
             .parse()
             .map_err(|e| format!("speed_m_s: {e}"))?;
+        let speed =
+            forward_speed(speed, &RobotGeometry::rosi()).map_err(|e| format!("speed_m_s: {e}"))?;
         let config =
             Config::from_toml_str(get("controller_config")?).map_err(|e| format!("{e}"))?;
         // Bags recorded before the odometry was described had none.
@@ -320,6 +322,29 @@ impl RecordedRun {
                     .to_owned(),
             ),
             _ => Ok(Mission::Straight { speed: self.speed }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_description_round_trips_and_a_bad_speed_in_it_is_refused() {
+        let run = RecordedRun::from_metadata(None, ScenarioKind::Rail).unwrap();
+        let mut meta = run.metadata().unwrap();
+        assert_eq!(
+            RecordedRun::from_metadata(Some(&meta), ScenarioKind::Step),
+            Ok(run)
+        );
+        for bad in ["NaN", "-0.1", "0.0", "7.5"] {
+            meta.insert("speed_m_s".to_owned(), bad.to_owned());
+            let e = RecordedRun::from_metadata(Some(&meta), ScenarioKind::Rail).unwrap_err();
+            assert!(
+                e.starts_with("speed_m_s: invalid forward speed"),
+                "{bad}: {e}"
+            );
         }
     }
 }
