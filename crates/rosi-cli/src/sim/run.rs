@@ -358,12 +358,16 @@ pub fn run_recording(
         ),
         Err(e) => (Err(NodeError::from(e)), None),
     };
-    let controller_result = handle.join().map_err(|_| RunError::ControllerPanic)?;
+    let controller_result = handle.join();
     drop(sim_bus);
+    // Every node is joined before an error is returned: the bag of a failed run is finished
+    // (readable up to the failure), and no thread outlives the run.
+    let odometry = odometry.map(odometry::OdometryThread::join).transpose();
+    let recorded = recording.map(crate::record::Recording::finish).transpose();
     // A dead controller makes the sim node fail too; which one stopped first only the two
     // errors together can tell (a tick the controller waited for against the one the sim node
     // sent), so both are reported.
-    let log = match controller_result {
+    let log = match controller_result.map_err(|_| RunError::ControllerPanic)? {
         Ok(log) => log,
         Err(source) => {
             return Err(RunError::Controller {
@@ -372,11 +376,9 @@ pub fn run_recording(
             });
         }
     };
-    let odometry = odometry.map(odometry::OdometryThread::join).transpose()?;
+    let odometry = odometry?;
     let samples = sim_result?;
-    let recorded = recording
-        .map(crate::record::Recording::finish)
-        .transpose()?;
+    let recorded = recorded?;
     let outcome = RunOutcome {
         report: Report {
             odometry,
