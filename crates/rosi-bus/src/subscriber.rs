@@ -4,7 +4,7 @@ use crate::error::BusError;
 use crate::liveness::Liveness;
 use crate::messages::Message;
 use crate::topic::Topic;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::subscriber::Subscriber as IoxSubscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
@@ -93,7 +93,8 @@ impl<T: Message> Subscriber<T> {
     }
 
     /// The oldest queued message, blocking (without polling) up to `timeout` for one to
-    /// arrive; `None` on timeout.
+    /// arrive; `None` on timeout. A signal that interrupts the wait (SIGCONT after a stop,
+    /// SIGCHLD, SIGWINCH, or SIGINT where the program handles it) only wakes it early.
     pub fn wait(&mut self, timeout: Duration) -> Result<Option<Received<T>>, BusError> {
         let start = Instant::now();
         loop {
@@ -103,12 +104,15 @@ impl<T: Message> Subscriber<T> {
             let Some(left) = timeout.checked_sub(start.elapsed()) else {
                 return Ok(None);
             };
-            self.listener
-                .timed_wait(|_| {}, left)
-                .map_err(|e| BusError::Receive {
-                    service: self.name.clone(),
-                    reason: format!("{e:?}"),
-                })?;
+            match self.listener.timed_wait(|_| {}, left) {
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(e) => {
+                    return Err(BusError::Receive {
+                        service: self.name.clone(),
+                        reason: format!("{e:?}"),
+                    });
+                }
+            }
         }
     }
 

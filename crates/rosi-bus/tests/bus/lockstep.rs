@@ -1,5 +1,6 @@
 //! Lock-step runs are deterministic under CPU load, a run after `kill -9` of a previous one
-//! works, a participant that dies is reported, and a silent one is timed out naming the tick.
+//! works, a participant that dies is reported, one stopped and continued carries on, and a
+//! silent one is timed out naming the tick.
 
 use crate::peer::Peer;
 use crate::scenario;
@@ -76,6 +77,24 @@ fn a_participant_that_dies_is_reported() {
         Err(BusError::Gone { what }) => assert!(what.contains(scenario::CONTROLLER), "{what}"),
         other => panic!("expected the dead participant to be reported, got {other:?}"),
     }
+}
+
+#[test]
+fn a_participant_stopped_and_continued_while_it_waits_carries_on() {
+    let prefix = unique_prefix("stopped");
+    let controller = Peer::start(&["controller", &prefix]);
+    // After tick 5 the controller has answered and waits for tick 6: SIGCONT interrupts that
+    // wait (EINTR), which used to end it with "cannot receive ...: InterruptSignal".
+    let trajectory = scenario::simulate(&prefix, TICKS, |tick| {
+        if tick == 5 {
+            controller.signal("STOP");
+            std::thread::sleep(Duration::from_millis(100));
+            controller.signal("CONT");
+        }
+    });
+    assert_eq!(trajectory.unwrap(), reference());
+    let (ok, err) = controller.finish();
+    assert!(ok, "controller failed: {err}");
 }
 
 #[test]

@@ -49,6 +49,15 @@ impl Peer {
     }
 
     /// Kills the peer with SIGKILL (no clean-up runs) and reaps it.
+    /// Sends the peer `signal` (a `kill` name: `STOP`, `CONT`, ...).
+    pub fn signal(&self, signal: &str) {
+        let status = Command::new("kill")
+            .args([format!("-{signal}"), self.child.id().to_string()])
+            .status()
+            .expect("run kill");
+        assert!(status.success(), "kill -{signal} failed");
+    }
+
     pub fn kill_9(mut self) {
         self.child.kill().expect("kill -9 the peer");
         self.child.wait().expect("reap the peer");
