@@ -20,13 +20,13 @@ use crate::convert::BagTopic;
 use crate::error::BagError;
 use crate::writer::BagWriter;
 use rosi_bus::{
-    Bus, BusError, Clock, ClockParticipant, ControllerStatus, FlipperCommand, GroundTruth, Imu,
-    JointState, LaserScan, Liveness, Odometry, PointCloud, Subscriber, TractionCommand, Waitable,
-    Waiter,
+    Bus, BusError, Clock, ClockParticipant, ControllerStatus, Deadline, FlipperCommand,
+    GroundTruth, Imu, JointState, LaserScan, Liveness, Odometry, PointCloud, Subscriber,
+    TractionCommand, Waitable, Waiter,
 };
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use thiserror::Error;
 
 /// The lock-step participant name of the recorder.
@@ -287,7 +287,7 @@ impl<'a> Recorder<'a> {
         };
         let mut ticks = 0;
         let mut interrupted_by_signal = false;
-        let mut last_progress = Instant::now();
+        let mut deadline = Deadline::new(timeout);
         let result = (|| -> Result<(), RecordError> {
             loop {
                 if interrupted() {
@@ -315,14 +315,14 @@ impl<'a> Recorder<'a> {
                     }
                 }
                 if progress || !ready.is_empty() {
-                    last_progress = Instant::now();
+                    deadline.progress();
                     continue;
                 }
                 if participant.is_some() {
                     if clock.subscriber.liveness(Duration::MAX) == Liveness::Gone {
                         return Ok(());
                     }
-                    if last_progress.elapsed() > timeout {
+                    if deadline.expired() {
                         // It joined before tick 0: `ticks` numbers the tick it waits for.
                         return Err(BusError::Timeout {
                             what: format!("clock tick {ticks} for the recorder"),

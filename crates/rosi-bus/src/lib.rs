@@ -47,6 +47,7 @@
 //! ```
 
 mod bus;
+mod deadline;
 pub mod error;
 mod liveness;
 mod lockstep;
@@ -57,6 +58,7 @@ mod topic;
 mod waitset;
 
 pub use bus::{Bus, spawn, unique_prefix};
+pub use deadline::{Deadline, GRACE};
 pub use error::{BusError, CapacityError, UnknownState};
 pub use liveness::Liveness;
 pub use lockstep::{ClockOwner, ClockParticipant};

@@ -11,11 +11,14 @@
 //!    their outputs are then already queued in the owner's subscribers (a message is delivered
 //!    when it is sent, before the acknowledgement).
 //!
-//! Nothing depends on timing, so a run is identical however loaded the machine is. Before the
+//! Nothing depends on timing, so a run is identical however loaded the machine is, and a
+//! stall of the whole process (a paused virtual machine, SIGSTOP) does not time its waits out
+//! ([`Deadline`]). Before the
 //! first tick every participant announces itself ([`ClockParticipant::join`], after creating
 //! its other ports) and the owner waits for all ([`ClockOwner::wait_for_participants`]).
 
 use crate::bus::Bus;
+use crate::deadline::Deadline;
 use crate::error::BusError;
 use crate::liveness::Liveness;
 use crate::messages::{Clock, ClockAck, Header};
@@ -59,7 +62,8 @@ pub struct ClockOwner {
 
 impl ClockOwner {
     /// A lock-step clock of period `step_ns` whose ticks wait for the named participants.
-    /// A participant that stays silent for `timeout` is an error (so is one that dies).
+    /// A participant that stays silent for `timeout` (and the [`GRACE`](crate::GRACE) after) is
+    /// an error (so is one that dies).
     pub fn lock_step(
         bus: &Bus,
         participants: &[&str],
@@ -166,12 +170,12 @@ impl ClockOwner {
         awaited: &str,
         mut on_ack: impl FnMut(&mut Member, &ClockAck) -> Result<(), BusError>,
     ) -> Result<(), BusError> {
-        let mut last_progress = Instant::now();
+        let mut deadline = Deadline::new(self.timeout);
         loop {
             for member in &mut self.members {
                 while let Some(ack) = member.acks.receive()? {
                     on_ack(member, &ack)?;
-                    last_progress = Instant::now();
+                    deadline.progress();
                 }
             }
             let Some(pending) = self.members.iter().position(|m| !m.ready) else {
@@ -194,7 +198,7 @@ impl ClockOwner {
                     });
                 }
             }
-            if last_progress.elapsed() > self.timeout {
+            if deadline.expired() {
                 return Err(BusError::Timeout {
                     what: format!("participant {}'s {awaited}", self.members[pending].name),
                     timeout: self.timeout,
@@ -243,7 +247,7 @@ impl ClockParticipant {
 
     /// Waits for the next tick.
     pub fn next_tick(&mut self) -> Result<Clock, BusError> {
-        let start = Instant::now();
+        let mut deadline = Deadline::new(self.timeout);
         loop {
             if let Some(clock) = self.clock.wait(LIVENESS_PERIOD)? {
                 self.last_tick = Some(clock.tick);
@@ -254,7 +258,7 @@ impl ClockParticipant {
                     what: "clock owner".to_owned(),
                 });
             }
-            if start.elapsed() > self.timeout {
+            if deadline.expired() {
                 let awaited = match self.last_tick {
                     Some(tick) => format!("tick {}", tick + 1),
                     None => "the first tick".to_owned(),

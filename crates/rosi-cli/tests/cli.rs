@@ -224,3 +224,43 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
     assert_eq!(std::fs::read_to_string(file).expect("read"), "keep me");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A stall of the whole process longer than the bus timeout (10 s), as when the virtual machine
+/// is paused or the process gets SIGSTOP, does not end a lock-step run: it reports the same,
+/// byte for byte, as without.
+#[test]
+fn a_run_stopped_longer_than_the_bus_timeout_carries_on() {
+    let args = ["sim", "--scenario", "inspection", "--json"];
+    let undisturbed = rosi_cli(&args);
+    assert_eq!(undisturbed.status.code(), Some(0), "{undisturbed:?}");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rosi-cli"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("rosi-cli runs");
+    // The inspection run takes a few seconds: half a second in, it is setting up or running.
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert!(
+        child.try_wait().expect("child status").is_none(),
+        "the run ended before it could be stopped"
+    );
+    let signal = |name: &str| {
+        let status = Command::new("kill")
+            .args([format!("-{name}"), child.id().to_string()])
+            .status()
+            .expect("run kill");
+        assert!(status.success(), "kill -{name}");
+    };
+    signal("STOP");
+    std::thread::sleep(std::time::Duration::from_secs(11));
+    signal("CONT");
+    let stopped = child.wait_with_output().expect("rosi-cli ends");
+    assert_eq!(
+        stopped.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&stopped.stderr)
+    );
+    assert_eq!(stopped.stdout, undisturbed.stdout);
+}
