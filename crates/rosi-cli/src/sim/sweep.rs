@@ -284,6 +284,27 @@ fn of_successes(
     values
 }
 
+/// `attempt` (the run of case `seed`), and once more if it stopped on a bus stall, which is
+/// then listed in `reruns`.
+fn once_more_after_a_stall<T>(
+    seed: u64,
+    reruns: &Mutex<Vec<Rerun>>,
+    mut attempt: impl FnMut() -> Result<T, RunError>,
+) -> Result<T, RunError> {
+    match attempt() {
+        Err(e) if e.is_bus_stall() => {
+            if let Ok(mut r) = reruns.lock() {
+                r.push(Rerun {
+                    seed,
+                    error: e.to_string(),
+                });
+            }
+            attempt()
+        }
+        outcome => outcome,
+    }
+}
+
 /// Runs `n` variations of `base` (seeds `base.seed ..`) on `threads` threads; `progress` gets
 /// the number of finished runs.
 pub fn sweep(
@@ -307,19 +328,7 @@ pub fn sweep(
                     }
                     let seed = base.seed + i as u64;
                     let config = case(base, seed);
-                    let outcome = match run(&config, &mut |_| {}) {
-                        Err(e) if e.is_bus_stall() => {
-                            if let Ok(mut r) = rerun.lock() {
-                                r.push(Rerun {
-                                    seed,
-                                    error: e.to_string(),
-                                });
-                            }
-                            run(&config, &mut |_| {})
-                        }
-                        outcome => outcome,
-                    };
-                    match outcome {
+                    match once_more_after_a_stall(seed, &rerun, || run(&config, &mut |_| {})) {
                         Ok(outcome) => {
                             if let Ok(mut r) = results.lock() {
                                 let variation = Variation::for_run(seed, base);
@@ -430,6 +439,46 @@ mod tests {
         );
         let free = RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc);
         assert_eq!(Variation::for_run(7, &free), drawn);
+    }
+
+    #[test]
+    fn a_case_stopped_by_a_bus_stall_is_run_once_more_and_listed() {
+        let stall = || {
+            RunError::SimNode(crate::sim::nodes::NodeError::Bus(
+                rosi_bus::BusError::Gone {
+                    what: "clock owner".to_owned(),
+                },
+            ))
+        };
+        let reruns = Mutex::new(Vec::new());
+        // A stall, then the run.
+        let mut calls = 0;
+        let outcome = once_more_after_a_stall(7, &reruns, || {
+            calls += 1;
+            if calls == 1 { Err(stall()) } else { Ok(calls) }
+        });
+        assert_eq!(outcome.ok(), Some(2));
+        let listed = reruns.lock().unwrap().clone();
+        assert_eq!(listed.len(), 1);
+        assert_eq!(listed[0].seed, 7);
+        assert!(
+            listed[0].error.contains("clock owner went away"),
+            "{listed:?}"
+        );
+        // Two stalls end it with the second; any other error is not retried.
+        let mut calls = 0;
+        let outcome: Result<u32, RunError> = once_more_after_a_stall(8, &reruns, || {
+            calls += 1;
+            Err(stall())
+        });
+        assert!(outcome.is_err_and(|e| e.is_bus_stall()) && calls == 2);
+        let mut calls = 0;
+        let outcome: Result<u32, RunError> = once_more_after_a_stall(9, &reruns, || {
+            calls += 1;
+            Err(RunError::ControllerPanic)
+        });
+        assert!(outcome.is_err() && calls == 1);
+        assert_eq!(reruns.lock().unwrap().len(), 2);
     }
 
     #[test]
