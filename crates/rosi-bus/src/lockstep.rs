@@ -111,7 +111,7 @@ impl ClockOwner {
 
     /// Waits until every participant has joined (lock-step only; returns at once otherwise).
     pub fn wait_for_participants(&mut self) -> Result<(), BusError> {
-        self.collect("joining", |member, ack| {
+        self.collect(None, |member, ack| {
             if ack.tick == ClockAck::HELLO {
                 member.ready = true;
             }
@@ -146,8 +146,7 @@ impl ClockOwner {
         }
         self.clock.publish(&clock)?;
         let tick = self.tick;
-        let awaited = format!("acknowledgement of tick {tick}");
-        self.collect(&awaited, |member, ack| match ack.tick {
+        self.collect(Some(tick), |member, ack| match ack.tick {
             t if t == tick => {
                 member.ready = true;
                 Ok(())
@@ -163,11 +162,11 @@ impl ClockOwner {
         Ok(clock)
     }
 
-    /// Receives acknowledgements, handing each to `on_ack`, until every member is `ready`;
-    /// `awaited` says what is awaited in the errors ("acknowledgement of tick 7").
+    /// Receives acknowledgements, handing each to `on_ack`, until every member is `ready`:
+    /// those of `tick`, or with `None` the participants' joining (named so in the errors).
     fn collect(
         &mut self,
-        awaited: &str,
+        tick: Option<u64>,
         mut on_ack: impl FnMut(&mut Member, &ClockAck) -> Result<(), BusError>,
     ) -> Result<(), BusError> {
         let mut deadline = Deadline::new(self.timeout);
@@ -191,16 +190,20 @@ impl ClockOwner {
                 continue;
             }
             // Nothing for a while: are the silent participants still there?
+            let awaited = || match tick {
+                Some(tick) => format!("acknowledgement of tick {tick}"),
+                None => "joining".to_owned(),
+            };
             for member in self.members.iter_mut().filter(|m| !m.ready) {
                 if member.acks.liveness(Duration::MAX) == Liveness::Gone {
                     return Err(BusError::Gone {
-                        what: format!("lock-step participant {} ({awaited})", member.name),
+                        what: format!("lock-step participant {} ({})", member.name, awaited()),
                     });
                 }
             }
             if deadline.expired() {
                 return Err(BusError::Timeout {
-                    what: format!("participant {}'s {awaited}", self.members[pending].name),
+                    what: format!("participant {}'s {}", self.members[pending].name, awaited()),
                     timeout: self.timeout,
                 });
             }
