@@ -155,10 +155,8 @@ pub fn run(
         .config
         .clone()
         .unwrap_or_else(|| options.preset.config());
-    let speed = forward_speed(
-        options.speed.unwrap_or(options.preset.speed()),
-        &RobotGeometry::rosi(),
-    )?;
+    let geometry = RobotGeometry::rosi();
+    let speed = forward_speed(options.speed.unwrap_or(options.preset.speed()), &geometry)?;
     let period = Duration::try_from_secs_f64(config.pfc.sample_time)
         .ok()
         .filter(|p| !p.is_zero())
@@ -166,7 +164,7 @@ pub fn run(
     let core = ControllerCore::new(
         options.controller,
         &config,
-        &RobotGeometry::rosi(),
+        &geometry,
         Mission::Straight { speed },
     )?;
     let controller = FreeRunning::new(core, profile.watchdog_timeout);
