@@ -125,11 +125,13 @@ fn the_inspection_task_reaches_the_point_and_returns_with_both_controllers() {
     }
 }
 
-/// Cases of `sim --scenario step --sweep 100` in which the chassis met the step's edge 0.3-0.4 s
-/// after B before the step preset crept in B and C (0.12 m at 0.088 and 0.107 m/s, 0.19 m at
-/// 0.122 m/s: a lower step tips the nose up nearer its face); each now crossed.
+/// Cases of `sim --scenario step --sweep 100` (0.12 m at 0.088 and 0.107 m/s, 0.19 m at
+/// 0.122 m/s) that failed 0.3-0.4 s after B before the step preset crept in B and C. They were
+/// not contacts: until 2026-12-18 the simulator counted rapier's predicted contacts, within
+/// 2 cm, as touches; they pass 1.8-3.2 cm from the edge, with the creep or without. Each must
+/// still cross.
 #[test]
-fn steps_that_met_the_chassis_before_the_creep_are_crossed() {
+fn steps_the_old_contact_test_failed_are_crossed() {
     let base = RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc);
     for seed in [23, 32, 64] {
         assert_crossed(&report_of(&sweep::case(&base, seed)).0);

@@ -48,7 +48,6 @@ impl Peer {
         (status.success(), err)
     }
 
-    /// Kills the peer with SIGKILL (no clean-up runs) and reaps it.
     /// Sends the peer `signal` (a `kill` name: `STOP`, `CONT`, ...).
     pub fn signal(&self, signal: &str) {
         let status = Command::new("kill")
@@ -58,6 +57,7 @@ impl Peer {
         assert!(status.success(), "kill -{signal} failed");
     }
 
+    /// Kills the peer with SIGKILL (no clean-up runs) and reaps it.
     pub fn kill_9(mut self) {
         self.child.kill().expect("kill -9 the peer");
         self.child.wait().expect("reap the peer");
