@@ -177,7 +177,16 @@ impl Bag {
             source,
         };
         let file = std::fs::File::open(path).map_err(io)?;
-        let bytes = if file.metadata().map_err(io)?.len() == 0 {
+        let metadata = file.metadata().map_err(io)?;
+        // A directory opens, but cannot be mapped ("No such device").
+        if !metadata.is_file() {
+            return Err(io(std::io::Error::other(if metadata.is_dir() {
+                "a folder, not a bag"
+            } else {
+                "not a regular file"
+            })));
+        }
+        let bytes = if metadata.len() == 0 {
             // Nothing to map (mapping zero bytes is an error on some systems).
             Storage::Owned(Vec::new())
         } else {

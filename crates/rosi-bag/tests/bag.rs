@@ -495,6 +495,17 @@ fn an_unknown_schema_and_a_missing_topic_are_named() {
     // No file.
     let err = Bag::open(dir.path().join("none.mcap")).unwrap_err();
     assert!(matches!(err, BagError::Io { .. }), "{err}");
+    // A folder opens as a file on Linux, but cannot be mapped ("No such device"): named.
+    for recovering in [false, true] {
+        let err = if recovering {
+            Bag::open_recovering(dir.path())
+        } else {
+            Bag::open(dir.path())
+        }
+        .unwrap_err();
+        assert!(matches!(err, BagError::Io { .. }), "{err}");
+        assert!(err.to_string().ends_with(": a folder, not a bag"), "{err}");
+    }
 }
 
 /// Per topic, the log times of its messages as a full read finds them, sorted.

@@ -39,7 +39,12 @@ pub struct ReplayArgs {
     /// profile's topics).
     file: PathBuf,
     /// Replay at this multiple of the recorded speed.
-    #[arg(long, default_value_t = 1.0, conflicts_with = "fast")]
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        conflicts_with = "fast",
+        allow_negative_numbers = true
+    )]
     rate: f64,
     /// Replay as fast as the controller answers (lock-step).
     #[arg(long)]

@@ -29,7 +29,7 @@ pub struct RunArgs {
     preset: PresetArg,
     /// Forward speed, m/s (default: the thesis' 0.11 for the step and auto, 0.13 for the
     /// rail).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// A controller configuration (TOML with [pfc], [qp], [sequence], [drive] and [choice];
     /// see rosi-pfc) instead of the preset's.

@@ -88,7 +88,7 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Forward speed, m/s (default: the thesis' 0.11 on the step, 0.13 otherwise).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// The flipper control law.
     #[arg(long, value_enum, default_value = "pfc")]
@@ -103,15 +103,15 @@ pub struct SimArgs {
     #[arg(long, value_enum, conflicts_with = "config")]
     preset: Option<PresetArg>,
     /// Obstacle height, m (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     height: Option<f64>,
     /// Friction coefficient of the ground and the obstacles against the tracks, in (0, 2]
     /// (default 0.9, rubber on concrete or steel; an oily steel rail is nearer 0.3-0.5).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     friction: Option<f64>,
     /// Write the plots (lift.png, control.png, error.png, trajectory.png) and the recorded
-    /// control periods (trace.csv) into this directory.
-    #[arg(long)]
+    /// control periods (trace.csv) into this directory (one run: not with --sweep).
+    #[arg(long, conflicts_with = "sweep")]
     out: Option<PathBuf>,
     /// Apply the seeded variation of --seed (height, speed, friction, IMU noise and bias),
     /// as case --seed of a sweep; --height, --speed and --friction, if given, stay fixed.
@@ -172,6 +172,9 @@ pub enum SimCommandError {
         /// What is wrong with it.
         source: rosi_odom::config3d::OdomConfigError,
     },
+    /// `--height` was given for flat ground, which has no obstacle.
+    #[error("--height: the flat scenario has no obstacle to set the height of")]
+    HeightOnFlat,
     /// A plot could not be written.
     #[error(transparent)]
     Plot(#[from] plots::PlotError),
@@ -182,6 +185,9 @@ pub enum SimCommandError {
 
 /// Runs `rosi-cli sim`; returns whether the run succeeded.
 pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
+    if args.height.is_some() && args.scenario == ScenarioArg::Flat {
+        return Err(SimCommandError::HeightOnFlat);
+    }
     if let Some(dir) = &args.out {
         // Before the run, so that a run is not lost to an output folder it cannot write.
         create_folder(dir).map_err(|source| SimCommandError::Output {

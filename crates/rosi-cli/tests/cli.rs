@@ -72,9 +72,13 @@ fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() 
 fn a_bad_argument_is_one_clear_message_and_status_2() {
     for (args, says) in [
         (vec!["--height=-1"], "obstacle height"),
+        // A negative number is a value, not an unknown option.
+        (vec!["--height", "-1"], "obstacle height (m) = -1"),
+        (vec!["--friction", "-0.5"], "ground friction = -0.5"),
+        (vec!["--scenario", "flat", "--height", "0.1"], "no obstacle"),
         // Refused before the run starts, not by the simulator once the wheels turn.
         (vec!["--speed", "nan"], "invalid forward speed NaN m/s"),
-        (vec!["--speed=-0.1"], "invalid forward speed -0.1 m/s"),
+        (vec!["--speed", "-0.1"], "invalid forward speed -0.1 m/s"),
         (vec!["--speed", "0"], "invalid forward speed 0 m/s"),
         (vec!["--speed", "1.5"], "at most ROSI's 1 m/s"),
         (
@@ -82,7 +86,7 @@ fn a_bad_argument_is_one_clear_message_and_status_2() {
             "invalid forward speed 0 m/s",
         ),
     ] {
-        let out = rosi_cli(&[&["sim", "--scenario", "rail"], &args[..]].concat());
+        let out = rosi_cli(&[&["sim"], &args[..]].concat());
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert!(
@@ -92,10 +96,17 @@ fn a_bad_argument_is_one_clear_message_and_status_2() {
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
         assert!(out.stdout.is_empty(), "{args:?}: no run: {out:?}");
     }
-    // A sweep of no runs is refused by the argument parser.
-    let out = rosi_cli(&["sim", "--sweep", "0"]);
-    assert_eq!(out.status.code(), Some(2), "{out:?}");
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--sweep"));
+    // A sweep of no runs, and plots of a sweep, are refused by the argument parser.
+    for args in [
+        &["sim", "--sweep", "0"][..],
+        &["sim", "--sweep", "2", "--out", "plots"],
+    ] {
+        let out = rosi_cli(args);
+        assert_eq!(out.status.code(), Some(2), "{out:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains("--sweep"));
+        assert!(out.stdout.is_empty(), "{args:?}: no run: {out:?}");
+    }
+    assert!(!std::path::Path::new("plots").exists());
 }
 
 #[test]
