@@ -54,7 +54,19 @@ enum Command {
         /// Ground-truth relations (default: `<log stem>.relations` beside the log, if present).
         #[arg(long)]
         relations: Option<PathBuf>,
+        /// The motion prior of each match.
+        #[arg(long, value_enum, default_value = "wheel")]
+        prior: PriorArg,
     },
+}
+
+/// The motion prior of `rosi-cli odom`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum PriorArg {
+    /// The wheel odometry (scan matching alone where the log has none).
+    Wheel,
+    /// Scan matching alone: the last estimated velocity, held constant.
+    ConstantVelocity,
 }
 
 fn main() -> ExitCode {
@@ -70,7 +82,8 @@ fn main() -> ExitCode {
             input,
             out,
             relations,
-        } => odom(input, out, relations).map(|()| true),
+            prior,
+        } => odom(input, out, relations, prior).map(|()| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -99,10 +112,15 @@ fn odom(
     input: PathBuf,
     out: PathBuf,
     relations: Option<PathBuf>,
+    prior: PriorArg,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let options = rosi_odom::run2d::ClfOdometryOptions {
+    let mut options = rosi_odom::run2d::ClfOdometryOptions {
         relations,
         ..Default::default()
+    };
+    options.config.prior = match prior {
+        PriorArg::Wheel => rosi_odom::odom2d::MotionPrior2::WheelOdometry,
+        PriorArg::ConstantVelocity => rosi_odom::odom2d::MotionPrior2::ConstantVelocity,
     };
     let report = rosi_odom::run2d::run_clf_odometry(&input, &out, &options)?;
     print!("{report}");

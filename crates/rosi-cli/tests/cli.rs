@@ -174,6 +174,49 @@ fn odom_names_the_log_and_its_malformed_line() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `odom --prior` chooses the motion prior; a log without wheel odometry runs on scan matching
+/// alone whatever is asked, and says so.
+#[test]
+fn odom_says_which_motion_prior_it_ran_on() {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-prior-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let log = dir.join("laser-only.clf");
+    // Three scans of a room, all logged at the zero pose, no ODOM records.
+    let ranges: Vec<String> = (0..180)
+        .map(|i| format!("{:.3}", 2.0 + (f64::from(i) / 9.0).sin()))
+        .collect();
+    let scan = |t: f64| format!("FLASER 180 {} 0 0 0 0 0 0 {t} host {t}\n", ranges.join(" "));
+    std::fs::write(&log, [scan(1.0), scan(1.2), scan(1.4)].concat()).expect("write log");
+    for (prior, says) in [
+        (
+            None,
+            "ConstantVelocity (scan matching alone: the log has no wheel odometry",
+        ),
+        (Some("wheel"), "the log has no wheel odometry"),
+        (
+            Some("constant-velocity"),
+            "ConstantVelocity (scan matching alone, as asked)",
+        ),
+    ] {
+        let out_dir = dir.join("out");
+        let mut args = vec![
+            "odom",
+            "--input",
+            log.to_str().expect("UTF-8 path"),
+            "--out",
+            out_dir.to_str().expect("UTF-8 path"),
+        ];
+        args.extend(prior.iter().flat_map(|p| ["--prior", p]));
+        let out = rosi_cli(&args);
+        assert!(out.status.success(), "{prior:?}: {out:?}");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains(says), "{prior:?}: {stdout}");
+    }
+    let out = rosi_cli(&["odom", "--input", "x.clf", "--out", "y", "--prior", "imu"]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn a_closed_stdout_ends_the_process_quietly() {
     use std::os::unix::process::ExitStatusExt;

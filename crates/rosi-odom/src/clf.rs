@@ -80,6 +80,17 @@ impl ClfLog {
         ))
     }
 
+    /// Whether the log carries wheel odometry: `ODOM` records, or scans whose logged poses
+    /// change. A laser-only log (no records, every scan logged at the same pose, often zero)
+    /// gives a wheel-odometry prior that says the robot stands still however it moves.
+    pub fn has_wheel_odometry(&self) -> bool {
+        !self.odometry.is_empty()
+            || self
+                .scans
+                .first()
+                .is_some_and(|first| self.scans.iter().any(|s| s.odom != first.odom))
+    }
+
     /// Whether the `ODOM` records' stamps never decrease, so that [`Self::odometry_at`] can
     /// interpolate between them (`aces` repeats one stamp; the interpolation never takes a pair
     /// of equal stamps, as it needs `a.time <= time < b.time`).
@@ -247,6 +258,16 @@ FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
         assert_eq!(s.odom, Pose2::new(1.0, 2.0, 0.5));
         assert!((s.beam_angle(2) - 0.0).abs() < 1e-12);
         assert_eq!(log.max_range(), 4.0);
+    }
+
+    #[test]
+    fn wheel_odometry_is_records_or_scans_logged_at_changing_poses() {
+        let scan = |x: f64| format!("FLASER 2 1.0 2.0 0 0 0 {x} 0.0 0.0 70.2 nohost 0.1\n");
+        let log = |text: &str| parse_clf(text.as_bytes()).expect("valid log");
+        assert!(log(LOG).has_wheel_odometry());
+        assert!(log(&(scan(0.0) + &scan(0.5))).has_wheel_odometry());
+        assert!(!log(&(scan(0.0) + &scan(0.0))).has_wheel_odometry());
+        assert!(!log("").has_wheel_odometry());
     }
 
     #[test]

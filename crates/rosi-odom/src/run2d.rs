@@ -52,17 +52,18 @@ pub struct LogOdometry {
     /// Non-finite ranges dropped.
     pub dropped_non_finite: usize,
     /// Whether the wheel-odometry prior was the odometry at the scans' acquisition times
-    /// (`false`: the poses logged in the `FLASER` lines, the `ODOM` stamps being out of order).
+    /// (`false`: the poses logged in the `FLASER` lines, the `ODOM` records being absent or
+    /// their stamps out of order).
     pub synchronised_prior: bool,
 }
 
 /// The wheel-odometry pose at each scan's acquisition time, its stamp minus `laser_latency`
 /// (s), interpolated between the `ODOM` records ([`ClfLog::odometry_at`]; the logged pose where
-/// the records do not cover that time), and whether it is that: where the records' stamps do
-/// not increase ([`ClfLog::odometry_in_time_order`]) the poses logged in the `FLASER` lines
-/// are returned, with `false`.
+/// the records do not cover that time), and whether it is that: where there are no records or
+/// their stamps do not increase ([`ClfLog::odometry_in_time_order`]) the poses logged in the
+/// `FLASER` lines are returned, with `false`.
 pub fn acquisition_odometry(log: &ClfLog, laser_latency: f64) -> (Vec<Pose2>, bool) {
-    let in_order = log.odometry_in_time_order();
+    let in_order = !log.odometry.is_empty() && log.odometry_in_time_order();
     let poses = log
         .scans
         .iter()
@@ -330,11 +331,11 @@ pub struct ClfOdometryReport {
     pub input: PathBuf,
     /// The motion prior used.
     pub prior: MotionPrior2,
-    /// The laser offset used by the wheel-odometry prior (calibrated unless kept), m.
+    /// Where it came from.
+    pub prior_source: PriorSource,
+    /// The laser offset used by the wheel-odometry prior (calibrated unless kept), m; not
+    /// printed without that prior.
     pub laser_offset: Vector2<f64>,
-    /// Whether that prior was the odometry at the scans' acquisition times
-    /// ([`LogOdometry::synchronised_prior`]).
-    pub synchronised_prior: bool,
     /// Scans in the log.
     pub scans: usize,
     /// Scans that gave no estimate.
@@ -351,6 +352,41 @@ pub struct ClfOdometryReport {
     pub wheel_trajectory: PathBuf,
     /// The scores against the log's relations, if it has any.
     pub scores: Option<ClfScores>,
+}
+
+/// Where the motion prior of [`run_clf_odometry`] came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PriorSource {
+    /// The `ODOM` records, interpolated at the scans' acquisition times.
+    AcquisitionTimes,
+    /// The poses logged in the `FLASER` lines: the log has no `ODOM` records.
+    LoggedWithoutRecords,
+    /// The poses logged in the `FLASER` lines: the `ODOM` stamps are out of order.
+    LoggedStampsOutOfOrder,
+    /// None, scan matching alone, as asked.
+    ScanMatchingAlone,
+    /// None, scan matching alone, though wheel odometry was asked for: the log has none
+    /// ([`ClfLog::has_wheel_odometry`]), and a prior of no motion would hold every match back.
+    NoWheelOdometry,
+}
+
+impl fmt::Display for PriorSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            PriorSource::AcquisitionTimes => "wheel odometry at the scans' acquisition times",
+            PriorSource::LoggedWithoutRecords => {
+                "wheel odometry as logged with the scans: no ODOM records"
+            }
+            PriorSource::LoggedStampsOutOfOrder => {
+                "wheel odometry as logged with the scans: ODOM stamps out of order"
+            }
+            PriorSource::ScanMatchingAlone => "scan matching alone, as asked",
+            PriorSource::NoWheelOdometry => {
+                "scan matching alone: the log has no wheel odometry, no ODOM records and the \
+                 scans' logged poses never change"
+            }
+        })
+    }
 }
 
 /// A run of [`run_clf_odometry`] scored against ground-truth relations.
@@ -401,6 +437,10 @@ pub fn run_clf_odometry(
         .or_else(|| default_relations(input));
     let relations = relations_path.as_deref().map(read_relations).transpose()?;
     let mut config = options.config.clone();
+    let no_wheels = config.prior == MotionPrior2::WheelOdometry && !log.has_wheel_odometry();
+    if no_wheels {
+        config.prior = MotionPrior2::ConstantVelocity;
+    }
     if config.prior == MotionPrior2::WheelOdometry
         && !options.keep_laser_offset
         && let Some(offset) = calibrate_laser_offset(&log, &config)
@@ -417,9 +457,19 @@ pub fn run_clf_odometry(
     };
     let report = ClfOdometryReport {
         input: input.to_path_buf(),
-        prior: options.config.prior,
+        prior: config.prior,
+        prior_source: match config.prior {
+            MotionPrior2::ConstantVelocity if no_wheels => PriorSource::NoWheelOdometry,
+            MotionPrior2::ConstantVelocity => PriorSource::ScanMatchingAlone,
+            MotionPrior2::WheelOdometry if result.synchronised_prior => {
+                PriorSource::AcquisitionTimes
+            }
+            MotionPrior2::WheelOdometry if log.odometry.is_empty() => {
+                PriorSource::LoggedWithoutRecords
+            }
+            MotionPrior2::WheelOdometry => PriorSource::LoggedStampsOutOfOrder,
+        },
         laser_offset: config.laser_offset,
-        synchronised_prior: result.synchronised_prior,
         scans: result.scans,
         no_estimate: result.no_estimate,
         no_estimate_reasons: result.no_estimate_reasons.clone(),
@@ -442,21 +492,14 @@ pub fn run_clf_odometry(
 impl fmt::Display for ClfOdometryReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "log            {}", self.input.display())?;
-        writeln!(
-            f,
-            "motion prior   {:?} ({})",
-            self.prior,
-            if self.synchronised_prior {
-                "wheel odometry at the scans' acquisition times"
-            } else {
-                "wheel odometry as logged with the scans: ODOM stamps out of order"
-            }
-        )?;
-        writeln!(
-            f,
-            "laser offset   ({:.4}, {:.4}) m in the odometry frame",
-            self.laser_offset.x, self.laser_offset.y
-        )?;
+        writeln!(f, "motion prior   {:?} ({})", self.prior, self.prior_source)?;
+        if self.prior == MotionPrior2::WheelOdometry {
+            writeln!(
+                f,
+                "laser offset   ({:.4}, {:.4}) m in the odometry frame",
+                self.laser_offset.x, self.laser_offset.y
+            )?;
+        }
         writeln!(
             f,
             "scans          {} ({} without estimate {:?}, {} non-finite ranges dropped)",

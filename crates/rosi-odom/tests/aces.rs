@@ -7,7 +7,7 @@ use rosi_odom::clf::{ClfLog, read_clf};
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
-    ClfOdometryOptions, LASER_LATENCY_S, RelationsSummary, STAMP_OUT_OF_ORDER,
+    ClfOdometryOptions, LASER_LATENCY_S, PriorSource, RelationsSummary, STAMP_OUT_OF_ORDER,
     calibrate_laser_offset, odometry_from_log, relations_started_later, run_clf_odometry,
     synchronised_wheel_odometry,
 };
@@ -169,20 +169,21 @@ fn intel_runs_on_the_logged_odometry() {
     assert!(end.norm() < 2.0, "ends {end} from the start");
 }
 
+/// The first `lines` lines of the `aces` log in `dir`, as text.
+fn aces_slice(dir: &std::path::Path, lines: usize) -> String {
+    use std::io::Read;
+    let mut s = String::new();
+    bzip2::read::MultiBzDecoder::new(std::fs::File::open(dir.join("aces.clf.bz2")).expect("open"))
+        .read_to_string(&mut s)
+        .expect("decompress");
+    s.lines().take(lines).collect::<Vec<_>>().join("\n")
+}
+
 #[test]
 fn run_writes_trajectories_and_metrics() {
     let Some(dir) = radish() else { return };
     // A short slice of the log keeps this test quick.
-    let text = {
-        use std::io::Read;
-        let mut s = String::new();
-        bzip2::read::MultiBzDecoder::new(
-            std::fs::File::open(dir.join("aces.clf.bz2")).expect("open"),
-        )
-        .read_to_string(&mut s)
-        .expect("decompress");
-        s.lines().take(600).collect::<Vec<_>>().join("\n")
-    };
+    let text = aces_slice(&dir, 600);
     let tmp = std::env::temp_dir().join(format!("rosi-odom-run-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).expect("tmp");
     let input = tmp.join("slice.clf");
@@ -214,5 +215,88 @@ fn run_writes_trajectories_and_metrics() {
         sm.short.rotation.mean < wheel.short.rotation.mean,
         "{metrics}"
     );
+    std::fs::remove_dir_all(&tmp).ok();
+}
+
+/// A log without wheel odometry (a slice of `aces` with its `ODOM` records taken out and the
+/// scans' logged poses zeroed, as a laser-only logger writes them) runs on scan matching alone:
+/// the wheel-odometry prior would say at every scan that the robot stood still.
+#[test]
+fn a_log_without_wheel_odometry_runs_on_scan_matching_alone() {
+    let Some(dir) = radish() else { return };
+    let text = aces_slice(&dir, 3000);
+    let laser_only: Vec<String> = text
+        .lines()
+        .filter(|line| !line.starts_with("ODOM"))
+        .map(|line| {
+            let mut fields: Vec<&str> = line.split_whitespace().collect();
+            if fields.first() == Some(&"FLASER") {
+                let beams: usize = fields[1].parse().expect("beam count");
+                for f in &mut fields[2 + beams..8 + beams] {
+                    *f = "0.0";
+                }
+            }
+            fields.join(" ")
+        })
+        .collect();
+    let tmp = std::env::temp_dir().join(format!("rosi-odom-laser-only-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).expect("tmp");
+    let (with_wheels, without) = (tmp.join("wheels.clf"), tmp.join("laser-only.clf"));
+    std::fs::write(&with_wheels, &text).expect("write");
+    std::fs::write(&without, laser_only.join("\n")).expect("write");
+    let options = ClfOdometryOptions::default();
+    let run = |input: &PathBuf, out| run_clf_odometry(input, &tmp.join(out), &options);
+    let wheels = run(&with_wheels, "wheels").expect("run");
+    let alone = run(&without, "alone").expect("run");
+    assert_eq!(wheels.prior_source, PriorSource::AcquisitionTimes);
+    assert_eq!(alone.prior, MotionPrior2::ConstantVelocity);
+    assert_eq!(alone.prior_source, PriorSource::NoWheelOdometry);
+    let metrics = std::fs::read_to_string(tmp.join("alone/metrics.txt")).expect("metrics");
+    assert!(
+        metrics.contains("the log has no wheel odometry"),
+        "{metrics}"
+    );
+    // What the wheel prior of a laser-only log would have done.
+    let log = read_clf(&without).expect("read");
+    assert!(!log.has_wheel_odometry());
+    let held = odometry_from_log(&log, &Odometry2dConfig::default());
+    let end = |path: &PathBuf| {
+        let tum = std::fs::read_to_string(path).expect("tum");
+        let last: Vec<f64> = tum
+            .lines()
+            .last()
+            .expect("poses")
+            .split_whitespace()
+            .map(|v| v.parse().expect("number"))
+            .collect();
+        nalgebra::Vector2::new(last[1], last[2])
+    };
+    let reference = end(&wheels.trajectory);
+    let alone_off = (end(&alone.trajectory) - reference).norm();
+    let held_end = held
+        .scan_matching
+        .poses()
+        .last()
+        .expect("poses")
+        .pose
+        .translation;
+    let held_off = (nalgebra::Vector2::new(held_end.x, held_end.y) - reference).norm();
+    eprintln!(
+        "path {:.2} m with the wheels, {:.2} m alone, {:.2} m held; ends {alone_off:.2} m and \
+         {held_off:.2} m from the wheels' run",
+        wheels.path_length,
+        alone.path_length,
+        held.scan_matching.path_length()
+    );
+    // Held to no motion the path is 24 m of the wheels' 53 m and ends 35 m from theirs; scan
+    // matching alone travels 60 m (its corridor slips: see the README) and ends 4.3 m away.
+    let held_path = held.scan_matching.path_length();
+    assert!(held_path < 0.6 * wheels.path_length, "{held_path}");
+    assert!(
+        (alone.path_length / wheels.path_length - 1.0).abs() < 0.2,
+        "{}",
+        alone.path_length
+    );
+    assert!(alone_off < 0.25 * held_off, "{alone_off} {held_off}");
     std::fs::remove_dir_all(&tmp).ok();
 }
