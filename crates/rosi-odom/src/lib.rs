@@ -6,8 +6,9 @@
 //! and do no I/O; the only I/O is in the explicit readers and writers ([`clf`], [`relations`],
 //! [`tum`]), the offline runner [`run2d`] and the bus node [`node`].
 //!
-//! - 2D: [`clf`] reads Carmen logs, [`icp2d`] is point-to-line ICP, [`odom2d`] the keyframe
-//!   odometry, [`run2d`] runs it on a log and writes the trajectory and metrics.
+//! - 2D: [`clf`] reads Carmen logs, [`icp2d`] is point-to-line ICP, [`correlative`] the
+//!   exhaustive search that seeds it without wheel odometry, [`odom2d`] the keyframe odometry,
+//!   [`run2d`] runs it on a log and writes the trajectory and metrics.
 //! - Evaluation: [`trajectory`], [`tum`], [`metrics`] (APE, RPE), [`relations`].
 //! - Obstacle profile: [`profile`] (laser points in base_link, obstacle estimate) on [`ransac`].
 //! - 3D: [`odom3d`] (the pipeline) on [`deskew`], [`voxel`], [`local_map`] and [`icp3d`];
@@ -16,6 +17,7 @@
 
 pub mod clf;
 pub mod config3d;
+pub mod correlative;
 pub mod deskew;
 pub mod error;
 pub mod history;

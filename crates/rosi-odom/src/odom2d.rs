@@ -1,5 +1,7 @@
 //! Planar scan-matching odometry: each scan is matched (point-to-line ICP) against a local map
-//! made of the last few keyframe scans, from a motion prior. Where the match from the prior
+//! made of the last few keyframe scans, from a motion prior. Without wheel odometry the match
+//! starts from a correlative search around the constant-velocity prediction
+//! ([`crate::correlative`]), which misses every turn begun since the last scan. Where the match
 //! fails, it is retried over a range of headings (the wheel odometry's heading is the part of
 //! the prior that goes wrong in fast turns); a match that moves the scan faster than the robot
 //! can is rejected as a false minimum; the local map is restarted only after several failures
@@ -13,6 +15,7 @@ use std::collections::VecDeque;
 use nalgebra::{Point2, Vector2};
 use rosi_kinematics::{Pose2, wrap_angle};
 
+use crate::correlative::{LikelihoodGrid, LikelihoodModel, SearchWindow};
 use crate::icp2d::{
     Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, PriorSigma2,
     match_scan_with_heading_search,
@@ -46,6 +49,13 @@ pub struct Odometry2dConfig {
     /// Carmen log's `robot_frontlaser_offset` may not be the real one;
     /// [`crate::run2d::calibrate_laser_offset`] measures it from a log.
     pub laser_offset: Vector2<f64>,
+    /// Without wheel odometry each scan is first placed by a correlative search of this window
+    /// around the constant-velocity prediction, then refined by ICP. Default +-0.25 m and +-25
+    /// degrees every degree: a turn rate that changes by the `aces` robot's largest 1.7 rad/s
+    /// within a 0.2 s scan period moves the heading 19 degrees from the prediction.
+    pub laser_only_window: SearchWindow,
+    /// The map's likelihood grid for that search.
+    pub likelihood: LikelihoodModel,
     /// Standard deviation of a range reading, m (weighs the prior against the points).
     pub range_sigma: f64,
     /// A match that moves the scan faster than this since the previous scan is rejected as a
@@ -91,6 +101,12 @@ impl Default for Odometry2dConfig {
             constant_velocity_sigma: PriorSigma2::isotropic(0.2, 0.2),
             wheel_odometry_sigma: PriorSigma2::isotropic(0.01, 0.02),
             laser_offset: Vector2::zeros(),
+            laser_only_window: SearchWindow {
+                half_translation: 0.25,
+                half_heading: 25f64.to_radians(),
+                heading_step: 1f64.to_radians(),
+            },
+            likelihood: LikelihoodModel::default(),
             range_sigma: 0.015,
             max_speed: 2.0,
             max_turn_rate: 3.0,
@@ -207,6 +223,8 @@ pub struct Odometry2d {
     last: Option<(f64, Option<Pose2>)>,
     keyframes: VecDeque<(Pose2, Vec<Point2<f64>>)>,
     map: Option<LineMap2>,
+    /// The likelihood grid of `map` for the correlative search, made when first needed.
+    grid: Option<LikelihoodGrid>,
     /// Scans in a row without estimate.
     failures: usize,
 }
@@ -233,6 +251,7 @@ impl Odometry2d {
             last: None,
             keyframes: VecDeque::new(),
             map: None,
+            grid: None,
             failures: 0,
         }
     }
@@ -281,23 +300,43 @@ impl Odometry2d {
                 previous: last_time,
             });
         }
-        let (increment, sigma) = match (c.prior, last_odom, odom) {
+        let wheels = match (c.prior, last_odom, odom) {
             (MotionPrior2::WheelOdometry, Some(a), Some(b)) => {
-                let increment = se2::between_mounted(&a, &b, &c.laser_offset);
-                (increment, c.wheel_odometry_sigma)
+                Some(se2::between_mounted(&a, &b, &c.laser_offset))
             }
-            _ => match self.velocity {
-                Some((d, d_dt)) => {
-                    let s = dt / d_dt;
-                    let d = Pose2::new(d.x * s, d.y * s, wrap_angle(d.yaw * s));
-                    (d, c.constant_velocity_sigma)
-                }
-                None => (Pose2::default(), c.constant_velocity_sigma),
-            },
+            _ => None,
+        };
+        let (increment, sigma) = match (wheels, self.velocity) {
+            (Some(increment), _) => (increment, c.wheel_odometry_sigma),
+            (None, Some((d, d_dt))) => {
+                // Held within the robot's bounds: a log's stamps can put two scans 1-10 ms
+                // apart that are a scan period apart (`intel`), and the velocity of their
+                // increment over that time, held, would throw every later prediction off.
+                let speed = d.x.hypot(d.y) / d_dt;
+                let turn_rate = d.yaw.abs() / d_dt;
+                let s = dt / d_dt;
+                let (st, sr) = (
+                    s * (c.max_speed / speed).min(1.0),
+                    s * (c.max_turn_rate / turn_rate).min(1.0),
+                );
+                let d = Pose2::new(d.x * st, d.y * st, wrap_angle(d.yaw * sr));
+                (d, c.constant_velocity_sigma)
+            }
+            (None, None) => (Pose2::default(), c.constant_velocity_sigma),
         };
         let predicted = se2::compose(&self.pose, &increment);
+        if wheels.is_none() && self.grid.is_none() {
+            self.grid = self
+                .map
+                .as_ref()
+                .and_then(|m| LikelihoodGrid::new(m.points(), c.likelihood));
+        }
+        let searched = match (&self.grid, wheels) {
+            (Some(grid), None) => grid.search(&points, &predicted, &c.laser_only_window, &sigma),
+            _ => None,
+        };
         let prior = PosePrior2 {
-            pose: predicted,
+            pose: searched.unwrap_or(predicted),
             sigma,
             sigma_point: c.range_sigma,
         };
@@ -377,6 +416,7 @@ impl Odometry2d {
             .map(|p| se2::transform(&self.pose, p))
             .collect();
         self.keyframes.push_back((self.pose, world));
+        self.grid = None;
         while self.keyframes.len() > self.config.keyframes.max(1) {
             self.keyframes.pop_front();
         }
@@ -464,6 +504,27 @@ mod tests {
             (e.pose.x - 1.2).abs() < 0.01 && e.pose.y.abs() < 0.01,
             "{e:?}"
         );
+    }
+
+    /// Two scans stamped 1 ms apart 5 cm from each other (as `intel` stamps some a scan
+    /// period apart) make a velocity of 50 m/s; held within the robot's 2 m/s, the next
+    /// prediction is 0.4 m off, which the correlative search and ICP recover, where 10 m off
+    /// would leave the room.
+    #[test]
+    fn the_constant_velocity_is_held_within_the_robots_bounds() {
+        let mut odom = Odometry2d::new(Odometry2dConfig {
+            prior: MotionPrior2::ConstantVelocity,
+            ..Odometry2dConfig::default()
+        });
+        for (time, x) in [(0.0, 0.0), (0.001, 0.05), (0.2, 0.1)] {
+            let e = odom
+                .process(time, &room_ranges_from(x, 0.0), ANGLE_MIN, INCREMENT, None)
+                .expect("matched");
+            assert!(
+                (e.pose.x - x).abs() < 0.01 && e.pose.y.abs() < 0.01,
+                "{time} s: {e:?}"
+            );
+        }
     }
 
     #[test]

@@ -289,7 +289,8 @@ fn a_log_without_wheel_odometry_runs_on_scan_matching_alone() {
         held.scan_matching.path_length()
     );
     // Held to no motion the path is 24 m of the wheels' 53 m and ends 35 m from theirs; scan
-    // matching alone travels 60 m (its corridor slips: see the README) and ends 4.3 m away.
+    // matching alone travels 58 m and ends 0.21 m away (4.3 m before each laser-only scan was
+    // placed by the correlative search: 1 m, 2 % of the path, tells the two apart).
     let held_path = held.scan_matching.path_length();
     assert!(held_path < 0.6 * wheels.path_length, "{held_path}");
     assert!(
@@ -297,6 +298,6 @@ fn a_log_without_wheel_odometry_runs_on_scan_matching_alone() {
         "{}",
         alone.path_length
     );
-    assert!(alone_off < 0.25 * held_off, "{alone_off} {held_off}");
+    assert!(alone_off < 1.0 && held_off > 10.0, "{alone_off} {held_off}");
     std::fs::remove_dir_all(&tmp).ok();
 }
