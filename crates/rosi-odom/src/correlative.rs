@@ -104,10 +104,9 @@ impl LikelihoodGrid {
         let mut values = vec![floor; width * height];
         let d2_max = max_distance * max_distance;
         for p in map {
-            let (cx, cy) = (
-                ((p.x - origin.x) / cell) as usize,
-                ((p.y - origin.y) / cell) as usize,
-            );
+            // Inside the grid by its margin, so the indices are positive.
+            let (cx, cy) = cell_of(&origin, cell, p);
+            let (cx, cy) = (cx as usize, cy as usize);
             for y in cy - reach..=cy + reach {
                 for x in cx - reach..=cx + reach {
                     let centre = origin + Vector2::new(x as f64 + 0.5, y as f64 + 0.5) * cell;
@@ -131,9 +130,8 @@ impl LikelihoodGrid {
 
     /// The log-likelihood of a world point.
     pub fn score(&self, p: &Point2<f64>) -> f64 {
-        let c = self.model.cell;
-        let (x, y) = ((p.x - self.origin.x) / c, (p.y - self.origin.y) / c);
-        f64::from(self.value(x.floor() as i64, y.floor() as i64))
+        let (x, y) = cell_of(&self.origin, self.model.cell, p);
+        f64::from(self.value(x, y))
     }
 
     fn value(&self, x: i64, y: i64) -> f32 {
@@ -153,7 +151,7 @@ impl LikelihoodGrid {
             && ((y + n) as usize) < self.height;
         if !inside {
             for (index, sum) in sums.iter_mut().enumerate() {
-                let (i, j) = ((index % side) as i64 - n, (index / side) as i64 - n);
+                let (i, j) = window_offset(index, n);
                 *sum += self.value(x + i, y + j);
             }
             return;
@@ -210,17 +208,15 @@ impl LikelihoodGrid {
             let (sin, cos) = yaw.sin_cos();
             sums.fill(0.0);
             for p in scan {
-                let x = predicted.x + cos * p.x - sin * p.y;
-                let y = predicted.y + sin * p.x + cos * p.y;
-                self.add_window(
-                    &mut sums,
-                    ((x - self.origin.x) / c).floor() as i64,
-                    ((y - self.origin.y) / c).floor() as i64,
-                    n,
+                let world = Point2::new(
+                    predicted.x + cos * p.x - sin * p.y,
+                    predicted.y + sin * p.x + cos * p.y,
                 );
+                let (x, y) = cell_of(&self.origin, c, &world);
+                self.add_window(&mut sums, x, y, n);
             }
             for (index, &points) in sums.iter().enumerate() {
-                let (i, j) = ((index % side) as i64 - n, (index / side) as i64 - n);
+                let (i, j) = window_offset(index, n);
                 let score = f64::from(points) - prior_offset(i, j, k);
                 if best.is_none_or(|(b, ..)| score > b) {
                     best = Some((score, i, j, k));
@@ -235,6 +231,22 @@ impl LikelihoodGrid {
             )
         })
     }
+}
+
+/// The cell holding world point `p` of a grid with lower corner `origin` and cells of side
+/// `cell` (m).
+fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i64, i64) {
+    (
+        ((p.x - origin.x) / cell).floor() as i64,
+        ((p.y - origin.y) / cell).floor() as i64,
+    )
+}
+
+/// The translation `(i, j)` (cells, each in `-n..=n`) at `index` of a row-major window of side
+/// `2 n + 1`.
+fn window_offset(index: usize, n: i64) -> (i64, i64) {
+    let side = (2 * n + 1) as usize;
+    ((index % side) as i64 - n, (index / side) as i64 - n)
 }
 
 #[cfg(test)]

@@ -241,6 +241,11 @@ const MAX_FAILURES: usize = 3;
 /// moved 0.2-0.3 m, and steps its `ODOM` stamps back by 0.26 s once a second.
 pub const MIN_BOUND_INTERVAL: f64 = 0.5;
 
+/// The speed (m/s) and the absolute turn rate (rad/s) of moving by `step` in `interval` (s).
+fn rates(step: &Pose2, interval: f64) -> (f64, f64) {
+    (step.x.hypot(step.y) / interval, step.yaw.abs() / interval)
+}
+
 impl Odometry2d {
     /// A new odometry with no scan yet; the first scan defines the odometry frame.
     pub fn new(config: Odometry2dConfig) -> Self {
@@ -312,8 +317,7 @@ impl Odometry2d {
                 // Held within the robot's bounds: a log's stamps can put two scans 1-10 ms
                 // apart that are a scan period apart (`intel`), and the velocity of their
                 // increment over that time, held, would throw every later prediction off.
-                let speed = d.x.hypot(d.y) / d_dt;
-                let turn_rate = d.yaw.abs() / d_dt;
+                let (speed, turn_rate) = rates(&d, d_dt);
                 let s = dt / d_dt;
                 let (st, sr) = (
                     s * (c.max_speed / speed).min(1.0),
@@ -332,7 +336,9 @@ impl Odometry2d {
                 .and_then(|m| LikelihoodGrid::new(m.points(), c.likelihood));
         }
         let searched = match (&self.grid, wheels) {
-            (Some(grid), None) => grid.search(&points, &predicted, &c.laser_only_window, &sigma),
+            (Some(grid), None) if points.len() >= c.icp.min_correspondences => {
+                grid.search(&points, &predicted, &c.laser_only_window, &sigma)
+            }
             _ => None,
         };
         let prior = PosePrior2 {
@@ -402,8 +408,7 @@ impl Odometry2d {
     /// robot's bounds.
     fn plausible(&self, matched: Match2, dt: f64) -> Result<Match2, NoEstimate2> {
         let step = se2::between(&self.pose, &matched.pose);
-        let interval = dt.max(MIN_BOUND_INTERVAL);
-        let (speed, turn_rate) = (step.x.hypot(step.y) / interval, step.yaw.abs() / interval);
+        let (speed, turn_rate) = rates(&step, dt.max(MIN_BOUND_INTERVAL));
         if speed > self.config.max_speed || turn_rate > self.config.max_turn_rate {
             return Err(NoEstimate2::ImplausibleMotion { speed, turn_rate });
         }
