@@ -3,9 +3,16 @@
 //! the map, and the best is kept. Where a local matcher started from a poor prediction (a turn
 //! begun between two scans, seen by the laser alone) slides into a wrong basin, this exhaustive
 //! search still finds the right one; [`crate::odom2d`] refines its result with point-to-line ICP.
+//! The search is a branch and bound over blocks of translations (Olson's multi-resolution
+//! search): a block's score is bounded from above by the grid's maxima over blocks of cells, and
+//! only blocks whose bound beats the best pose found so far are split, so it returns the very
+//! pose an exhaustive search would, at a fraction of the lookups.
 //!
 //! Frames: the map's points and the poses are in the world (odometry) frame, the scan's points
 //! in the scan frame. Units m, rad.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 
 use nalgebra::{Point2, Vector2};
 use rosi_kinematics::{Pose2, wrap_angle};
@@ -25,8 +32,9 @@ pub struct LikelihoodModel {
 }
 
 impl Default for LikelihoodModel {
-    /// 5 cm cells and deviation, 15 cm cut-off: coarse enough for a search of about 2 million
-    /// lookups per 180-beam scan, fine enough to land in ICP's capture range.
+    /// 5 cm cells and deviation, 15 cm cut-off: coarse enough for an exhaustive search of the
+    /// default window in about a million lookups per 180-beam scan (the branch and bound needs
+    /// far fewer), fine enough to land in ICP's capture range.
     fn default() -> Self {
         Self {
             cell: 0.05,
@@ -61,7 +69,28 @@ pub struct LikelihoodGrid {
     values: Vec<f32>,
     /// The value outside every map point's reach.
     floor: f32,
+    /// `maxima[l - 1]`: the block maxima of level `l`, for `l` in `1..=MAX_LEVEL`.
+    maxima: Vec<BlockMaxima>,
+    /// Memory kept for [`Self::reusing`]: the row pass of the block maxima.
+    scratch: Vec<f32>,
 }
+
+/// The largest value of each block of `side` x `side` cells of a [`LikelihoodGrid`]: at
+/// `(x, y)` that of the cells `[x, x + side) x [y, y + side)`, cells outside the grid counting
+/// as its floor. Stored for every block that overlaps the grid, from `(1 - side, 1 - side)`.
+#[derive(Debug, Clone)]
+struct BlockMaxima {
+    side: usize,
+    width: usize,
+    height: usize,
+    /// Row-major, `(y + side - 1) * width + (x + side - 1)`.
+    values: Vec<f32>,
+}
+
+/// Levels of block maxima: blocks of 2, 4 and 8 cells (10, 20 and 40 cm by default). The
+/// search starts from blocks of the highest level, at most 4 of them at each heading in the
+/// default +-0.25 m window.
+const MAX_LEVEL: u32 = 3;
 
 /// Largest grid side, cells: 4000 cells of 5 cm are 200 m (a 40 m range scanner's map is at
 /// most 80 m across); a map wider than this is not gridded.
@@ -71,6 +100,17 @@ impl LikelihoodGrid {
     /// The grid of `map` (world points, m); `None` for an empty map, a non-positive or
     /// non-finite model, or a map wider than 4000 cells.
     pub fn new(map: &[Point2<f64>], model: LikelihoodModel) -> Option<Self> {
+        Self::reusing(None, map, model)
+    }
+
+    /// [`Self::new`] in the memory of `previous`, a grid of an earlier map. A local map's grid
+    /// is remade at every keyframe, and its few megabytes, allocated anew each time, cost more
+    /// in page faults than in filling them.
+    pub fn reusing(
+        previous: Option<Self>,
+        map: &[Point2<f64>],
+        model: LikelihoodModel,
+    ) -> Option<Self> {
         let LikelihoodModel {
             cell,
             sigma,
@@ -101,7 +141,12 @@ impl LikelihoodGrid {
         }
         let scale = 1.0 / (2.0 * sigma * sigma);
         let floor = -(max_distance * max_distance * scale) as f32;
-        let mut values = vec![floor; width * height];
+        let (mut values, mut levels, mut scratch) = previous.map_or_else(Default::default, |g| {
+            let levels: Vec<Vec<f32>> = g.maxima.into_iter().map(|m| m.values).collect();
+            (g.values, levels, g.scratch)
+        });
+        values.clear();
+        values.resize(width * height, floor);
         let d2_max = max_distance * max_distance;
         for p in map {
             // Inside the grid by its margin, so the indices are positive.
@@ -118,14 +163,79 @@ impl LikelihoodGrid {
                 }
             }
         }
-        Some(Self {
+        let mut grid = Self {
             model,
             origin,
             width,
             height,
             values,
             floor,
-        })
+            maxima: Vec::new(),
+            scratch: Vec::new(),
+        };
+        levels.resize_with(MAX_LEVEL as usize, Vec::new);
+        for (level, out) in (1..=MAX_LEVEL).zip(levels) {
+            let maxima = grid.block_maxima(level, out, &mut scratch);
+            grid.maxima.push(maxima);
+        }
+        grid.scratch = scratch;
+        Some(grid)
+    }
+
+    /// The block maxima of `level` (blocks of `2^level` cells), from those of the level below:
+    /// a block of `2 h` cells at `x` is the larger of the blocks of `h` at `x` and `x + h`, in
+    /// rows, then in columns.
+    /// `values` and `rows` are memory to reuse.
+    fn block_maxima(&self, level: u32, mut values: Vec<f32>, rows: &mut Vec<f32>) -> BlockMaxima {
+        let (below, below_width) = match self.maxima.last() {
+            Some(m) => (&m.values[..], m.width),
+            None => (&self.values[..], self.width),
+        };
+        let h = 1usize << (level - 1);
+        let width = below_width + h;
+        // Index X of this level holds the blocks below at X - h and X (`BlockMaxima`'s shift).
+        rows.clear();
+        for row in below.chunks_exact(below_width) {
+            rows.extend((0..width).map(|x| {
+                let left = x.checked_sub(h).map_or(self.floor, |x| row[x]);
+                left.max(row.get(x).copied().unwrap_or(self.floor))
+            }));
+        }
+        let below_height = rows.len() / width;
+        let height = below_height + h;
+        values.clear();
+        for y in 0..height {
+            let row = |y: usize| (y < below_height).then(|| &rows[y * width..(y + 1) * width]);
+            match (y.checked_sub(h).and_then(row), row(y)) {
+                (Some(a), Some(b)) => values.extend(a.iter().zip(b).map(|(a, b)| a.max(*b))),
+                // Every value is at least the floor, which stands for the missing row.
+                (Some(r), None) | (None, Some(r)) => values.extend_from_slice(r),
+                (None, None) => values.resize(values.len() + width, self.floor),
+            }
+        }
+        BlockMaxima {
+            side: 2 * h,
+            width,
+            height,
+            values,
+        }
+    }
+
+    /// The largest value of the cells `[x, x + 2^level) x [y, y + 2^level)` (level 0: the
+    /// value of cell `(x, y)`).
+    fn bound(&self, level: u32, x: i64, y: i64) -> f32 {
+        let Some(maxima) = level
+            .checked_sub(1)
+            .and_then(|l| self.maxima.get(l as usize))
+        else {
+            return self.value(x, y);
+        };
+        let shift = maxima.side as i64 - 1;
+        let (x, y) = (x + shift, y + shift);
+        if x < 0 || y < 0 || x as usize >= maxima.width || y as usize >= maxima.height {
+            return self.floor;
+        }
+        maxima.values[y as usize * maxima.width + x as usize]
     }
 
     /// The log-likelihood of a world point.
@@ -141,35 +251,13 @@ impl LikelihoodGrid {
         self.values[y as usize * self.width + x as usize]
     }
 
-    /// Adds to `sums` (row-major, side `2 n + 1`) the values of the cells `(x + i, y + j)`,
-    /// `i, j` in `-n..=n`: a point's score at each translation of the window.
-    fn add_window(&self, sums: &mut [f32], x: i64, y: i64, n: i64) {
-        let side = (2 * n + 1) as usize;
-        let inside = x - n >= 0
-            && y - n >= 0
-            && ((x + n) as usize) < self.width
-            && ((y + n) as usize) < self.height;
-        if !inside {
-            for (index, sum) in sums.iter_mut().enumerate() {
-                let (i, j) = window_offset(index, n);
-                *sum += self.value(x + i, y + j);
-            }
-            return;
-        }
-        for (row, chunk) in sums.chunks_exact_mut(side).enumerate() {
-            let start = (y - n) as usize * self.width + row * self.width + (x - n) as usize;
-            for (sum, v) in chunk.iter_mut().zip(&self.values[start..start + side]) {
-                *sum += v;
-            }
-        }
-    }
-
     /// The pose of `scan` (scan-frame points, m) in `window` around `predicted` that
     /// maximises the scan's log-likelihood plus that of a Gaussian prior of deviations `sigma`
     /// about `predicted` (which only breaks ties where the scene leaves the pose free, such as
     /// along a corridor). Translations are tried every grid cell, headings every
-    /// `window.heading_step`. `None` for an empty scan, or a window that is not finite or
-    /// wider than the largest grid.
+    /// `window.heading_step`; of equal scores the first in the order (heading, y, x), each
+    /// ascending, is kept. `None` for an empty scan, or a window that is not finite or wider
+    /// than the largest grid.
     pub fn search(
         &self,
         scan: &[Point2<f64>],
@@ -191,45 +279,180 @@ impl LikelihoodGrid {
         }
         let m = (window.half_heading.clamp(0.0, std::f64::consts::PI) / window.heading_step).round()
             as i64;
-        let (s, co) = predicted.yaw.sin_cos();
-        let prior_offset = |i: i64, j: i64, k: i64| {
-            let (dx, dy) = (i as f64 * c, j as f64 * c);
-            let (along, across) = (co * dx + s * dy, -s * dx + co * dy);
-            let dyaw = k as f64 * window.heading_step;
-            0.5 * ((along / sigma.along).powi(2)
-                + (across / sigma.across).powi(2)
-                + (dyaw / sigma.heading).powi(2))
+        let prior = Prior {
+            predicted_yaw: predicted.yaw,
+            cell: c,
+            heading_step: window.heading_step,
+            sigma: *sigma,
         };
-        let side = (2 * n + 1) as usize;
-        let mut sums = vec![0f32; side * side];
-        let mut best: Option<(f64, i64, i64, i64)> = None;
-        for k in -m..=m {
-            let yaw = predicted.yaw + k as f64 * window.heading_step;
-            let (sin, cos) = yaw.sin_cos();
-            sums.fill(0.0);
-            for p in scan {
-                let world = Point2::new(
-                    predicted.x + cos * p.x - sin * p.y,
-                    predicted.y + sin * p.x + cos * p.y,
-                );
-                let (x, y) = cell_of(&self.origin, c, &world);
-                self.add_window(&mut sums, x, y, n);
+        // The cell of each point at each heading, with the translation (0, 0).
+        let cells: Vec<Vec<(i64, i64)>> = (-m..=m)
+            .map(|k| {
+                let (sin, cos) = (predicted.yaw + k as f64 * window.heading_step).sin_cos();
+                scan.iter()
+                    .map(|p| {
+                        let world = Point2::new(
+                            predicted.x + cos * p.x - sin * p.y,
+                            predicted.y + sin * p.x + cos * p.y,
+                        );
+                        cell_of(&self.origin, c, &world)
+                    })
+                    .collect()
+            })
+            .collect();
+        let side = 2 * n + 1;
+        let block_score = |level: u32, k: i64, i: i64, j: i64| {
+            let points: f32 = cells[(k + m) as usize]
+                .iter()
+                .fold(0.0, |sum, &(x, y)| sum + self.bound(level, x + i, y + j));
+            f64::from(points)
+        };
+        let pose_score = |k: i64, i: i64, j: i64| block_score(0, k, i, j) - prior.offset(i, j, k);
+        let order = |k: i64, i: i64, j: i64| ((k + m) * side + j + n) * side + i + n;
+        let mut best = Candidate {
+            score: pose_score(0, 0, 0),
+            order: order(0, 0, 0),
+            pose: (0, 0, 0),
+        };
+        let consider = |best: &mut Candidate, k: i64, i: i64, j: i64| {
+            let candidate = Candidate {
+                score: pose_score(k, i, j),
+                order: order(k, i, j),
+                pose: (k, i, j),
+            };
+            if candidate.beats(best) {
+                *best = candidate;
             }
-            for (index, &points) in sums.iter().enumerate() {
-                let (i, j) = window_offset(index, n);
-                let score = f64::from(points) - prior_offset(i, j, k);
-                if best.is_none_or(|(b, ..)| score > b) {
-                    best = Some((score, i, j, k));
+        };
+        // Blocks of translations `[i, i + 2^level) x [j, j + 2^level)` (clipped to the window)
+        // at heading `k`, best bound first.
+        let top = side_level(side as usize).min(MAX_LEVEL);
+        let mut blocks = BinaryHeap::new();
+        let block = |level: u32, k: i64, i: i64, j: i64| Block {
+            bound: block_score(level, k, i, j) - prior.lower_bound(level, n, i, j, k),
+            level,
+            k,
+            i,
+            j,
+        };
+        let starts = |step: usize| (-n..=n).step_by(step);
+        for k in -m..=m {
+            if top == 0 {
+                consider(&mut best, k, 0, 0);
+                continue;
+            }
+            for j in starts(1 << top) {
+                for i in starts(1 << top) {
+                    blocks.push(block(top, k, i, j));
                 }
             }
         }
-        best.map(|(_, i, j, k)| {
-            Pose2::new(
-                predicted.x + i as f64 * c,
-                predicted.y + j as f64 * c,
-                wrap_angle(predicted.yaw + k as f64 * window.heading_step),
-            )
-        })
+        while let Some(b) = blocks.pop() {
+            // Rounding: the bound and a pose's score are summed alike, but the prior's
+            // bound is another expression of the same quadratic.
+            if b.bound < best.score - 1e-9 * best.score.abs().max(1.0) {
+                break;
+            }
+            let half = 1i64 << (b.level - 1);
+            for (di, dj) in [(0, 0), (half, 0), (0, half), (half, half)] {
+                let (i, j) = (b.i + di, b.j + dj);
+                if i > n || j > n {
+                    continue;
+                }
+                if b.level == 1 {
+                    consider(&mut best, b.k, i, j);
+                } else {
+                    blocks.push(block(b.level - 1, b.k, i, j));
+                }
+            }
+        }
+        let (k, i, j) = best.pose;
+        Some(Pose2::new(
+            predicted.x + i as f64 * c,
+            predicted.y + j as f64 * c,
+            wrap_angle(predicted.yaw + k as f64 * window.heading_step),
+        ))
+    }
+}
+
+/// The prior's cost of a translation of `(i, j)` cells and `k` heading steps from the
+/// prediction: half the squared Mahalanobis distance, along and across the predicted heading.
+struct Prior {
+    predicted_yaw: f64,
+    cell: f64,
+    heading_step: f64,
+    sigma: PriorSigma2,
+}
+
+impl Prior {
+    fn offset(&self, i: i64, j: i64, k: i64) -> f64 {
+        let (s, co) = self.predicted_yaw.sin_cos();
+        let (dx, dy) = (i as f64 * self.cell, j as f64 * self.cell);
+        let (along, across) = (co * dx + s * dy, -s * dx + co * dy);
+        let dyaw = k as f64 * self.heading_step;
+        0.5 * ((along / self.sigma.along).powi(2)
+            + (across / self.sigma.across).powi(2)
+            + (dyaw / self.sigma.heading).powi(2))
+    }
+
+    /// A lower bound of [`Self::offset`] over the translations of the block `[i, i + 2^level)
+    /// x [j, j + 2^level)` within `-n..=n`: the nearest of them to the prediction, at the
+    /// smaller of the two translation weights.
+    fn lower_bound(&self, level: u32, n: i64, i: i64, j: i64, k: i64) -> f64 {
+        let last = (1i64 << level) - 1;
+        let nearest = |lo: i64| (0i64.clamp(lo, (lo + last).min(n)) as f64) * self.cell;
+        let (dx, dy) = (nearest(i), nearest(j));
+        let weight = self.sigma.along.max(self.sigma.across).powi(-2);
+        let dyaw = k as f64 * self.heading_step;
+        0.5 * ((dx * dx + dy * dy) * weight + (dyaw / self.sigma.heading).powi(2))
+    }
+}
+
+/// The smallest level whose blocks (`2^level` cells) cover `side` cells.
+fn side_level(side: usize) -> u32 {
+    side.next_power_of_two().trailing_zeros()
+}
+
+/// A pose of the search and its score; `pose` is `(k, i, j)` (heading steps, cells).
+struct Candidate {
+    score: f64,
+    /// Its place in the order (heading, y, x) that breaks ties.
+    order: i64,
+    pose: (i64, i64, i64),
+}
+
+impl Candidate {
+    fn beats(&self, other: &Self) -> bool {
+        self.score > other.score || (self.score == other.score && self.order < other.order)
+    }
+}
+
+/// A block of translations at one heading and the upper bound of its poses' scores.
+struct Block {
+    bound: f64,
+    level: u32,
+    k: i64,
+    i: i64,
+    j: i64,
+}
+
+impl PartialEq for Block {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl Eq for Block {}
+
+impl PartialOrd for Block {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Block {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.bound.total_cmp(&other.bound)
     }
 }
 
@@ -240,13 +463,6 @@ fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i64, i64) {
         ((p.x - origin.x) / cell).floor() as i64,
         ((p.y - origin.y) / cell).floor() as i64,
     )
-}
-
-/// The translation `(i, j)` (cells, each in `-n..=n`) at `index` of a row-major window of side
-/// `2 n + 1`.
-fn window_offset(index: usize, n: i64) -> (i64, i64) {
-    let side = (2 * n + 1) as usize;
-    ((index % side) as i64 - n, (index / side) as i64 - n)
 }
 
 #[cfg(test)]
@@ -273,6 +489,53 @@ mod tests {
             .iter()
             .map(|p| crate::se2::transform(&inv, p))
             .collect()
+    }
+
+    /// The search's definition, pose by pose: every translation and heading of the window
+    /// scored, the first best in the order (heading, y, x) kept.
+    fn exhaustive(
+        grid: &LikelihoodGrid,
+        scan: &[Point2<f64>],
+        predicted: &Pose2,
+        window: &SearchWindow,
+        sigma: &PriorSigma2,
+    ) -> Pose2 {
+        let c = grid.model.cell;
+        let n = (window.half_translation / c).round() as i64;
+        let m = (window.half_heading / window.heading_step).round() as i64;
+        let prior = Prior {
+            predicted_yaw: predicted.yaw,
+            cell: c,
+            heading_step: window.heading_step,
+            sigma: *sigma,
+        };
+        let mut best = (f64::NEG_INFINITY, Pose2::default());
+        for k in -m..=m {
+            let yaw = predicted.yaw + k as f64 * window.heading_step;
+            let (sin, cos) = yaw.sin_cos();
+            for j in -n..=n {
+                for i in -n..=n {
+                    let points: f32 = scan.iter().fold(0.0, |sum, p| {
+                        let world = Point2::new(
+                            predicted.x + cos * p.x - sin * p.y,
+                            predicted.y + sin * p.x + cos * p.y,
+                        );
+                        let (x, y) = cell_of(&grid.origin, c, &world);
+                        sum + grid.value(x + i, y + j)
+                    });
+                    let score = f64::from(points) - prior.offset(i, j, k);
+                    if score > best.0 {
+                        let pose = Pose2::new(
+                            predicted.x + i as f64 * c,
+                            predicted.y + j as f64 * c,
+                            wrap_angle(yaw),
+                        );
+                        best = (score, pose);
+                    }
+                }
+            }
+        }
+        best.1
     }
 
     const WIDE: PriorSigma2 = PriorSigma2 {
@@ -346,6 +609,102 @@ mod tests {
         assert!((found.x - predicted.x).abs() < 1e-9, "{found:?}");
         assert!((found.y - truth.y).abs() <= 0.05, "{found:?}");
         assert!(found.yaw.abs() <= 0.01 + 1e-9, "{found:?}");
+    }
+
+    /// Every level's block maxima are the largest value of their block, also where a block
+    /// reaches past the grid's edges.
+    #[test]
+    fn the_block_maxima_are_the_maxima_of_their_blocks() {
+        let grid = LikelihoodGrid::new(&scene(), LikelihoodModel::default()).expect("grid");
+        let (w, h) = (grid.width as i64, grid.height as i64);
+        for level in 1..=MAX_LEVEL {
+            let side = 1i64 << level;
+            for y in (-side - 1..h + 2).step_by(3) {
+                for x in (-side - 1..w + 2).step_by(2) {
+                    let max = (0..side)
+                        .flat_map(|dy| (0..side).map(move |dx| (dx, dy)))
+                        .map(|(dx, dy)| grid.value(x + dx, y + dy))
+                        .fold(f32::NEG_INFINITY, f32::max);
+                    assert_eq!(grid.bound(level, x, y), max, "level {level} at ({x}, {y})");
+                }
+            }
+        }
+    }
+
+    /// A grid made in the memory of another, larger or smaller, is the grid made anew.
+    #[test]
+    fn a_grid_made_in_an_earlier_grids_memory_is_the_same() {
+        let model = LikelihoodModel::default();
+        let small: Vec<Point2<f64>> = scene().into_iter().filter(|p| p.x < 1.0).collect();
+        let large: Vec<Point2<f64>> = scene()
+            .into_iter()
+            .chain([Point2::new(9.0, -3.0)])
+            .collect();
+        for (first, second) in [(&large, &small), (&small, &large)] {
+            let earlier = LikelihoodGrid::new(first, model);
+            let reused = LikelihoodGrid::reusing(earlier, second, model).expect("grid");
+            let fresh = LikelihoodGrid::new(second, model).expect("grid");
+            assert_eq!(
+                (reused.origin, reused.width, reused.height),
+                (fresh.origin, fresh.width, fresh.height)
+            );
+            assert_eq!(reused.values, fresh.values);
+            assert_eq!(reused.maxima.len(), fresh.maxima.len());
+            for (a, b) in reused.maxima.iter().zip(&fresh.maxima) {
+                assert_eq!((a.side, a.width, a.height), (b.side, b.width, b.height));
+                assert_eq!(a.values, b.values);
+            }
+        }
+    }
+
+    /// The branch and bound returns the exhaustive search's pose, to the bit, over random
+    /// scenes, scans (some partly outside the map), predictions, priors (from a corridor's
+    /// tight one to none) and windows of 1 to 25 cells a side (every level of blocks).
+    #[test]
+    fn the_branch_and_bound_finds_the_exhaustive_searchs_pose() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let model = LikelihoodModel::default();
+        for case in 0..60 {
+            let mut world = scene();
+            for _ in 0..rng.random_range(0..40) {
+                world.push(Point2::new(
+                    rng.random_range(-1.0..4.0),
+                    rng.random_range(-1.0..4.0),
+                ));
+            }
+            let grid = LikelihoodGrid::new(&world, model).expect("grid");
+            let truth = Pose2::new(
+                rng.random_range(0.5..2.5),
+                rng.random_range(0.5..2.5),
+                rng.random_range(-1.0..1.0),
+            );
+            let mut scan = seen_from(&truth, &world);
+            scan.truncate(rng.random_range(5..scan.len()));
+            scan.push(Point2::new(30.0, -30.0));
+            let predicted = Pose2::new(
+                truth.x + rng.random_range(-0.3..0.3),
+                truth.y + rng.random_range(-0.3..0.3),
+                truth.yaw + rng.random_range(-0.3..0.3),
+            );
+            let window = SearchWindow {
+                half_translation: rng.random_range(0..=12) as f64 * model.cell,
+                half_heading: rng.random_range(0.0..0.4),
+                heading_step: rng.random_range(0.01..0.05),
+            };
+            let sigma = match case % 3 {
+                0 => WIDE,
+                1 => PriorSigma2 {
+                    along: 0.3,
+                    across: 0.02,
+                    heading: 0.05,
+                },
+                _ => PriorSigma2::isotropic(f64::INFINITY, f64::INFINITY),
+            };
+            let found = grid.search(&scan, &predicted, &window, &sigma);
+            let expected = exhaustive(&grid, &scan, &predicted, &window, &sigma);
+            assert_eq!(found, Some(expected), "case {case}: {window:?}");
+        }
     }
 
     #[test]

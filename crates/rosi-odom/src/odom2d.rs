@@ -225,6 +225,8 @@ pub struct Odometry2d {
     map: Option<LineMap2>,
     /// The likelihood grid of `map` for the correlative search, made when first needed.
     grid: Option<LikelihoodGrid>,
+    /// Whether `grid` is of the current `map` (a stale one is kept for its memory).
+    grid_is_current: bool,
     /// Scans in a row without estimate.
     failures: usize,
 }
@@ -257,6 +259,7 @@ impl Odometry2d {
             keyframes: VecDeque::new(),
             map: None,
             grid: None,
+            grid_is_current: false,
             failures: 0,
         }
     }
@@ -329,11 +332,13 @@ impl Odometry2d {
             (None, None) => (Pose2::default(), c.constant_velocity_sigma),
         };
         let predicted = se2::compose(&self.pose, &increment);
-        if wheels.is_none() && self.grid.is_none() {
+        if wheels.is_none() && !self.grid_is_current {
+            let stale = self.grid.take();
             self.grid = self
                 .map
                 .as_ref()
-                .and_then(|m| LikelihoodGrid::new(m.points(), c.likelihood));
+                .and_then(|m| LikelihoodGrid::reusing(stale, m.points(), c.likelihood));
+            self.grid_is_current = true;
         }
         let searched = match (&self.grid, wheels) {
             (Some(grid), None) if points.len() >= c.icp.min_correspondences => {
@@ -421,7 +426,7 @@ impl Odometry2d {
             .map(|p| se2::transform(&self.pose, p))
             .collect();
         self.keyframes.push_back((self.pose, world));
-        self.grid = None;
+        self.grid_is_current = false;
         while self.keyframes.len() > self.config.keyframes.max(1) {
             self.keyframes.pop_front();
         }
