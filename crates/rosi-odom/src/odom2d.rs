@@ -25,7 +25,8 @@ use crate::se2;
 /// Where the initial guess of each match comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MotionPrior2 {
-    /// Scan matching alone: the last estimated velocity, held constant.
+    /// Scan matching alone: the velocity estimated over the last
+    /// [`Odometry2dConfig::velocity_baseline`], held constant.
     ConstantVelocity,
     /// The wheel-odometry increment between the two scans.
     WheelOdometry,
@@ -40,6 +41,13 @@ pub struct Odometry2dConfig {
     pub prior: MotionPrior2,
     /// Standard deviations of the constant-velocity prediction per scan.
     pub constant_velocity_sigma: PriorSigma2,
+    /// The constant velocity is the motion since the newest pose at least this old, s (0: the
+    /// last scan's increment). Default [`MIN_BOUND_INTERVAL`], 0.5 s, 2-3 scans: a log's stamps
+    /// are not exact to a scan period (`intel` stamps some 1-10 ms apart that are 0.2 s apart),
+    /// and one scan's increment over its stamps' interval made a velocity that threw the
+    /// predictions off. On `intel` laser-only the path went from 1301 m to 530 m (the wheels'
+    /// 508 m) and no match was rejected as implausible (297 before); see rosi-odom's README.
+    pub velocity_baseline: f64,
     /// Standard deviations of the wheel-odometry prediction per scan. Isotropic by default:
     /// on `aces` a tighter sideways deviation (2-5 mm) lowered the short-relation error by
     /// 0.5 mm but raised the long-term heading drift.
@@ -99,6 +107,7 @@ impl Default for Odometry2dConfig {
             icp: Icp2dConfig::default(),
             prior: MotionPrior2::WheelOdometry,
             constant_velocity_sigma: PriorSigma2::isotropic(0.2, 0.2),
+            velocity_baseline: MIN_BOUND_INTERVAL,
             wheel_odometry_sigma: PriorSigma2::isotropic(0.01, 0.02),
             laser_offset: Vector2::zeros(),
             laser_only_window: SearchWindow {
@@ -218,8 +227,9 @@ pub fn scan_to_points(
 pub struct Odometry2d {
     config: Odometry2dConfig,
     pose: Pose2,
-    /// Last increment (in the previous scan frame) and its duration, s.
-    velocity: Option<(Pose2, f64)>,
+    /// The poses of the last scans and their times (s), back to the newest at least
+    /// [`Odometry2dConfig::velocity_baseline`] old: the constant velocity's baseline.
+    recent: VecDeque<(f64, Pose2)>,
     last: Option<(f64, Option<Pose2>)>,
     keyframes: VecDeque<(Pose2, Vec<Point2<f64>>)>,
     map: Option<LineMap2>,
@@ -248,13 +258,39 @@ fn rates(step: &Pose2, interval: f64) -> (f64, f64) {
     (step.x.hypot(step.y) / interval, step.yaw.abs() / interval)
 }
 
+/// The step over `dt` (s) of a robot that moved by `d` over `d_dt` (s, in the frame of its
+/// pose then) and goes on at the same speed and turn rate, each held within `max_speed` (m/s)
+/// and `max_turn_rate` (rad/s): a log's stamps can put two scans 1-10 ms apart that are a scan
+/// period apart (`intel`), and a velocity over that time, held, would throw every later
+/// prediction off. Over a turn the chord of `d` points half its turn ahead of the first pose,
+/// and the step's chord half the step's turn ahead of the last: the chord is turned back by the
+/// difference.
+fn constant_velocity_step(
+    d: &Pose2,
+    d_dt: f64,
+    dt: f64,
+    max_speed: f64,
+    max_turn_rate: f64,
+) -> Pose2 {
+    let (speed, turn_rate) = rates(d, d_dt);
+    let s = dt / d_dt;
+    let (st, sr) = (
+        s * (max_speed / speed).min(1.0),
+        s * (max_turn_rate / turn_rate).min(1.0),
+    );
+    let yaw = d.yaw * sr;
+    let (sin, cos) = (0.5 * (yaw - d.yaw)).sin_cos();
+    let (x, y) = (cos * d.x - sin * d.y, sin * d.x + cos * d.y);
+    Pose2::new(x * st, y * st, wrap_angle(yaw))
+}
+
 impl Odometry2d {
     /// A new odometry with no scan yet; the first scan defines the odometry frame.
     pub fn new(config: Odometry2dConfig) -> Self {
         Self {
             config,
             pose: Pose2::default(),
-            velocity: None,
+            recent: VecDeque::new(),
             last: None,
             keyframes: VecDeque::new(),
             map: None,
@@ -294,6 +330,7 @@ impl Odometry2d {
                 });
             }
             self.last = Some((time, odom));
+            self.recent.push_back((time, self.pose));
             self.add_keyframe(points);
             return Ok(Estimate2 {
                 pose: self.pose,
@@ -314,21 +351,17 @@ impl Odometry2d {
             }
             _ => None,
         };
-        let (increment, sigma) = match (wheels, self.velocity) {
+        let velocity = self
+            .recent
+            .front()
+            .filter(|(t, _)| *t < last_time)
+            .map(|(t, p)| (se2::between(p, &self.pose), last_time - t));
+        let (increment, sigma) = match (wheels, velocity) {
             (Some(increment), _) => (increment, c.wheel_odometry_sigma),
-            (None, Some((d, d_dt))) => {
-                // Held within the robot's bounds: a log's stamps can put two scans 1-10 ms
-                // apart that are a scan period apart (`intel`), and the velocity of their
-                // increment over that time, held, would throw every later prediction off.
-                let (speed, turn_rate) = rates(&d, d_dt);
-                let s = dt / d_dt;
-                let (st, sr) = (
-                    s * (c.max_speed / speed).min(1.0),
-                    s * (c.max_turn_rate / turn_rate).min(1.0),
-                );
-                let d = Pose2::new(d.x * st, d.y * st, wrap_angle(d.yaw * sr));
-                (d, c.constant_velocity_sigma)
-            }
+            (None, Some((d, d_dt))) => (
+                constant_velocity_step(&d, d_dt, dt, c.max_speed, c.max_turn_rate),
+                c.constant_velocity_sigma,
+            ),
             (None, None) => (Pose2::default(), c.constant_velocity_sigma),
         };
         let predicted = se2::compose(&self.pose, &increment);
@@ -374,8 +407,12 @@ impl Odometry2d {
             }
         };
         let new_pose = result.as_ref().map(|m| m.pose).unwrap_or(predicted);
-        self.velocity = Some((se2::between(&self.pose, &new_pose), dt));
         self.pose = new_pose;
+        self.recent.push_back((time, new_pose));
+        let baseline = self.config.velocity_baseline;
+        while self.recent.len() > 2 && self.recent[1].0 <= time - baseline {
+            self.recent.pop_front();
+        }
         let matched = match result {
             Ok(m) => {
                 self.failures = 0;
@@ -535,6 +572,24 @@ mod tests {
                 "{time} s: {e:?}"
             );
         }
+    }
+
+    /// On an arc at 0.4 m/s and 1.2 rad/s, the step predicted from 0.5 s of it is the arc's
+    /// next 0.2 s within 1.5 mm (the chords' lengths differ by 1.3 %), where the 0.5 s chord's
+    /// direction, scaled down unturned, would be 14 mm off.
+    #[test]
+    fn the_constant_velocity_step_follows_a_turn() {
+        let (v, w) = (0.4, 1.2);
+        let arc = |t: f64| Pose2::new(v / w * (w * t).sin(), v / w * (1.0 - (w * t).cos()), w * t);
+        let step = constant_velocity_step(&arc(0.5), 0.5, 0.2, 2.0, 3.0);
+        let truth = arc(0.2);
+        let off = (step.x - truth.x).hypot(step.y - truth.y);
+        assert!(off < 1.5e-3, "{off} m: {step:?} against {truth:?}");
+        assert!((step.yaw - truth.yaw).abs() < 1e-12, "{step:?}");
+        // Held within the bounds: at 0.2 m/s and 0.5 rad/s, 0.04 m and 0.1 rad in 0.2 s.
+        let step = constant_velocity_step(&arc(0.5), 0.5, 0.2, 0.2, 0.5);
+        assert!((step.yaw - 0.1).abs() < 1e-12, "{step:?}");
+        assert!((step.x.hypot(step.y) - 0.04).abs() < 1e-12, "{step:?}");
     }
 
     #[test]

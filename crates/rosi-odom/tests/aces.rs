@@ -169,6 +169,45 @@ fn intel_runs_on_the_logged_odometry() {
     assert!(end.norm() < 2.0, "ends {end} from the start");
 }
 
+/// `intel` on scan matching alone (constant-velocity prior, each scan placed by the correlative
+/// search): the path is 530 m, within 10 % of the logged wheel odometry's 508 m (scan matching
+/// with the wheels: 514 m), no match is rejected as implausible, and the end is 26 m from the
+/// start. With the velocity of each scan's last increment (`velocity_baseline` 0, the stamps'
+/// errors in every velocity) the path was 1301 m, 297 matches were rejected and the end was
+/// 61 m from the start.
+#[test]
+fn intel_runs_on_scan_matching_alone() {
+    let Some(dir) = radish() else { return };
+    let log = read_clf(&dir.join("intel.clf.bz2")).expect("intel log");
+    let config = Odometry2dConfig {
+        prior: MotionPrior2::ConstantVelocity,
+        ..Odometry2dConfig::default()
+    };
+    let run = odometry_from_log(&log, &config);
+    let (path, wheels) = (
+        run.scan_matching.path_length(),
+        run.wheel_odometry.path_length(),
+    );
+    assert!(
+        (path / wheels - 1.0).abs() < 0.1,
+        "{path} m against the wheels' {wheels} m"
+    );
+    let implausible = run.no_estimate_reasons.get("implausible motion");
+    assert!(
+        implausible.is_none_or(|&n| n < 20),
+        "{:?}",
+        run.no_estimate_reasons
+    );
+    let poses = run.scan_matching.poses();
+    let start = poses.first().expect("poses").pose.translation;
+    let end = poses.last().expect("poses").pose.translation;
+    assert!(
+        (end - start).norm() < 40.0,
+        "ends {} m from the start",
+        (end - start).norm()
+    );
+}
+
 /// The first `lines` lines of the `aces` log in `dir`, as text.
 fn aces_slice(dir: &std::path::Path, lines: usize) -> String {
     use std::io::Read;
@@ -289,8 +328,9 @@ fn a_log_without_wheel_odometry_runs_on_scan_matching_alone() {
         held.scan_matching.path_length()
     );
     // Held to no motion the path is 24 m of the wheels' 53 m and ends 35 m from theirs; scan
-    // matching alone travels 58 m and ends 0.21 m away (4.3 m before each laser-only scan was
-    // placed by the correlative search: 1 m, 2 % of the path, tells the two apart).
+    // matching alone travels 58 m and ends 0.13 m away (0.21 m with the velocity of each scan's
+    // last increment, 4.3 m before each laser-only scan was placed by the correlative search:
+    // 1 m, 2 % of the path, tells the two apart).
     let held_path = held.scan_matching.path_length();
     assert!(held_path < 0.6 * wheels.path_length, "{held_path}");
     assert!(
