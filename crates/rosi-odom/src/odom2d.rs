@@ -41,8 +41,8 @@ pub struct Odometry2dConfig {
     pub prior: MotionPrior2,
     /// Standard deviations of the constant-velocity prediction per scan.
     pub constant_velocity_sigma: PriorSigma2,
-    /// The constant velocity is the motion since the newest pose at least this old, s (0: the
-    /// last scan's increment). Default [`MIN_BOUND_INTERVAL`], 0.5 s, 2-3 scans: a log's stamps
+    /// The constant velocity is the motion since the newest pose at least this old, s (0, or
+    /// NaN or negative: the last scan's increment). Default [`MIN_BOUND_INTERVAL`], 0.5 s, 2-3 scans: a log's stamps
     /// are not exact to a scan period (`intel` stamps some 1-10 ms apart that are 0.2 s apart),
     /// and one scan's increment over its stamps' interval made a velocity that threw the
     /// predictions off. On `intel` laser-only the path went from 1301 m to 530 m (the wheels'
@@ -409,7 +409,8 @@ impl Odometry2d {
         let new_pose = result.as_ref().map(|m| m.pose).unwrap_or(predicted);
         self.pose = new_pose;
         self.recent.push_back((time, new_pose));
-        let baseline = self.config.velocity_baseline;
+        // NaN and negative baselines are 0 (`max` takes the number).
+        let baseline = self.config.velocity_baseline.max(0.0);
         while self.recent.len() > 2 && self.recent[1].0 <= time - baseline {
             self.recent.pop_front();
         }
@@ -571,6 +572,35 @@ mod tests {
                 (e.pose.x - x).abs() < 0.01 && e.pose.y.abs() < 0.01,
                 "{time} s: {e:?}"
             );
+        }
+    }
+
+    /// The velocity's baseline starts at the newest pose at least `velocity_baseline` older
+    /// than the last scan, or the oldest kept (for 0, and for NaN or a negative baseline, the
+    /// scan before the last).
+    #[test]
+    fn the_velocity_baseline_starts_at_the_newest_pose_old_enough() {
+        for (baseline, expected) in [
+            (0.5, [0.0, 0.0, 0.0, 0.0, 0.2]),
+            (0.0, [0.0, 0.0, 0.2, 0.4, 0.6]),
+            (f64::NAN, [0.0, 0.0, 0.2, 0.4, 0.6]),
+            (-1.0, [0.0, 0.0, 0.2, 0.4, 0.6]),
+        ] {
+            let mut odom = Odometry2d::new(Odometry2dConfig {
+                prior: MotionPrior2::ConstantVelocity,
+                velocity_baseline: baseline,
+                ..Odometry2dConfig::default()
+            });
+            for (k, expected) in expected.iter().enumerate() {
+                let (time, x) = (0.2 * k as f64, 0.02 * k as f64);
+                odom.process(time, &room_ranges_from(x, 0.0), ANGLE_MIN, INCREMENT, None)
+                    .expect("matched");
+                let first = odom.recent.front().map(|(t, _)| *t);
+                assert!(
+                    first.is_some_and(|t| (t - expected).abs() < 1e-9),
+                    "{baseline}: {first:?}"
+                );
+            }
         }
     }
 
