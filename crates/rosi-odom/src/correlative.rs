@@ -18,6 +18,7 @@ use nalgebra::{Point2, Vector2};
 use rosi_kinematics::{Pose2, wrap_angle};
 
 use crate::icp2d::PriorSigma2;
+use crate::se2;
 
 /// How a [`LikelihoodGrid`] scores a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -231,11 +232,8 @@ impl LikelihoodGrid {
             return self.value(x, y);
         };
         let shift = maxima.side as i64 - 1;
-        let (x, y) = (x + shift, y + shift);
-        if x < 0 || y < 0 || x as usize >= maxima.width || y as usize >= maxima.height {
-            return self.floor;
-        }
-        maxima.values[y as usize * maxima.width + x as usize]
+        let (w, h) = (maxima.width, maxima.height);
+        cell_value(&maxima.values, w, h, x + shift, y + shift).unwrap_or(self.floor)
     }
 
     /// The log-likelihood of a world point.
@@ -245,10 +243,7 @@ impl LikelihoodGrid {
     }
 
     fn value(&self, x: i64, y: i64) -> f32 {
-        if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
-            return self.floor;
-        }
-        self.values[y as usize * self.width + x as usize]
+        cell_value(&self.values, self.width, self.height, x, y).unwrap_or(self.floor)
     }
 
     /// The pose of `scan` (scan-frame points, m) in `window` around `predicted` that
@@ -288,15 +283,10 @@ impl LikelihoodGrid {
         // The cell of each point at each heading, with the translation (0, 0).
         let cells: Vec<Vec<(i64, i64)>> = (-m..=m)
             .map(|k| {
-                let (sin, cos) = (predicted.yaw + k as f64 * window.heading_step).sin_cos();
+                let yaw = predicted.yaw + k as f64 * window.heading_step;
+                let pose = Pose2::new(predicted.x, predicted.y, yaw);
                 scan.iter()
-                    .map(|p| {
-                        let world = Point2::new(
-                            predicted.x + cos * p.x - sin * p.y,
-                            predicted.y + sin * p.x + cos * p.y,
-                        );
-                        cell_of(&self.origin, c, &world)
-                    })
+                    .map(|p| cell_of(&self.origin, c, &se2::transform(&pose, p)))
                     .collect()
             })
             .collect();
@@ -456,6 +446,12 @@ impl Ord for Block {
     }
 }
 
+/// The value at `(x, y)` of a row-major array of `width` x `height` cells, `None` outside it.
+fn cell_value(values: &[f32], width: usize, height: usize, x: i64, y: i64) -> Option<f32> {
+    let inside = x >= 0 && y >= 0 && (x as usize) < width && (y as usize) < height;
+    inside.then(|| values[y as usize * width + x as usize])
+}
+
 /// The cell holding world point `p` of a grid with lower corner `origin` and cells of side
 /// `cell` (m).
 fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i64, i64) {
@@ -484,11 +480,8 @@ mod tests {
     }
 
     fn seen_from(pose: &Pose2, world: &[Point2<f64>]) -> Vec<Point2<f64>> {
-        let inv = crate::se2::inverse(pose);
-        world
-            .iter()
-            .map(|p| crate::se2::transform(&inv, p))
-            .collect()
+        let inv = se2::inverse(pose);
+        world.iter().map(|p| se2::transform(&inv, p)).collect()
     }
 
     /// The search's definition, pose by pose: every translation and heading of the window
@@ -512,15 +505,11 @@ mod tests {
         let mut best = (f64::NEG_INFINITY, Pose2::default());
         for k in -m..=m {
             let yaw = predicted.yaw + k as f64 * window.heading_step;
-            let (sin, cos) = yaw.sin_cos();
+            let pose = Pose2::new(predicted.x, predicted.y, yaw);
             for j in -n..=n {
                 for i in -n..=n {
                     let points: f32 = scan.iter().fold(0.0, |sum, p| {
-                        let world = Point2::new(
-                            predicted.x + cos * p.x - sin * p.y,
-                            predicted.y + sin * p.x + cos * p.y,
-                        );
-                        let (x, y) = cell_of(&grid.origin, c, &world);
+                        let (x, y) = cell_of(&grid.origin, c, &se2::transform(&pose, p));
                         sum + grid.value(x + i, y + j)
                     });
                     let score = f64::from(points) - prior.offset(i, j, k);

@@ -7,8 +7,8 @@
 //! [`tum`]), the offline runner [`run2d`] and the bus node [`node`].
 //!
 //! - 2D: [`clf`] reads Carmen logs, [`icp2d`] is point-to-line ICP, [`correlative`] the
-//!   exhaustive search that seeds it without wheel odometry, [`odom2d`] the keyframe odometry,
-//!   [`run2d`] runs it on a log and writes the trajectory and metrics.
+//!   search of a window of poses that seeds it without wheel odometry, [`odom2d`] the keyframe
+//!   odometry, [`run2d`] runs it on a log and writes the trajectory and metrics.
 //! - Evaluation: [`trajectory`], [`tum`], [`metrics`] (APE, RPE), [`relations`].
 //! - Obstacle profile: [`profile`] (laser points in base_link, obstacle estimate) on [`ransac`].
 //! - 3D: [`odom3d`] (the pipeline) on [`deskew`], [`voxel`], [`local_map`] and [`icp3d`];

@@ -42,11 +42,12 @@ pub struct Odometry2dConfig {
     /// Standard deviations of the constant-velocity prediction per scan.
     pub constant_velocity_sigma: PriorSigma2,
     /// The constant velocity is the motion since the newest pose at least this old, s (0, or
-    /// NaN or negative: the last scan's increment). Default [`MIN_BOUND_INTERVAL`], 0.5 s, 2-3 scans: a log's stamps
-    /// are not exact to a scan period (`intel` stamps some 1-10 ms apart that are 0.2 s apart),
-    /// and one scan's increment over its stamps' interval made a velocity that threw the
-    /// predictions off. On `intel` laser-only the path went from 1301 m to 530 m (the wheels'
-    /// 508 m) and no match was rejected as implausible (297 before); see rosi-odom's README.
+    /// NaN or negative: the last scan's increment). Default [`MIN_BOUND_INTERVAL`], 0.5 s, 2-3
+    /// scans: a log's stamps are not exact to a scan period (`intel` stamps some 1-10 ms apart
+    /// that are 0.2 s apart), and one scan's increment over its stamps' interval made a
+    /// velocity that threw the predictions off. On `intel` laser-only the path went from 1301 m
+    /// to 530 m (the wheels' 508 m) and no match was rejected as implausible (297 before); see
+    /// rosi-odom's README.
     pub velocity_baseline: f64,
     /// Standard deviations of the wheel-odometry prediction per scan. Isotropic by default:
     /// on `aces` a tighter sideways deviation (2-5 mm) lowered the short-relation error by
@@ -279,9 +280,11 @@ fn constant_velocity_step(
         s * (max_turn_rate / turn_rate).min(1.0),
     );
     let yaw = d.yaw * sr;
-    let (sin, cos) = (0.5 * (yaw - d.yaw)).sin_cos();
-    let (x, y) = (cos * d.x - sin * d.y, sin * d.x + cos * d.y);
-    Pose2::new(x * st, y * st, wrap_angle(yaw))
+    let chord = se2::rotate(
+        &Pose2::new(0.0, 0.0, 0.5 * (yaw - d.yaw)),
+        &Vector2::new(d.x, d.y),
+    );
+    Pose2::new(chord.x * st, chord.y * st, wrap_angle(yaw))
 }
 
 impl Odometry2d {
