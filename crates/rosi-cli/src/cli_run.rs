@@ -5,7 +5,7 @@ use clap::Args;
 use rosi_cli::live::{self, LiveError, RunOptions};
 use rosi_cli::sim::report::TableEntry;
 use rosi_driver::{Profile, ProfileError};
-use rosi_odom::config3d::OdomConfigError;
+use rosi_odom::config::{OdomConfigError, Parameters};
 use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
 use std::path::{Path, PathBuf};

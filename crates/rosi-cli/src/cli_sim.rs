@@ -6,6 +6,7 @@ use rosi_cli::sim::odometry::OdometrySetup;
 use rosi_cli::sim::{
     ControllerKind, RunConfig, RunError, plots, ros2, run::run_recording, sweep, trace,
 };
+use rosi_odom::config::Parameters;
 use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
 use rosi_sim::ScenarioKind;
@@ -170,7 +171,7 @@ pub enum SimCommandError {
         /// The file.
         path: PathBuf,
         /// What is wrong with it.
-        source: rosi_odom::config3d::OdomConfigError,
+        source: rosi_odom::config::OdomConfigError,
     },
     /// `--height` was given for flat ground, which has no obstacle.
     #[error("--height: the flat scenario has no obstacle to set the height of")]

@@ -13,6 +13,9 @@ mod cli_sim;
 
 use clap::{Parser, Subcommand};
 use rosi_kinematics::{ModuleId, RobotGeometry};
+use rosi_odom::config::Parameters;
+use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
+use rosi_odom::run2d::ClfOdometryOptions;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -54,9 +57,17 @@ enum Command {
         /// Ground-truth relations (default: `<log stem>.relations` beside the log, if present).
         #[arg(long)]
         relations: Option<PathBuf>,
-        /// The motion prior of each match.
-        #[arg(long, value_enum, default_value = "wheel")]
-        prior: PriorArg,
+        /// The odometry's parameters (TOML; see rosi_odom::config2d; default: the built-in
+        /// ones).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The motion prior of each match (default: the parameters' `prior`, the wheels).
+        #[arg(long, value_enum)]
+        prior: Option<PriorArg>,
+        /// Use the parameters' `laser_offset` as given; by default the wheel prior's laser
+        /// offset is measured from the log.
+        #[arg(long)]
+        keep_laser_offset: bool,
     },
 }
 
@@ -82,8 +93,17 @@ fn main() -> ExitCode {
             input,
             out,
             relations,
+            config,
             prior,
-        } => odom(input, out, relations, prior).map(|()| true),
+            keep_laser_offset,
+        } => {
+            let options = OdomOptions {
+                config,
+                prior,
+                keep_laser_offset,
+            };
+            odom(input, out, relations, options).map(|()| true)
+        }
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -108,19 +128,34 @@ fn end_on_broken_pipe() {
     }
 }
 
+/// The parameter options of `rosi-cli odom`.
+struct OdomOptions {
+    config: Option<PathBuf>,
+    prior: Option<PriorArg>,
+    keep_laser_offset: bool,
+}
+
 fn odom(
     input: PathBuf,
     out: PathBuf,
     relations: Option<PathBuf>,
-    prior: PriorArg,
+    options: OdomOptions,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let mut options = rosi_odom::run2d::ClfOdometryOptions {
-        relations,
-        ..Default::default()
+    let mut config = match &options.config {
+        Some(path) => Odometry2dConfig::from_file(path)
+            .map_err(|e| format!("--config {}: {e}", path.display()))?,
+        None => Odometry2dConfig::default(),
     };
-    options.config.prior = match prior {
-        PriorArg::Wheel => rosi_odom::odom2d::MotionPrior2::WheelOdometry,
-        PriorArg::ConstantVelocity => rosi_odom::odom2d::MotionPrior2::ConstantVelocity,
+    if let Some(prior) = options.prior {
+        config.prior = match prior {
+            PriorArg::Wheel => MotionPrior2::WheelOdometry,
+            PriorArg::ConstantVelocity => MotionPrior2::ConstantVelocity,
+        };
+    }
+    let options = ClfOdometryOptions {
+        config,
+        relations,
+        keep_laser_offset: options.keep_laser_offset,
     };
     let report = rosi_odom::run2d::run_clf_odometry(&input, &out, &options)?;
     print!("{report}");

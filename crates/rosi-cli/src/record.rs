@@ -11,6 +11,7 @@ use rosi_bag::recorder::{self, Mode, RECORDER_NODE, RecordError, RecordSummary, 
 use rosi_bag::{BagError, BagWriter};
 use rosi_bus::Bus;
 use rosi_kinematics::RobotGeometry;
+use rosi_odom::config::Parameters;
 use rosi_odom::node::OdometryNodeConfig;
 use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::Config;

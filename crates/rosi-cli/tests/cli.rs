@@ -174,19 +174,25 @@ fn odom_names_the_log_and_its_malformed_line() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Writes `laser-only.clf` into `dir`: three scans of a room, all logged at the zero pose, no
+/// ODOM records.
+fn room_log(dir: &std::path::Path) -> std::path::PathBuf {
+    let log = dir.join("laser-only.clf");
+    let ranges: Vec<String> = (0..180)
+        .map(|i| format!("{:.3}", 2.0 + (f64::from(i) / 9.0).sin()))
+        .collect();
+    let scan = |t: f64| format!("FLASER 180 {} 0 0 0 0 0 0 {t} host {t}\n", ranges.join(" "));
+    std::fs::write(&log, [scan(1.0), scan(1.2), scan(1.4)].concat()).expect("write log");
+    log
+}
+
 /// `odom --prior` chooses the motion prior; a log without wheel odometry runs on scan matching
 /// alone whatever is asked, and says so.
 #[test]
 fn odom_says_which_motion_prior_it_ran_on() {
     let dir = std::env::temp_dir().join(format!("rosi-cli-prior-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    let log = dir.join("laser-only.clf");
-    // Three scans of a room, all logged at the zero pose, no ODOM records.
-    let ranges: Vec<String> = (0..180)
-        .map(|i| format!("{:.3}", 2.0 + (f64::from(i) / 9.0).sin()))
-        .collect();
-    let scan = |t: f64| format!("FLASER 180 {} 0 0 0 0 0 0 {t} host {t}\n", ranges.join(" "));
-    std::fs::write(&log, [scan(1.0), scan(1.2), scan(1.4)].concat()).expect("write log");
+    let log = room_log(&dir);
     for (prior, says) in [
         (
             None,
@@ -214,6 +220,73 @@ fn odom_says_which_motion_prior_it_ran_on() {
     }
     let out = rosi_cli(&["odom", "--input", "x.clf", "--out", "y", "--prior", "imu"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `odom --config` reads the parameters (a bad value named with the file), `--prior` overrides
+/// the file's, and the parameters a run used are written beside its trajectory, so that they
+/// run it again to the byte.
+#[test]
+fn odom_runs_on_a_parameter_file_and_writes_the_one_it_used() {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-params-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let log = room_log(&dir);
+    let config = dir.join("odom2d.toml");
+    let odom = |config: &std::path::Path, out: &str, extra: &[&str]| {
+        let mut args = vec![
+            "odom",
+            "--input",
+            log.to_str().expect("UTF-8 path"),
+            "--config",
+            config.to_str().expect("UTF-8 path"),
+            "--out",
+        ];
+        let out = dir.join(out);
+        args.push(out.to_str().expect("UTF-8 path"));
+        args.extend(extra);
+        rosi_cli(&args)
+    };
+    std::fs::write(&config, "max_speed = 0.0\n").expect("write config");
+    let out = odom(&config, "bad", &[]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with(&format!("rosi-cli: --config {}: ", config.display()))
+            && stderr.contains("`max_speed` = 0: must be positive"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(!dir.join("bad").exists(), "no run, no output");
+
+    let text = "prior = \"wheel-odometry\"\nkeyframes = 4\n[icp]\nkernel_scale = 0.03\n";
+    std::fs::write(&config, text).expect("write config");
+    let out = odom(&config, "first", &["--prior", "constant-velocity"]);
+    assert!(out.status.success(), "{out:?}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("scan matching alone, as asked"), "{stdout}");
+    let used = dir.join("first").join("parameters.toml");
+    assert!(
+        stdout.contains(&format!("parameters     {}", used.display())),
+        "{stdout}"
+    );
+    let written = std::fs::read_to_string(&used).expect("parameters written");
+    for line in [
+        "prior = \"constant-velocity\"",
+        "keyframes = 4",
+        "kernel_scale = 0.03",
+    ] {
+        assert!(written.lines().any(|l| l == line), "{line} in {written}");
+    }
+    let out = odom(&used, "again", &["--keep-laser-offset"]);
+    assert!(out.status.success(), "{out:?}");
+    let trajectory = |run: &str| {
+        std::fs::read(dir.join(run).join("trajectory.tum")).expect("trajectory written")
+    };
+    assert_eq!(trajectory("again"), trajectory("first"));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("again").join("parameters.toml")).expect("written"),
+        written
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

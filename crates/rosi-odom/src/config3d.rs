@@ -1,9 +1,9 @@
 //! The 3D odometry's parameters as TOML: every field of [`Odometry3dConfig`] at the top
 //! level, its registration in an `[icp]` table and its wheel-scale calibration in a
-//! `[wheel_scale]` table. A key left out keeps its default, an unknown key is refused, and
-//! every value is checked ([`Odometry3dConfig::validate`]).
+//! `[wheel_scale]` table, read and written through [`Parameters`].
 //!
 //! ```
+//! use rosi_odom::config::Parameters;
 //! use rosi_odom::odom3d::Odometry3dConfig;
 //!
 //! let config = Odometry3dConfig::from_toml_str(
@@ -20,126 +20,19 @@
 //! assert!(err.to_string().contains("max_range"));
 //! ```
 
-use std::path::{Path, PathBuf};
-
+use crate::config::{
+    OdomConfigError, Parameters, count, non_negative, positive, range_limits, ratio, require,
+};
 use crate::odom3d::Odometry3dConfig;
 
-/// Why a set of odometry parameters cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum OdomConfigError {
-    /// A field holds a value outside its allowed range.
-    #[error("invalid odometry parameter `{field}` = {value}: {reason}")]
-    Invalid {
-        /// Dotted path of the field, e.g. `icp.point_sigma`.
-        field: &'static str,
-        /// The value given.
-        value: f64,
-        /// What it must be.
-        reason: &'static str,
-    },
-    /// The TOML text does not parse or does not match the fields (the message names the key).
-    #[error("cannot parse the odometry parameters: {0}")]
-    Parse(#[from] toml::de::Error),
-    /// The parameters could not be written as TOML.
-    #[error("cannot write the odometry parameters: {0}")]
-    Write(#[from] toml::ser::Error),
-    /// The file cannot be read.
-    #[error("cannot read {path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-}
-
-/// `Ok` if `check(value)`, else [`OdomConfigError::Invalid`] with `reason`.
-fn require(
-    field: &'static str,
-    value: f64,
-    check: impl Fn(f64) -> bool,
-    reason: &'static str,
-) -> Result<(), OdomConfigError> {
-    if check(value) {
-        Ok(())
-    } else {
-        Err(OdomConfigError::Invalid {
-            field,
-            value,
-            reason,
-        })
-    }
-}
-
-fn positive(field: &'static str, value: f64) -> Result<(), OdomConfigError> {
-    require(
-        field,
-        value,
-        |v| v.is_finite() && v > 0.0,
-        "must be positive",
-    )
-}
-
-fn non_negative(field: &'static str, value: f64) -> Result<(), OdomConfigError> {
-    require(
-        field,
-        value,
-        |v| v.is_finite() && v >= 0.0,
-        "must be at least 0",
-    )
-}
-
-/// A ratio in `[0, 1)`.
-fn ratio(field: &'static str, value: f64) -> Result<(), OdomConfigError> {
-    let check = |v: f64| (0.0..1.0).contains(&v);
-    require(field, value, check, "must lie in [0, 1)")
-}
-
-/// A count of at least 1.
-fn count(field: &'static str, value: usize) -> Result<(), OdomConfigError> {
-    require(field, value as f64, |v| v >= 1.0, "must be at least 1")
-}
-
-impl Odometry3dConfig {
-    /// Parses and checks parameters given as TOML text.
-    pub fn from_toml_str(text: &str) -> Result<Self, OdomConfigError> {
-        let config: Self = toml::from_str(text)?;
-        config.validate()?;
-        Ok(config)
-    }
-
-    /// Reads and checks a parameter file.
-    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, OdomConfigError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| OdomConfigError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text)
-    }
-
-    /// Every parameter as TOML; each value is written exactly (a bag's run description holds
-    /// it, so that a replay runs the same odometry).
-    pub fn to_toml(&self) -> Result<String, OdomConfigError> {
-        Ok(toml::to_string(self)?)
-    }
-
+impl Parameters for Odometry3dConfig {
     /// Checks every field: sizes, distances and deviations positive (or at least 0 where 0
     /// switches something off), `min_range < max_range`, `min_sigma <= max_sigma`, ratios in
     /// `[0, 1)`, the wheel scale's limits around 1.
-    pub fn validate(&self) -> Result<(), OdomConfigError> {
+    fn validate(&self) -> Result<(), OdomConfigError> {
         positive("voxel_size", self.voxel_size)?;
         positive("registration_voxel", self.registration_voxel)?;
-        non_negative("min_range", self.min_range)?;
-        positive("max_range", self.max_range)?;
-        let min_range = self.min_range;
-        let above_min_range = |v: f64| v > min_range;
-        require(
-            "max_range",
-            self.max_range,
-            above_min_range,
-            "must exceed min_range",
-        )?;
+        range_limits(self.min_range, self.max_range)?;
         count("max_points_per_voxel", self.max_points_per_voxel)?;
         positive("min_point_distance", self.min_point_distance)?;
         positive("initial_sigma", self.initial_sigma)?;

@@ -21,7 +21,8 @@ use crate::icp2d::PriorSigma2;
 use crate::se2;
 
 /// How a [`LikelihoodGrid`] scores a point.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct LikelihoodModel {
     /// Side of a grid cell, m; also the translation step of [`LikelihoodGrid::search`].
     pub cell: f64,
@@ -46,7 +47,8 @@ impl Default for LikelihoodModel {
 }
 
 /// The window of poses [`LikelihoodGrid::search`] tries around a prediction.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SearchWindow {
     /// Half the side of the square of translations, m (tried every grid cell).
     pub half_translation: f64,

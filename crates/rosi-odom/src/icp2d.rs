@@ -13,7 +13,8 @@ use rosi_kinematics::{Pose2, wrap_angle};
 use crate::se2;
 
 /// Parameters of [`match_scan`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Icp2dConfig {
     /// Largest distance of a correspondence in the first iteration, m; it halves every
     /// iteration down to `min_correspondence_distance` (coarse to fine).
@@ -135,7 +136,8 @@ fn local_line(points: &[Point2<f64>]) -> Option<(Point2<f64>, Vector2<f64>)> {
 /// Standard deviations of a predicted planar pose, in the frame of the prediction: a wheeled
 /// robot's odometry is far surer across its heading (it does not slide sideways) than along it
 /// (wheel slip, the timing of the odometry against the scan).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PriorSigma2 {
     /// Along the predicted heading, m.
     pub along: f64,

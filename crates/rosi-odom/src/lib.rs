@@ -16,6 +16,8 @@
 //!   with the IMU and the wheels ([`wheel`]) for its prior, both kept in a [`history`].
 
 pub mod clf;
+pub mod config;
+pub mod config2d;
 pub mod config3d;
 pub mod correlative;
 pub mod deskew;

@@ -23,7 +23,8 @@ use crate::icp2d::{
 use crate::se2;
 
 /// Where the initial guess of each match comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum MotionPrior2 {
     /// Scan matching alone: the velocity estimated over the last
     /// [`Odometry2dConfig::velocity_baseline`], held constant.
@@ -33,7 +34,8 @@ pub enum MotionPrior2 {
 }
 
 /// Parameters of [`Odometry2d`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Odometry2dConfig {
     /// ICP parameters.
     pub icp: Icp2dConfig,

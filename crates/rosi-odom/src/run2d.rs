@@ -8,6 +8,7 @@ use nalgebra::{Matrix2, Point2, Vector2};
 use rosi_kinematics::{Pose2, rotation_angle};
 
 use crate::clf::{ClfLog, LaserScan2, read_clf};
+use crate::config::Parameters;
 use crate::error::OdomError;
 use crate::icp2d::{LineMap2, Match2, PosePrior2, match_scan};
 use crate::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig, scan_to_points};
@@ -350,6 +351,10 @@ pub struct ClfOdometryReport {
     pub trajectory: PathBuf,
     /// The written wheel-odometry trajectory (TUM).
     pub wheel_trajectory: PathBuf,
+    /// The parameters the run used, written as TOML ([`crate::config2d`]): its prior and laser
+    /// offset after the fallback and the calibration, so that `rosi-cli odom --config FILE
+    /// --keep-laser-offset` runs it again.
+    pub parameters: PathBuf,
     /// The scores against the log's relations, if it has any.
     pub scores: Option<ClfScores>,
 }
@@ -415,7 +420,8 @@ fn default_relations(input: &Path) -> Option<PathBuf> {
 }
 
 /// Runs 2D odometry on the Carmen log `input` and writes into `out_dir` (created if needed):
-/// `trajectory.tum` (scan matching), `wheel_odometry.tum` and `metrics.txt` (this report).
+/// `trajectory.tum` (scan matching), `wheel_odometry.tum`, `parameters.toml` (the parameters
+/// used) and `metrics.txt` (this report).
 pub fn run_clf_odometry(
     input: &Path,
     out_dir: &Path,
@@ -455,6 +461,11 @@ pub fn run_clf_odometry(
         write_tum(std::io::BufWriter::new(file), t).map_err(|e| OdomError::io(&path, e))?;
         Ok(path)
     };
+    let parameters = out_dir.join("parameters.toml");
+    let text = config
+        .to_toml()
+        .map_err(|e| OdomError::io(&parameters, std::io::Error::other(e)))?;
+    std::fs::write(&parameters, text).map_err(|e| OdomError::io(&parameters, e))?;
     let report = ClfOdometryReport {
         input: input.to_path_buf(),
         prior: config.prior,
@@ -477,6 +488,7 @@ pub fn run_clf_odometry(
         path_length: result.scan_matching.path_length(),
         trajectory: write("trajectory.tum", &result.scan_matching)?,
         wheel_trajectory: write("wheel_odometry.tum", &result.wheel_odometry)?,
+        parameters,
         scores: relations_path.zip(relations).map(|(path, r)| ClfScores {
             relations: path,
             scan_matching: RelationsSummary::evaluate(&result.scan_matching, &r),
@@ -508,6 +520,7 @@ impl fmt::Display for ClfOdometryReport {
         writeln!(f, "path length    {:.2} m", self.path_length)?;
         writeln!(f, "trajectory     {}", self.trajectory.display())?;
         writeln!(f, "wheel odometry {}", self.wheel_trajectory.display())?;
+        writeln!(f, "parameters     {}", self.parameters.display())?;
         match &self.scores {
             Some(scores) => {
                 writeln!(
