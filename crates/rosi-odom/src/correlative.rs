@@ -244,6 +244,14 @@ impl LikelihoodGrid {
         f64::from(self.value(x, y))
     }
 
+    /// The log-likelihood of a scan (points in its own frame, m) at `pose`: the sum of its
+    /// points' [`Self::score`].
+    pub fn scan_score(&self, scan: &[Point2<f64>], pose: &Pose2) -> f64 {
+        scan.iter()
+            .map(|p| self.score(&se2::transform(pose, p)))
+            .sum()
+    }
+
     fn value(&self, x: i64, y: i64) -> f32 {
         cell_value(&self.values, self.width, self.height, x, y).unwrap_or(self.floor)
     }

@@ -10,6 +10,7 @@ use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use nalgebra::{Matrix2, Matrix3, Point2, SymmetricEigen, Vector2, Vector3};
 use rosi_kinematics::{Pose2, wrap_angle};
 
+use crate::correlative::LikelihoodGrid;
 use crate::se2;
 
 /// Parameters of [`match_scan`].
@@ -394,46 +395,73 @@ pub fn match_scan(
 /// (1 m by default) subtends about 11 degrees at a typical indoor range of 5 m.
 pub const HEADING_SEARCH_STEP: f64 = 2.0 * std::f64::consts::PI / 180.0;
 
+/// How [`match_scan_with_heading_search`] chooses among the matches of its heading search.
+#[derive(Debug, Clone, Copy)]
+pub enum HeadingChoice<'a> {
+    /// The match with the most correspondences, then the smallest residual.
+    MostCorrespondences,
+    /// The match under which the scan is likeliest on `grid` ([`LikelihoodGrid::scan_score`]),
+    /// of those under which it is at least as likely as at `seed`. The seed is the
+    /// correlative search's pose, the likeliest of its window: a match outside that window
+    /// is kept only where it explains the scan better (as after a gap in which the robot
+    /// turned beyond the window), not because it pairs many points loosely, as a false
+    /// minimum in clutter does.
+    Likeliest {
+        /// The likelihood grid of the map matched against.
+        grid: &'a LikelihoodGrid,
+        /// The pose to beat, map frame.
+        seed: Pose2,
+    },
+}
+
 /// [`match_scan`], and where it fails, a coarse search over the heading: it is retried from
 /// headings every [`HEADING_SEARCH_STEP`] within `half_range` (rad) of the prior's, with no
-/// heading prior (the prior's heading is the one in doubt), and the result with the most
-/// correspondences (then the smallest residual) is kept. The first error is returned if every
-/// start fails.
+/// heading prior (the prior's heading is the one in doubt), and one result is kept as
+/// `choice` says. The first error is returned if every start fails or is refused.
 pub fn match_scan_with_heading_search(
     map: &LineMap2,
     scan: &[Point2<f64>],
     prior: &PosePrior2,
     half_range: f64,
     config: &Icp2dConfig,
+    choice: HeadingChoice<'_>,
 ) -> Result<Match2, MatchError2> {
     let first = match match_scan(map, scan, prior, config) {
         Ok(m) => return Ok(m),
         Err(e) => e,
     };
     let steps = (half_range.clamp(0.0, std::f64::consts::PI) / HEADING_SEARCH_STEP).ceil() as i32;
-    (-steps..=steps)
-        .filter(|&k| k != 0)
-        .filter_map(|k| {
-            let start = PosePrior2 {
-                pose: Pose2::new(
-                    prior.pose.x,
-                    prior.pose.y,
-                    wrap_angle(prior.pose.yaw + f64::from(k) * HEADING_SEARCH_STEP),
-                ),
-                sigma: PriorSigma2 {
-                    heading: f64::INFINITY,
-                    ..prior.sigma
-                },
-                ..*prior
-            };
-            match_scan(map, scan, &start, config).ok()
-        })
-        .max_by(|a, b| {
+    let matches = (-steps..=steps).filter(|&k| k != 0).filter_map(|k| {
+        let start = PosePrior2 {
+            pose: Pose2::new(
+                prior.pose.x,
+                prior.pose.y,
+                wrap_angle(prior.pose.yaw + f64::from(k) * HEADING_SEARCH_STEP),
+            ),
+            sigma: PriorSigma2 {
+                heading: f64::INFINITY,
+                ..prior.sigma
+            },
+            ..*prior
+        };
+        match_scan(map, scan, &start, config).ok()
+    });
+    let chosen = match choice {
+        HeadingChoice::MostCorrespondences => matches.max_by(|a, b| {
             a.correspondences
                 .cmp(&b.correspondences)
                 .then(b.rms.total_cmp(&a.rms))
-        })
-        .ok_or(first)
+        }),
+        HeadingChoice::Likeliest { grid, seed } => {
+            let to_beat = grid.scan_score(scan, &seed);
+            matches
+                .map(|m| (grid.scan_score(scan, &m.pose), m))
+                .filter(|(score, _)| *score >= to_beat)
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, m)| m)
+        }
+    };
+    chosen.ok_or(first)
 }
 
 #[cfg(test)]
@@ -549,12 +577,36 @@ mod tests {
             matches!(direct, Err(MatchError2::TooFewCorrespondences { .. })),
             "{direct:?}"
         );
-        let m = match_scan_with_heading_search(&map, &scan, &prior, 0.7, &config).expect("match");
-        assert!((m.pose.yaw - truth.yaw).abs() < 1e-3, "{m:?}");
-        assert!(
-            (m.pose.x - truth.x).abs() < 2e-3 && (m.pose.y - truth.y).abs() < 2e-3,
-            "{m:?}"
-        );
+        let grid = LikelihoodGrid::new(map.points(), Default::default()).expect("grid");
+        let search =
+            |choice| match_scan_with_heading_search(&map, &scan, &prior, 0.7, &config, choice);
+        for choice in [
+            HeadingChoice::MostCorrespondences,
+            // The scan is far likelier at the truth than at the prior.
+            HeadingChoice::Likeliest {
+                grid: &grid,
+                seed: prior.pose,
+            },
+        ] {
+            let m = search(choice).expect("match");
+            assert!((m.pose.yaw - truth.yaw).abs() < 1e-3, "{choice:?}: {m:?}");
+            assert!(
+                (m.pose.x - truth.x).abs() < 2e-3 && (m.pose.y - truth.y).abs() < 2e-3,
+                "{choice:?}: {m:?}"
+            );
+        }
+        // On a grid of the scan itself placed at the prior, no match beats the prior: the
+        // first error is returned.
+        let placed: Vec<Point2<f64>> = scan
+            .iter()
+            .map(|p| se2::transform(&prior.pose, p))
+            .collect();
+        let own = LikelihoodGrid::new(&placed, Default::default()).expect("grid");
+        let refused = search(HeadingChoice::Likeliest {
+            grid: &own,
+            seed: prior.pose,
+        });
+        assert_eq!(refused, direct);
     }
 
     #[test]

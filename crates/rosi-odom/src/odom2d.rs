@@ -3,9 +3,11 @@
 //! starts from a correlative search around the constant-velocity prediction
 //! ([`crate::correlative`]), which misses every turn begun since the last scan. Where the match
 //! fails, it is retried over a range of headings (the wheel odometry's heading is the part of
-//! the prior that goes wrong in fast turns); a match that moves the scan faster than the robot
-//! can is rejected as a false minimum; the local map is restarted only after several failures
-//! in a row.
+//! the prior that goes wrong in fast turns), keeping the match with the most correspondences,
+//! or without wheel odometry the one likeliest on the search's grid if likelier than the
+//! search's own pose ([`HeadingChoice`]), which is where the pose goes if none is kept; a
+//! match that moves the scan faster than the robot can is rejected as a false minimum; the
+//! local map is restarted only after several failures in a row.
 //!
 //! Frames: the output pose is the pose of the laser (scan) frame in the odometry frame, which
 //! is the pose of the first scan. Units m, rad, s.
@@ -17,7 +19,7 @@ use rosi_kinematics::{Pose2, wrap_angle};
 
 use crate::correlative::{LikelihoodGrid, LikelihoodModel, SearchWindow};
 use crate::icp2d::{
-    Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, PriorSigma2,
+    HeadingChoice, Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, PriorSigma2,
     match_scan_with_heading_search,
 };
 use crate::se2;
@@ -405,13 +407,24 @@ impl Odometry2d {
                     &prior,
                     increment.yaw.abs() + 3.0 * sigma.heading,
                     &c.icp,
+                    match (&self.grid, searched) {
+                        (Some(grid), Some(seed)) => HeadingChoice::Likeliest { grid, seed },
+                        _ => HeadingChoice::MostCorrespondences,
+                    },
                 )
                 .map_err(NoEstimate2::from)
                 .and_then(|m| self.plausible(m, dt)),
                 None => Err(NoEstimate2::TooFewPoints { valid: 0 }),
             }
         };
-        let new_pose = result.as_ref().map(|m| m.pose).unwrap_or(predicted);
+        let new_pose = match &result {
+            Ok(m) => m.pose,
+            // The scene did not fix a match from the search's pose, the likeliest of its
+            // window (or the prediction where there was no search).
+            Err(NoEstimate2::Match(_)) => prior.pose,
+            // A false minimum or too few points: the prediction.
+            Err(_) => predicted,
+        };
         self.pose = new_pose;
         self.recent.push_back((time, new_pose));
         // NaN and negative baselines are 0 (`max` takes the number).
@@ -557,6 +570,27 @@ mod tests {
             (e.pose.x - 1.2).abs() < 0.01 && e.pose.y.abs() < 0.01,
             "{e:?}"
         );
+    }
+
+    /// Where ICP cannot fix a match from the correlative search's pose (here: fewer
+    /// correspondences than asked for), the scan gives no estimate and the pose moves to the
+    /// search's pose, the likeliest of its window, rather than to the bare prediction.
+    #[test]
+    fn without_a_match_the_pose_moves_to_the_searched_pose() {
+        let mut odom = Odometry2d::new(Odometry2dConfig {
+            prior: MotionPrior2::ConstantVelocity,
+            icp: Icp2dConfig {
+                min_correspondences: 179,
+                ..Icp2dConfig::default()
+            },
+            ..Odometry2dConfig::default()
+        });
+        odom.process(0.0, &room_ranges(), ANGLE_MIN, INCREMENT, None)
+            .expect("first scan");
+        let r = odom.process(0.5, &room_ranges_from(0.2, 0.0), ANGLE_MIN, INCREMENT, None);
+        assert!(matches!(r, Err(NoEstimate2::Match(_))), "{r:?}");
+        let p = odom.pose();
+        assert!((p.x - 0.2).abs() < 0.03 && p.y.abs() < 0.03, "{p:?}");
     }
 
     /// Two scans stamped 1 ms apart 5 cm from each other (as `intel` stamps some a scan
