@@ -38,9 +38,10 @@ fn sigma(name: [&'static str; 3], s: &PriorSigma2) -> Result<(), OdomConfigError
 
 impl Parameters for Odometry2dConfig {
     /// Checks every field: distances, deviations, rates and steps positive (at least 0 where 0
-    /// means "every scan" or "no window"), the correspondence distances and the ranges
-    /// ordered, at least 3 correspondences (one per degree of freedom) and 3 neighbours of a
-    /// normal, at most a half turn of heading window, a finite laser offset.
+    /// means "every scan" or "no window"; `laser_only_gap` may also be infinite: never), the
+    /// correspondence distances and the ranges ordered, at least 3 correspondences (one per
+    /// degree of freedom) and 3 neighbours of a normal, at most a half turn of heading window,
+    /// a finite laser offset.
     fn validate(&self) -> Result<(), OdomConfigError> {
         let icp = &self.icp;
         positive(
@@ -108,6 +109,9 @@ impl Parameters for Odometry2dConfig {
             "must lie in [0, pi] rad",
         )?;
         positive("laser_only_window.heading_step", w.heading_step)?;
+        let gap = |v: f64| v >= 0.0;
+        let reason = "must be at least 0 (inf: never)";
+        require("laser_only_gap", self.laser_only_gap, gap, reason)?;
         let l = &self.likelihood;
         positive("likelihood.cell", l.cell)?;
         positive("likelihood.sigma", l.sigma)?;
@@ -149,6 +153,7 @@ mod tests {
         awkward.laser_only_window.half_heading = 25f64.to_radians();
         awkward.wheel_odometry_sigma.across = 1e-7;
         awkward.likelihood.sigma = 0.07;
+        awkward.laser_only_gap = f64::INFINITY;
         let text = awkward.to_toml().unwrap();
         assert_eq!(Odometry2dConfig::from_toml_str(&text).unwrap(), awkward);
         assert!(text.contains("prior = \"constant-velocity\""), "{text}");
@@ -159,6 +164,7 @@ mod tests {
         for (text, field) in [
             ("max_speed = 0.0", "max_speed"),
             ("velocity_baseline = nan", "velocity_baseline"),
+            ("laser_only_gap = -0.5", "laser_only_gap"),
             ("min_range = 50.0", "max_range"),
             ("keyframes = 0", "keyframes"),
             ("normal_neighbours = 2", "normal_neighbours"),

@@ -5,9 +5,11 @@
 //! fails, it is retried over a range of headings (the wheel odometry's heading is the part of
 //! the prior that goes wrong in fast turns), keeping the match with the most correspondences,
 //! or without wheel odometry the one likeliest on the search's grid if likelier than the
-//! search's own pose ([`HeadingChoice`]), which is where the pose goes if none is kept; a
-//! match that moves the scan faster than the robot can is rejected as a false minimum; the
-//! local map is restarted only after several failures in a row.
+//! search's own pose ([`HeadingChoice`]), which is where the pose goes if none is kept. After a
+//! gap in a log without wheel odometry, every heading the robot can have turned to is searched
+//! too ([`Odometry2dConfig::laser_only_gap`]). A match that moves the scan faster than the
+//! robot can is rejected as a false minimum; the local map is restarted only after several
+//! failures in a row.
 //!
 //! Frames: the output pose is the pose of the laser (scan) frame in the odometry frame, which
 //! is the pose of the first scan. Units m, rad, s.
@@ -19,7 +21,7 @@ use rosi_kinematics::{Pose2, wrap_angle};
 
 use crate::correlative::{LikelihoodGrid, LikelihoodModel, SearchWindow};
 use crate::icp2d::{
-    HeadingChoice, Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, PriorSigma2,
+    HeadingChoice, Icp2dConfig, LineMap2, Match2, MatchError2, PosePrior2, PriorSigma2, match_scan,
     match_scan_with_heading_search,
 };
 use crate::se2;
@@ -67,6 +69,17 @@ pub struct Odometry2dConfig {
     /// degrees every degree: a turn rate that changes by the `aces` robot's largest 1.7 rad/s
     /// within a 0.2 s scan period moves the heading 19 degrees from the prediction.
     pub laser_only_window: SearchWindow,
+    /// Without wheel odometry, a scan more than this after the one before it (s) is also
+    /// placed by a search of every heading the robot can have turned to since
+    /// ([`Self::max_turn_rate`] times the interval, up to a half turn), with no heading prior,
+    /// refined by ICP; that match is kept where the scan is likelier under it on the search's
+    /// grid than under the window's. A constant velocity says little about the turn over a
+    /// gap in the log: `intel` has 1409 gaps above 0.5 s among 13631 scans, some of seconds.
+    /// Default [`MIN_BOUND_INTERVAL`], 0.5 s, twice a scan period (which the window is made
+    /// for); infinite: never. On `intel` laser-only the end went from 26.4 to 7.2 m from the
+    /// start (0.3 s: 7.0 m, 1 s: 14.8 m); `aces` has two such gaps and keeps its figures. At
+    /// every scan (0) it took 8 false wins on `aces` (all relations 0.127 -> 0.162 m).
+    pub laser_only_gap: f64,
     /// The map's likelihood grid for that search.
     pub likelihood: LikelihoodModel,
     /// Standard deviation of a range reading, m (weighs the prior against the points).
@@ -120,6 +133,7 @@ impl Default for Odometry2dConfig {
                 half_heading: 25f64.to_radians(),
                 heading_step: 1f64.to_radians(),
             },
+            laser_only_gap: MIN_BOUND_INTERVAL,
             likelihood: LikelihoodModel::default(),
             range_sigma: 0.015,
             max_speed: 2.0,
@@ -417,6 +431,14 @@ impl Odometry2d {
                 None => Err(NoEstimate2::TooFewPoints { valid: 0 }),
             }
         };
+        // After a gap, the search of every heading the robot can have turned to, where the
+        // scan is likelier under its match than under the window's (or the window's pose).
+        let kept = result.as_ref().map_or(prior.pose, |m| m.pose);
+        let wide = searched.and_then(|_| self.gap_match(&points, &predicted, &sigma, dt, &kept));
+        let result = match wide {
+            Some(wide) => self.plausible(wide, dt),
+            None => result,
+        };
         let new_pose = match &result {
             Ok(m) => m.pose,
             // The scene did not fix a match from the search's pose, the likeliest of its
@@ -463,6 +485,40 @@ impl Odometry2d {
             matched: Some(matched),
             dropped_non_finite,
         })
+    }
+
+    /// Without wheel odometry, more than [`Odometry2dConfig::laser_only_gap`] (`dt`, s) after
+    /// the last scan: the match from the correlative search of every heading within
+    /// `max_turn_rate * dt` of the prediction (no heading prior), if the scan is likelier
+    /// under it than at `kept` on the search's grid.
+    fn gap_match(
+        &self,
+        points: &[Point2<f64>],
+        predicted: &Pose2,
+        sigma: &PriorSigma2,
+        dt: f64,
+        kept: &Pose2,
+    ) -> Option<Match2> {
+        let c = &self.config;
+        // A NaN gap, as an infinite one, never searches.
+        (dt > c.laser_only_gap).then_some(())?;
+        let (grid, map) = (self.grid.as_ref()?, self.map.as_ref()?);
+        let window = SearchWindow {
+            half_heading: (c.max_turn_rate * dt).min(std::f64::consts::PI),
+            ..c.laser_only_window
+        };
+        let free = PriorSigma2 {
+            heading: f64::INFINITY,
+            ..*sigma
+        };
+        let seed = grid.search(points, predicted, &window, &free)?;
+        let prior = PosePrior2 {
+            pose: seed,
+            sigma: free,
+            sigma_point: c.range_sigma,
+        };
+        let matched = match_scan(map, points, &prior, &c.icp).ok()?;
+        (grid.scan_score(points, &matched.pose) > grid.scan_score(points, kept)).then_some(matched)
     }
 
     /// `matched` if the motion it implies since the last pose, over `dt` (s), is within the
@@ -524,6 +580,18 @@ mod tests {
     /// Ranges of 180 beams from `(x, y)` (heading 0) in a 6 m x 4 m room centred on the
     /// origin, m.
     fn room_ranges_from(x: f64, y: f64) -> Vec<f64> {
+        room_ranges_at(&Pose2::new(x, y, 0.0))
+    }
+
+    /// Ranges of 180 beams from `pose` in the room of [`room_ranges_from`], m.
+    fn room_ranges_at(pose: &Pose2) -> Vec<f64> {
+        room_ranges_around(pose, 180)
+    }
+
+    /// Ranges of `beams` beams 1 degree apart from `pose`, the first at [`ANGLE_MIN`], in the
+    /// room of [`room_ranges_from`], m.
+    fn room_ranges_around(pose: &Pose2, beams: usize) -> Vec<f64> {
+        let (x, y) = (pose.x, pose.y);
         // Distance along a beam of direction `d` from `p` to the wall at +-`half`.
         let to_wall = |d: f64, p: f64, half: f64| {
             if d.abs() > 1e-12 {
@@ -532,9 +600,9 @@ mod tests {
                 f64::INFINITY
             }
         };
-        (0..180)
+        (0..beams)
             .map(|i| {
-                let (s, c) = (ANGLE_MIN + i as f64 * INCREMENT).sin_cos();
+                let (s, c) = (pose.yaw + ANGLE_MIN + i as f64 * INCREMENT).sin_cos();
                 to_wall(c, x, 3.0).min(to_wall(s, y, 2.0))
             })
             .collect()
@@ -591,6 +659,42 @@ mod tests {
         assert!(matches!(r, Err(NoEstimate2::Match(_))), "{r:?}");
         let p = odom.pose();
         assert!((p.x - 0.2).abs() < 0.03 && p.y.abs() < 0.03, "{p:?}");
+    }
+
+    /// After a 2 s gap in which the robot turned 69 degrees on the spot, beyond the window
+    /// around the constant-velocity prediction (no turn) and beyond the heading search's
+    /// reach, the search of every heading places the scan; with that search off
+    /// (`laser_only_gap` infinite), the scan is not placed at its pose. The scans see all
+    /// around (360 beams), so that the map holds the whole room: of a 180-degree view, the
+    /// turned scan fits the half of the room first seen better at a wrong pose (147 of 180
+    /// points within 1.5 mm) than at its own, where a third of it falls outside that half.
+    #[test]
+    fn after_a_gap_every_heading_is_searched() {
+        let turned = Pose2::new(0.5, 0.3, 1.2);
+        let run = |laser_only_gap: f64| {
+            let mut odom = Odometry2d::new(Odometry2dConfig {
+                prior: MotionPrior2::ConstantVelocity,
+                laser_only_gap,
+                ..Odometry2dConfig::default()
+            });
+            let still = room_ranges_around(&Pose2::new(0.5, 0.3, 0.0), 360);
+            for time in [0.0, 0.2] {
+                odom.process(time, &still, ANGLE_MIN, INCREMENT, None)
+                    .expect("matched");
+            }
+            let scan = room_ranges_around(&turned, 360);
+            // The odometry frame is the first scan's pose, (0.5, 0.3, 0).
+            let r = odom.process(2.2, &scan, ANGLE_MIN, INCREMENT, None);
+            (r, odom.pose())
+        };
+        let (r, pose) = run(Odometry2dConfig::default().laser_only_gap);
+        r.expect("placed");
+        assert!(
+            pose.x.abs() < 0.02 && pose.y.abs() < 0.02 && (pose.yaw - 1.2).abs() < 0.01,
+            "{pose:?}"
+        );
+        let (r, pose) = run(f64::INFINITY);
+        assert!((pose.yaw - 1.2).abs() > 0.1, "{r:?} {pose:?}");
     }
 
     /// Two scans stamped 1 ms apart 5 cm from each other (as `intel` stamps some a scan
