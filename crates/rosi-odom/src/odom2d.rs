@@ -432,13 +432,13 @@ impl Odometry2d {
             }
         };
         // After a gap, the search of every heading the robot can have turned to, where the
-        // scan is likelier under its match than under the window's (or the window's pose).
+        // scan is likelier under its match than under the window's (or the window's pose),
+        // and that match is plausible.
         let kept = result.as_ref().map_or(prior.pose, |m| m.pose);
-        let wide = searched.and_then(|_| self.gap_match(&points, &predicted, &sigma, dt, &kept));
-        let result = match wide {
-            Some(wide) => self.plausible(wide, dt),
-            None => result,
-        };
+        let result = searched
+            .and_then(|_| self.gap_match(&points, &predicted, &sigma, dt, &kept))
+            .and_then(|wide| self.plausible(wide, dt).ok())
+            .map_or(result, Ok);
         let new_pose = match &result {
             Ok(m) => m.pose,
             // The scene did not fix a match from the search's pose, the likeliest of its
