@@ -238,6 +238,11 @@ impl LikelihoodGrid {
         cell_value(&maxima.values, w, h, x + shift, y + shift).unwrap_or(self.floor)
     }
 
+    /// The side lengths of the grid along x and y, m.
+    pub fn side(&self) -> Vector2<f64> {
+        Vector2::new(self.width as f64, self.height as f64) * self.model.cell
+    }
+
     /// The log-likelihood of a world point.
     pub fn score(&self, p: &Point2<f64>) -> f64 {
         let (x, y) = cell_of(&self.origin, self.model.cell, p);

@@ -6,8 +6,8 @@
 //! the prior that goes wrong in fast turns), keeping the match with the most correspondences,
 //! or without wheel odometry the one likeliest on the search's grid if likelier than the
 //! search's own pose ([`HeadingChoice`]), which is where the pose goes if none is kept. After a
-//! gap in a log without wheel odometry, every heading the robot can have turned to is searched
-//! too ([`Odometry2dConfig::laser_only_gap`]). A match that moves the scan faster than the
+//! gap in a log without wheel odometry, every pose the robot can have reached is searched too
+//! ([`Odometry2dConfig::laser_only_gap`]). A match that moves the scan faster than the
 //! robot can is rejected as a false minimum; the local map is restarted only after several
 //! failures in a row.
 //!
@@ -70,15 +70,18 @@ pub struct Odometry2dConfig {
     /// within a 0.2 s scan period moves the heading 19 degrees from the prediction.
     pub laser_only_window: SearchWindow,
     /// Without wheel odometry, a scan more than this after the one before it (s) is also
-    /// placed by a search of every heading the robot can have turned to since
-    /// ([`Self::max_turn_rate`] times the interval, up to a half turn), with no heading prior,
-    /// refined by ICP; that match is kept where the scan is likelier under it on the search's
-    /// grid than under the window's. A constant velocity says little about the turn over a
-    /// gap in the log: `intel` has 1409 gaps above 0.5 s among 13631 scans, some of seconds.
-    /// Default [`MIN_BOUND_INTERVAL`], 0.5 s, twice a scan period (which the window is made
-    /// for); infinite: never. On `intel` laser-only the end went from 26.4 to 7.2 m from the
-    /// start (0.3 s: 7.0 m, 1 s: 14.8 m); `aces` has two such gaps and keeps its figures. At
-    /// every scan (0) it took 8 false wins on `aces` (all relations 0.127 -> 0.162 m).
+    /// placed by a search of every pose the robot can have reached since: every heading
+    /// within [`Self::max_turn_rate`] times the interval (up to a half turn), with no heading
+    /// prior, and every translation within [`Self::max_speed`] times it (up to half the
+    /// map's grid), refined by ICP; that match is kept where the scan is likelier under it on
+    /// the search's grid than under the window's. A constant velocity says little about the
+    /// motion over a gap in the log: `intel` has 1409 gaps above 0.5 s among 13631 scans, up
+    /// to 3.5 s. Default [`MIN_BOUND_INTERVAL`], 0.5 s, twice a scan period (which the window
+    /// is made for); infinite: never. On `intel` laser-only the end went from 26.4 to 0.22 m
+    /// from the start (with the wheels: 0.29 m); `aces` has two such gaps and keeps its
+    /// figures. Searching headings alone took it to 7.2 m (gaps of 0.3 s: 7.0 m, 1 s:
+    /// 14.8 m), and at every scan (0) made 8 false matches on `aces` (all relations 0.127 ->
+    /// 0.162 m).
     pub laser_only_gap: f64,
     /// The map's likelihood grid for that search.
     pub likelihood: LikelihoodModel,
@@ -431,7 +434,7 @@ impl Odometry2d {
                 None => Err(NoEstimate2::TooFewPoints { valid: 0 }),
             }
         };
-        // After a gap, the search of every heading the robot can have turned to, where the
+        // After a gap, the search of every pose the robot can have reached, where the
         // scan is likelier under its match than under the window's (or the window's pose),
         // and that match is plausible.
         let kept = result.as_ref().map_or(prior.pose, |m| m.pose);
@@ -503,7 +506,11 @@ impl Odometry2d {
         // A NaN gap, as an infinite one, never searches.
         (dt > c.laser_only_gap).then_some(())?;
         let (grid, map) = (self.grid.as_ref()?, self.map.as_ref()?);
+        // The robot can be anywhere within `max_speed * dt` of the prediction's start, and
+        // a scan matches only where it overlaps the map: within the grid.
+        let reach = (c.max_speed * dt).min(0.5 * grid.side().max());
         let window = SearchWindow {
+            half_translation: c.laser_only_window.half_translation.max(reach),
             half_heading: (c.max_turn_rate * dt).min(std::f64::consts::PI),
             ..c.laser_only_window
         };
@@ -608,6 +615,27 @@ mod tests {
             .collect()
     }
 
+    /// [`room_ranges_around`] with a 1 m x 0.6 m box in the room's corner at (-3, -2), which
+    /// tells the room's ends apart, m.
+    fn boxed_room_ranges_around(pose: &Pose2, beams: usize) -> Vec<f64> {
+        let (lo, hi) = (Vector2::new(-2.5, -1.8), Vector2::new(-1.5, -1.2));
+        room_ranges_around(pose, beams)
+            .into_iter()
+            .enumerate()
+            .map(|(i, range)| {
+                // The slabs' entry and exit distances along the beam.
+                let (s, c) = (pose.yaw + ANGLE_MIN + i as f64 * INCREMENT).sin_cos();
+                let (mut near, mut far) = (0.0_f64, f64::INFINITY);
+                for (o, d, lo, hi) in [(pose.x, c, lo.x, hi.x), (pose.y, s, lo.y, hi.y)] {
+                    let (a, b) = ((lo - o) / d, (hi - o) / d);
+                    near = near.max(a.min(b));
+                    far = far.min(a.max(b));
+                }
+                if near <= far { range.min(near) } else { range }
+            })
+            .collect()
+    }
+
     /// Ranges of 180 beams from the centre of the room of [`room_ranges_from`], m.
     fn room_ranges() -> Vec<f64> {
         room_ranges_from(0.0, 0.0)
@@ -661,40 +689,48 @@ mod tests {
         assert!((p.x - 0.2).abs() < 0.03 && p.y.abs() < 0.03, "{p:?}");
     }
 
-    /// After a 2 s gap in which the robot turned 69 degrees on the spot, beyond the window
-    /// around the constant-velocity prediction (no turn) and beyond the heading search's
-    /// reach, the search of every heading places the scan; with that search off
-    /// (`laser_only_gap` infinite), the scan is not placed at its pose. The scans see all
-    /// around (360 beams), so that the map holds the whole room: of a 180-degree view, the
-    /// turned scan fits the half of the room first seen better at a wrong pose (147 of 180
-    /// points within 1.5 mm) than at its own, where a third of it falls outside that half.
+    /// After a 2 s gap in which the robot moved 3 m and turned 69 degrees, beyond the window
+    /// around the constant-velocity prediction (standing still), the heading search's reach
+    /// and ICP's capture, the search of every pose within reach places the scan; with it off
+    /// (`laser_only_gap` infinite) the scan is not placed at its pose, nor by a search of
+    /// every heading alone.
+    ///
+    /// The scans see all around (360 beams), so that the map holds the whole room: of a
+    /// 180-degree view, the turned scan fits the half of the room first seen better at a
+    /// wrong pose (147 of 180 points within 1.5 mm) than at its own, where a third of it
+    /// falls outside that half. A box in a corner tells the room's ends apart.
     #[test]
-    fn after_a_gap_every_heading_is_searched() {
-        let turned = Pose2::new(0.5, 0.3, 1.2);
-        let run = |laser_only_gap: f64| {
+    fn after_a_gap_every_pose_within_reach_is_searched() {
+        let start = Pose2::new(2.0, 1.0, 0.0);
+        let turned = Pose2::new(-1.0, 0.5, 1.2);
+        let run = |laser_only_gap: f64, max_speed: f64| {
             let mut odom = Odometry2d::new(Odometry2dConfig {
                 prior: MotionPrior2::ConstantVelocity,
                 laser_only_gap,
+                max_speed,
                 ..Odometry2dConfig::default()
             });
-            let still = room_ranges_around(&Pose2::new(0.5, 0.3, 0.0), 360);
+            let still = boxed_room_ranges_around(&start, 360);
             for time in [0.0, 0.2] {
                 odom.process(time, &still, ANGLE_MIN, INCREMENT, None)
                     .expect("matched");
             }
-            let scan = room_ranges_around(&turned, 360);
-            // The odometry frame is the first scan's pose, (0.5, 0.3, 0).
+            let scan = boxed_room_ranges_around(&turned, 360);
             let r = odom.process(2.2, &scan, ANGLE_MIN, INCREMENT, None);
             (r, odom.pose())
         };
-        let (r, pose) = run(Odometry2dConfig::default().laser_only_gap);
+        let gap = Odometry2dConfig::default().laser_only_gap;
+        let (r, pose) = run(gap, 2.0);
         r.expect("placed");
+        // The odometry frame is the first scan's pose.
+        let truth = se2::between(&start, &turned);
+        let off = |p: &Pose2| (p.x - truth.x).hypot(p.y - truth.y);
         assert!(
-            pose.x.abs() < 0.02 && pose.y.abs() < 0.02 && (pose.yaw - 1.2).abs() < 0.01,
+            off(&pose) < 0.02 && (pose.yaw - truth.yaw).abs() < 0.01,
             "{pose:?}"
         );
-        let (r, pose) = run(f64::INFINITY);
-        assert!((pose.yaw - 1.2).abs() > 0.1, "{r:?} {pose:?}");
+        let (r, pose) = run(f64::INFINITY, 2.0);
+        assert!(off(&pose) > 0.5, "{r:?} {pose:?}");
     }
 
     /// Two scans stamped 1 ms apart 5 cm from each other (as `intel` stamps some a scan

@@ -210,10 +210,11 @@ fn intel_runs_on_the_logged_odometry() {
 }
 
 /// `intel` on scan matching alone (constant-velocity prior, each scan placed by the correlative
-/// search): the path is 525 m, within 10 % of the logged wheel odometry's 508 m (scan matching
+/// search): the path is 518 m, within 10 % of the logged wheel odometry's 508 m (scan matching
 /// with the wheels: 514 m, ending 0.29 m from its start), no match is rejected as implausible,
-/// and the end is 7.2 m from the start. Without the search of every heading after a gap over
-/// 0.5 s (`laser_only_gap`; the log has 1409) the end was 26.4 m from the start; with the
+/// and the end is 0.22 m from the start. Without the search of every pose within reach after
+/// a gap over 0.5 s (`laser_only_gap`; the log has 1409) the end was 26.4 m from the start,
+/// with headings alone 7.2 m; with the
 /// velocity of each scan's last increment (`velocity_baseline` 0, the stamps' errors in every
 /// velocity) the path was 1301 m, 297 matches were rejected and the end was 61 m away.
 #[test]
@@ -243,7 +244,7 @@ fn intel_runs_on_scan_matching_alone() {
     let start = poses.first().expect("poses").pose.translation;
     let end = poses.last().expect("poses").pose.translation;
     assert!(
-        (end - start).norm() < 10.0,
+        (end - start).norm() < 1.0,
         "ends {} m from the start",
         (end - start).norm()
     );
