@@ -257,6 +257,12 @@ fn odom_runs_on_a_parameter_file_and_writes_the_one_it_used() {
     );
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(!dir.join("bad").exists(), "no run, no output");
+    // A file that cannot be read is named once.
+    let missing = dir.join("missing.toml");
+    let out = odom(&missing, "bad", &[]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(stderr.matches("missing.toml").count(), 1, "{stderr}");
 
     let text = "prior = \"wheel-odometry\"\nkeyframes = 4\n[icp]\nkernel_scale = 0.03\n";
     std::fs::write(&config, text).expect("write config");

@@ -29,7 +29,7 @@ use crate::config::{
 use crate::icp2d::PriorSigma2;
 use crate::odom2d::Odometry2dConfig;
 
-/// Checks the three deviations of the prior `name` are positive.
+/// Checks that the three deviations of a prior, whose fields are named `name`, are positive.
 fn sigma(name: [&'static str; 3], s: &PriorSigma2) -> Result<(), OdomConfigError> {
     positive(name[0], s.along)?;
     positive(name[1], s.across)?;
