@@ -135,6 +135,19 @@ fn out_writes_the_plots_and_the_trace() {
     std::fs::remove_dir_all(&dir).expect("clean up");
 }
 
+/// `rosi-cli odom --input log --out out`, then `extra`.
+fn odom_on(log: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "odom",
+        "--input",
+        log.to_str().expect("UTF-8 path"),
+        "--out",
+        out.to_str().expect("UTF-8 path"),
+    ];
+    args.extend(extra);
+    rosi_cli(&args)
+}
+
 #[test]
 fn odom_names_the_log_and_its_malformed_line() {
     let dir = std::env::temp_dir().join(format!("rosi-cli-odom-{}", std::process::id()));
@@ -145,15 +158,7 @@ fn odom_names_the_log_and_its_malformed_line() {
         "# a Carmen log\nODOM 0 0 0 0 0 0 1.0 host 1.0\nFLASER 3 1.0 2.0\n",
     )
     .expect("write log");
-    let odom = || {
-        rosi_cli(&[
-            "odom",
-            "--input",
-            log.to_str().expect("UTF-8 path"),
-            "--out",
-            dir.join("out").to_str().expect("UTF-8 path"),
-        ])
-    };
+    let odom = || odom_on(&log, &dir.join("out"), &[]);
     let out = odom();
     assert_eq!(out.status.code(), Some(2), "{out:?}");
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -204,16 +209,8 @@ fn odom_says_which_motion_prior_it_ran_on() {
             "ConstantVelocity (scan matching alone, as asked)",
         ),
     ] {
-        let out_dir = dir.join("out");
-        let mut args = vec![
-            "odom",
-            "--input",
-            log.to_str().expect("UTF-8 path"),
-            "--out",
-            out_dir.to_str().expect("UTF-8 path"),
-        ];
-        args.extend(prior.iter().flat_map(|p| ["--prior", p]));
-        let out = rosi_cli(&args);
+        let extra: Vec<&str> = prior.iter().flat_map(|p| ["--prior", p]).collect();
+        let out = odom_on(&log, &dir.join("out"), &extra);
         assert!(out.status.success(), "{prior:?}: {out:?}");
         let stdout = String::from_utf8_lossy(&out.stdout);
         assert!(stdout.contains(says), "{prior:?}: {stdout}");
@@ -233,18 +230,9 @@ fn odom_runs_on_a_parameter_file_and_writes_the_one_it_used() {
     let log = room_log(&dir);
     let config = dir.join("odom2d.toml");
     let odom = |config: &std::path::Path, out: &str, extra: &[&str]| {
-        let mut args = vec![
-            "odom",
-            "--input",
-            log.to_str().expect("UTF-8 path"),
-            "--config",
-            config.to_str().expect("UTF-8 path"),
-            "--out",
-        ];
-        let out = dir.join(out);
-        args.push(out.to_str().expect("UTF-8 path"));
+        let mut args = vec!["--config", config.to_str().expect("UTF-8 path")];
         args.extend(extra);
-        rosi_cli(&args)
+        odom_on(&log, &dir.join(out), &args)
     };
     std::fs::write(&config, "max_speed = 0.0\n").expect("write config");
     let out = odom(&config, "bad", &[]);

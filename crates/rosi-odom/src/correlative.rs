@@ -289,12 +289,7 @@ impl LikelihoodGrid {
         }
         let m = (window.half_heading.clamp(0.0, std::f64::consts::PI) / window.heading_step).round()
             as i64;
-        let prior = Prior {
-            predicted_yaw: predicted.yaw,
-            cell: c,
-            heading_step: window.heading_step,
-            sigma: *sigma,
-        };
+        let prior = Prior::new(predicted.yaw, c, window.heading_step, sigma);
         // The cell of each point at each heading, with the translation (0, 0).
         let cells: Vec<Vec<(i64, i64)>> = (-m..=m)
             .map(|k| {
@@ -383,15 +378,28 @@ impl LikelihoodGrid {
 /// The prior's cost of a translation of `(i, j)` cells and `k` heading steps from the
 /// prediction: half the squared Mahalanobis distance, along and across the predicted heading.
 struct Prior {
-    predicted_yaw: f64,
+    /// Sine and cosine of the predicted heading (computed once: the search prices thousands
+    /// of poses).
+    sin_cos: (f64, f64),
     cell: f64,
     heading_step: f64,
     sigma: PriorSigma2,
 }
 
 impl Prior {
+    /// The prior about a prediction of heading `predicted_yaw` (rad), deviations `sigma`, on
+    /// cells of `cell` (m) and headings every `heading_step` (rad).
+    fn new(predicted_yaw: f64, cell: f64, heading_step: f64, sigma: &PriorSigma2) -> Self {
+        Self {
+            sin_cos: predicted_yaw.sin_cos(),
+            cell,
+            heading_step,
+            sigma: *sigma,
+        }
+    }
+
     fn offset(&self, i: i64, j: i64, k: i64) -> f64 {
-        let (s, co) = self.predicted_yaw.sin_cos();
+        let (s, co) = self.sin_cos;
         let (dx, dy) = (i as f64 * self.cell, j as f64 * self.cell);
         let (along, across) = (co * dx + s * dy, -s * dx + co * dy);
         let dyaw = k as f64 * self.heading_step;
@@ -511,12 +519,7 @@ mod tests {
         let c = grid.model.cell;
         let n = (window.half_translation / c).round() as i64;
         let m = (window.half_heading / window.heading_step).round() as i64;
-        let prior = Prior {
-            predicted_yaw: predicted.yaw,
-            cell: c,
-            heading_step: window.heading_step,
-            sigma: *sigma,
-        };
+        let prior = Prior::new(predicted.yaw, c, window.heading_step, sigma);
         let mut best = (f64::NEG_INFINITY, Pose2::default());
         for k in -m..=m {
             let yaw = predicted.yaw + k as f64 * window.heading_step;

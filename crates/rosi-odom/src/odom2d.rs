@@ -492,8 +492,9 @@ impl Odometry2d {
 
     /// Without wheel odometry, more than [`Odometry2dConfig::laser_only_gap`] (`dt`, s) after
     /// the last scan: the match from the correlative search of every heading within
-    /// `max_turn_rate * dt` of the prediction (no heading prior), if the scan is likelier
-    /// under it than at `kept` on the search's grid.
+    /// `max_turn_rate * dt` of the prediction (no heading prior) and every translation within
+    /// `max_speed * dt` of it (up to half the grid), if the scan is likelier under it than at
+    /// `kept` on the search's grid.
     fn gap_match(
         &self,
         points: &[Point2<f64>],
@@ -587,12 +588,12 @@ mod tests {
     /// Ranges of 180 beams from `(x, y)` (heading 0) in a 6 m x 4 m room centred on the
     /// origin, m.
     fn room_ranges_from(x: f64, y: f64) -> Vec<f64> {
-        room_ranges_at(&Pose2::new(x, y, 0.0))
+        room_ranges_around(&Pose2::new(x, y, 0.0), 180)
     }
 
-    /// Ranges of 180 beams from `pose` in the room of [`room_ranges_from`], m.
-    fn room_ranges_at(pose: &Pose2) -> Vec<f64> {
-        room_ranges_around(pose, 180)
+    /// Sine and cosine of the direction of beam `i` from `pose`, the first at [`ANGLE_MIN`].
+    fn beam_direction(pose: &Pose2, i: usize) -> (f64, f64) {
+        (pose.yaw + ANGLE_MIN + i as f64 * INCREMENT).sin_cos()
     }
 
     /// Ranges of `beams` beams 1 degree apart from `pose`, the first at [`ANGLE_MIN`], in the
@@ -609,7 +610,7 @@ mod tests {
         };
         (0..beams)
             .map(|i| {
-                let (s, c) = (pose.yaw + ANGLE_MIN + i as f64 * INCREMENT).sin_cos();
+                let (s, c) = beam_direction(pose, i);
                 to_wall(c, x, 3.0).min(to_wall(s, y, 2.0))
             })
             .collect()
@@ -624,7 +625,7 @@ mod tests {
             .enumerate()
             .map(|(i, range)| {
                 // The slabs' entry and exit distances along the beam.
-                let (s, c) = (pose.yaw + ANGLE_MIN + i as f64 * INCREMENT).sin_cos();
+                let (s, c) = beam_direction(pose, i);
                 let (mut near, mut far) = (0.0_f64, f64::INFINITY);
                 for (o, d, lo, hi) in [(pose.x, c, lo.x, hi.x), (pose.y, s, lo.y, hi.y)] {
                     let (a, b) = ((lo - o) / d, (hi - o) / d);

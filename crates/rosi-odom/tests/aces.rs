@@ -214,9 +214,9 @@ fn intel_runs_on_the_logged_odometry() {
 /// with the wheels: 514 m, ending 0.29 m from its start), no match is rejected as implausible,
 /// and the end is 0.22 m from the start. Without the search of every pose within reach after
 /// a gap over 0.5 s (`laser_only_gap`; the log has 1409) the end was 26.4 m from the start,
-/// with headings alone 7.2 m; with the
-/// velocity of each scan's last increment (`velocity_baseline` 0, the stamps' errors in every
-/// velocity) the path was 1301 m, 297 matches were rejected and the end was 61 m away.
+/// with headings alone 7.2 m; with the velocity of each scan's last increment
+/// (`velocity_baseline` 0, the stamps' errors in every velocity) the path was 1301 m, 297
+/// matches were rejected and the end was 61 m away.
 #[test]
 fn intel_runs_on_scan_matching_alone() {
     let Some(dir) = radish() else { return };
