@@ -4,7 +4,9 @@
 //! (split by `t1`), with the time per scan, the reasons of scans without estimate, and a check
 //! of the laser latency that needs no ground truth, and the ground truth's own inconsistency
 //! (`triangle_inconsistency`), and a second check of it: each short relation's own two scans
-//! aligned directly, started at the ground truth ([`direct_alignment`]):
+//! aligned directly, started at the ground truth ([`direct_alignment`]), and the split of the
+//! short relations' disagreement into the spreads of the ground truth, scan matching alone and
+//! the wheel odometry (`three_cornered_hat`):
 //! `cargo run --release -p rosi-odom --example aces [-- LOG RELATIONS]`.
 //! `rosi-cli odom` runs the default (wheel-odometry prior) and also writes the trajectories.
 
@@ -14,6 +16,7 @@ use nalgebra::Vector2;
 use rosi_kinematics::Pose2;
 use rosi_odom::clf::{ClfLog, read_clf};
 use rosi_odom::icp2d::{LineMap2, PosePrior2, match_scan};
+use rosi_odom::noise_split::three_cornered_hat;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::{Relation, read_relations, triangle_inconsistency};
 use rosi_odom::run2d::{
@@ -203,6 +206,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                  scan matching alone - of the wheel odometry lagged by|, deg:\n{}\n",
                 lags.join(", ")
             );
+            // Scan matching alone is independent of the wheels: the three-cornered hat splits
+            // the short relations' disagreement into the spread of each measurement.
+            for (name, wheels) in [
+                ("wheel odometry", &run.wheel_odometry),
+                ("wheel, synced", &synchronised),
+            ] {
+                if let Some(split) =
+                    three_cornered_hat(&run.scan_matching, wheels, &relations, SHORT_RELATION_S)
+                {
+                    let mut text = String::new();
+                    split.write(&mut text, ["ground truth", "scan matching", name])?;
+                    print!("{text}");
+                }
+            }
         }
     }
     Ok(())

@@ -9,7 +9,8 @@
 //! - 2D: [`clf`] reads Carmen logs, [`icp2d`] is point-to-line ICP, [`correlative`] the
 //!   search of a window of poses that seeds it without wheel odometry, [`odom2d`] the keyframe
 //!   odometry, [`run2d`] runs it on a log and writes the trajectory and metrics.
-//! - Evaluation: [`trajectory`], [`tum`], [`metrics`] (APE, RPE), [`relations`].
+//! - Evaluation: [`trajectory`], [`tum`], [`metrics`] (APE, RPE), [`relations`], and
+//!   [`noise_split`], the ground truth's own share of a relations score.
 //! - Obstacle profile: [`profile`] (laser points in base_link, obstacle estimate) on [`ransac`].
 //! - 3D: [`odom3d`] (the pipeline) on [`deskew`], [`voxel`], [`local_map`] and [`icp3d`];
 //!   [`synthetic`] scans an analytic hall for tests and benches; [`node`] runs it on the bus,
@@ -28,6 +29,7 @@ pub mod icp3d;
 pub mod local_map;
 pub mod metrics;
 pub mod node;
+pub mod noise_split;
 pub mod odom2d;
 pub mod odom3d;
 pub mod profile;

@@ -11,6 +11,7 @@ use crate::clf::{ClfLog, LaserScan2, read_clf};
 use crate::config::Parameters;
 use crate::error::OdomError;
 use crate::icp2d::{LineMap2, Match2, PosePrior2, match_scan};
+use crate::noise_split::{NoiseSplit, three_cornered_hat};
 use crate::odom2d::{MotionPrior2, Odometry2d, Odometry2dConfig, scan_to_points};
 use crate::relations::{
     Relation, RelationsReport, evaluate_relations, read_relations, triangle_inconsistency,
@@ -406,6 +407,11 @@ pub struct ClfScores {
     /// The ground truth's own inconsistency over its triangles of relations
     /// ([`triangle_inconsistency`]): noise that is in any score on it.
     pub ground_truth_triangles: RelationsReport,
+    /// The spreads of the ground truth, scan matching and the wheel odometry over the relations
+    /// under [`SHORT_RELATION_S`] ([`three_cornered_hat`]); `None` with the wheel-odometry prior
+    /// (scan matching then leans on the wheel odometry, and the split needs independent
+    /// measurements), without wheel odometry in the log, or with fewer than 3 such relations.
+    pub noise_split: Option<NoiseSplit>,
 }
 
 fn default_relations(input: &Path) -> Option<PathBuf> {
@@ -494,6 +500,16 @@ pub fn run_clf_odometry(
             scan_matching: RelationsSummary::evaluate(&result.scan_matching, &r),
             wheel_odometry: RelationsSummary::evaluate(&result.wheel_odometry, &r),
             ground_truth_triangles: triangle_inconsistency(&r),
+            noise_split: (config.prior == MotionPrior2::ConstantVelocity && !no_wheels)
+                .then(|| {
+                    three_cornered_hat(
+                        &result.scan_matching,
+                        &result.wheel_odometry,
+                        &r,
+                        SHORT_RELATION_S,
+                    )
+                })
+                .flatten(),
         }),
     };
     let metrics = out_dir.join("metrics.txt");
@@ -540,7 +556,17 @@ impl fmt::Display for ClfOdometryReport {
                     gt.translation.std,
                     gt.rotation.mean.to_degrees(),
                     gt.rotation.std.to_degrees()
-                )
+                )?;
+                match &scores.noise_split {
+                    Some(split) => {
+                        split.write(f, ["ground truth", "scan matching", "wheel odometry"])
+                    }
+                    None => writeln!(
+                        f,
+                        "noise split    none: it needs scan matching alone (with the wheel \
+                         prior it leans on the wheels), wheel odometry and 3 short relations"
+                    ),
+                }
             }
             None => writeln!(f, "relations      none"),
         }

@@ -4,12 +4,13 @@
 use std::path::PathBuf;
 
 use rosi_odom::clf::{ClfLog, read_clf};
+use rosi_odom::noise_split::three_cornered_hat;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::relations::read_relations;
 use rosi_odom::run2d::{
-    ClfOdometryOptions, LASER_LATENCY_S, PriorSource, RelationsSummary, STAMP_OUT_OF_ORDER,
-    calibrate_laser_offset, odometry_from_log, relations_started_later, run_clf_odometry,
-    synchronised_wheel_odometry,
+    ClfOdometryOptions, LASER_LATENCY_S, PriorSource, RelationsSummary, SHORT_RELATION_S,
+    STAMP_OUT_OF_ORDER, calibrate_laser_offset, odometry_from_log, relations_started_later,
+    run_clf_odometry, synchronised_wheel_odometry,
 };
 
 /// The Radish logs in `../shared/data/radish`, or `None` (the test skips) where they are
@@ -48,6 +49,8 @@ fn radish() -> Option<PathBuf> {
 /// rounds to that grid, exact relative poses would score about 0.019 m (the mean distance of a
 /// uniform point to the nearest node of a 5 cm grid). 49 short relations are off by more than
 /// 7 cm where scan matching and both wheel odometries agree within 3 cm; they alone add 4.2 mm.
+/// The ground truth's own spread along the heading is 0.039 m (three-cornered hat, asserted in
+/// the test of scan matching alone), which alone would score about 0.031 m.
 ///
 /// `cargo run --release -p rosi-odom --example aces` prints every figure.
 #[test]
@@ -131,8 +134,10 @@ fn aces_scan_matching_alone_against_the_targets() {
         prior: MotionPrior2::ConstantVelocity,
         ..Odometry2dConfig::default()
     };
-    for skip in 0..4 {
-        let r = relations_started_later(&log, &config, &relations, skip);
+    let run = odometry_from_log(&log, &config);
+    let first = RelationsSummary::evaluate(&run.scan_matching, &relations);
+    let later = (1..4).map(|skip| relations_started_later(&log, &config, &relations, skip));
+    for (skip, r) in std::iter::once(first).chain(later).enumerate() {
         let mut text = String::new();
         r.write(&mut text, "scan matching").expect("format");
         println!("start {skip}:\n{text}");
@@ -146,6 +151,31 @@ fn aces_scan_matching_alone_against_the_targets() {
         );
         assert!(r.short.translation.mean < 0.037, "start {skip}: {text}");
         assert!(r.all.translation.mean < 0.21, "start {skip}: {text}");
+    }
+    // The short relations' disagreement split among the ground truth, scan matching alone and
+    // the wheel odometry (logged, and synchronised with the scans), all three independent but
+    // for the ground truth's mapper having used the same scans, which shrinks its share. The
+    // ground truth's own spread along the heading is 0.039 m with either wheel odometry, larger
+    // than the scan matching's in every component (0.022 m, 0.009 m, 0.20 deg): with that
+    // spread alone, exact relative poses would score about 0.031-0.036 m on the short relations
+    // (0.036 m were its errors normal; the scores' own ratio of mean to normal spread gives
+    // 0.031 m), over the target of 0.03 m.
+    let synced = synchronised_wheel_odometry(&log, LASER_LATENCY_S);
+    for wheels in [&run.wheel_odometry, &synced] {
+        let split = three_cornered_hat(&run.scan_matching, wheels, &relations, SHORT_RELATION_S)
+            .expect("short relations");
+        println!("{split:?}");
+        assert_eq!(split.count, 1168);
+        let along = split.truth.along.expect("resolved");
+        assert!(along > 0.035, "{split:?}");
+        let (truth, ours) = (split.truth, split.first);
+        for (t, o) in [
+            (truth.along, ours.along),
+            (truth.across, ours.across),
+            (truth.heading, ours.heading),
+        ] {
+            assert!(o.expect("resolved") < t.expect("resolved"), "{split:?}");
+        }
     }
 }
 
@@ -296,6 +326,22 @@ fn run_writes_trajectories_and_metrics() {
         sm.short.rotation.mean < wheel.short.rotation.mean,
         "{metrics}"
     );
+    // The noise split needs scan matching independent of the wheels: none with their prior,
+    // one over the same short relations without it.
+    assert_eq!(scores.noise_split, None);
+    assert!(metrics.contains("noise split    none"), "{metrics}");
+    let mut alone = options.clone();
+    alone.config.prior = MotionPrior2::ConstantVelocity;
+    let report = run_clf_odometry(&input, &tmp.join("alone"), &alone).expect("run");
+    let scores = report.scores.expect("relations given");
+    let split = scores.noise_split.expect("scan matching alone");
+    assert_eq!(split.count, scores.scan_matching.short.translation.count);
+    let metrics = std::fs::read_to_string(tmp.join("alone/metrics.txt")).expect("metrics");
+    let header = format!(
+        "noise split    <= 5 s n={} (three-cornered hat",
+        split.count
+    );
+    assert!(metrics.contains(&header), "{metrics}");
     std::fs::remove_dir_all(&tmp).ok();
 }
 
