@@ -197,12 +197,16 @@ impl LikelihoodGrid {
         let h = 1usize << (level - 1);
         let width = below_width + h;
         // Index X of this level holds the blocks below at X - h and X (`BlockMaxima`'s shift).
+        // In runs, so that the middle one, where both blocks are inside, vectorises: every
+        // value is at least the floor, which stands for a block outside.
+        let inside = h.min(below_width);
         rows.clear();
         for row in below.chunks_exact(below_width) {
-            rows.extend((0..width).map(|x| {
-                let left = x.checked_sub(h).map_or(self.floor, |x| row[x]);
-                left.max(row.get(x).copied().unwrap_or(self.floor))
-            }));
+            rows.extend_from_slice(&row[..inside]);
+            rows.resize(rows.len() + h - inside, self.floor);
+            let both = row[..below_width - inside].iter().zip(&row[inside..]);
+            rows.extend(both.map(|(left, right)| left.max(*right)));
+            rows.extend_from_slice(&row[below_width - inside..]);
         }
         let below_height = rows.len() / width;
         let height = below_height + h;
@@ -224,18 +228,23 @@ impl LikelihoodGrid {
         }
     }
 
-    /// The largest value of the cells `[x, x + 2^level) x [y, y + 2^level)` (level 0: the
-    /// value of cell `(x, y)`).
-    fn bound(&self, level: u32, x: i64, y: i64) -> f32 {
-        let Some(maxima) = level
+    /// The values of `level` (level 0: the cells), looked up once for the many points a block
+    /// sums.
+    fn level(&self, level: u32) -> Level<'_> {
+        let (values, width, height, shift) = match level
             .checked_sub(1)
             .and_then(|l| self.maxima.get(l as usize))
-        else {
-            return self.value(x, y);
+        {
+            Some(m) => (&m.values[..], m.width, m.height, m.side as i64 - 1),
+            None => (&self.values[..], self.width, self.height, 0),
         };
-        let shift = maxima.side as i64 - 1;
-        let (w, h) = (maxima.width, maxima.height);
-        cell_value(&maxima.values, w, h, x + shift, y + shift).unwrap_or(self.floor)
+        Level {
+            values,
+            width,
+            height,
+            shift,
+            floor: self.floor,
+        }
     }
 
     /// The side lengths of the grid along x and y, m.
@@ -302,9 +311,10 @@ impl LikelihoodGrid {
             .collect();
         let side = 2 * n + 1;
         let block_score = |level: u32, k: i64, i: i64, j: i64| {
+            let values = self.level(level);
             let points: f32 = cells[(k + m) as usize]
                 .iter()
-                .fold(0.0, |sum, &(x, y)| sum + self.bound(level, x + i, y + j));
+                .fold(0.0, |sum, &(x, y)| sum + values.bound(x + i, y + j));
             f64::from(points)
         };
         let pose_score = |k: i64, i: i64, j: i64| block_score(0, k, i, j) - prior.offset(i, j, k);
@@ -470,6 +480,25 @@ impl Ord for Block {
 }
 
 /// The value at `(x, y)` of a row-major array of `width` x `height` cells, `None` outside it.
+/// One level of a [`LikelihoodGrid`]: its cells' values or a level of block maxima.
+struct Level<'a> {
+    values: &'a [f32],
+    width: usize,
+    height: usize,
+    /// The shift of the block maxima's index ([`BlockMaxima`]), cells; 0 for the cells.
+    shift: i64,
+    floor: f32,
+}
+
+impl Level<'_> {
+    /// The largest value of the cells `[x, x + 2^level) x [y, y + 2^level)` (level 0: the
+    /// value of cell `(x, y)`).
+    fn bound(&self, x: i64, y: i64) -> f32 {
+        let (w, h) = (self.width, self.height);
+        cell_value(self.values, w, h, x + self.shift, y + self.shift).unwrap_or(self.floor)
+    }
+}
+
 fn cell_value(values: &[f32], width: usize, height: usize, x: i64, y: i64) -> Option<f32> {
     let inside = x >= 0 && y >= 0 && (x as usize) < width && (y as usize) < height;
     inside.then(|| values[y as usize * width + x as usize])
@@ -479,9 +508,20 @@ fn cell_value(values: &[f32], width: usize, height: usize, x: i64, y: i64) -> Op
 /// `cell` (m).
 fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i64, i64) {
     (
-        ((p.x - origin.x) / cell).floor() as i64,
-        ((p.y - origin.y) / cell).floor() as i64,
+        floor_index((p.x - origin.x) / cell),
+        floor_index((p.y - origin.y) / cell),
     )
+}
+
+/// `v.floor() as i64` (saturating, NaN 0) without the call to `floor` that a baseline x86-64
+/// target makes: the search takes the cell of every scan point at every heading it tries.
+fn floor_index(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
 }
 
 #[cfg(test)]
@@ -550,6 +590,28 @@ mod tests {
         across: 10.0,
         heading: 10.0,
     };
+
+    #[test]
+    fn floor_index_is_the_saturating_floor() {
+        let near = (-400..=400).map(|k| f64::from(k) * 0.0125);
+        let edges = [
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            1.0 - f64::EPSILON,
+            -1.0 + f64::EPSILON,
+            4.5e15 + 0.5,
+            -4.5e15 - 0.5,
+            1e19,
+            -1e19,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for v in near.chain(edges) {
+            assert_eq!(floor_index(v), v.floor() as i64, "{v}");
+        }
+    }
 
     #[test]
     fn a_map_point_scores_zero_and_far_points_the_floor() {
@@ -632,7 +694,11 @@ mod tests {
                         .flat_map(|dy| (0..side).map(move |dx| (dx, dy)))
                         .map(|(dx, dy)| grid.value(x + dx, y + dy))
                         .fold(f32::NEG_INFINITY, f32::max);
-                    assert_eq!(grid.bound(level, x, y), max, "level {level} at ({x}, {y})");
+                    assert_eq!(
+                        grid.level(level).bound(x, y),
+                        max,
+                        "level {level} at ({x}, {y})"
+                    );
                 }
             }
         }
