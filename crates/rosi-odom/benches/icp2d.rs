@@ -5,11 +5,11 @@
 //!
 //! Prints, per prior, the median, mean, 90th and 99th percentiles and the largest time per scan,
 //! over the whole log and over its first 1000 scans. A scan's time is the median of its times
-//! in `--passes` runs of the log (default 3), each from a fresh state: the runs are
-//! deterministic, so each pass does the same work at each scan, and the median sets aside a
-//! pass preempted on a shared machine. Where the time goes varies from scan to scan (a keyframe
-//! remakes the map, a failed match searches the headings), so these are quantiles over scans,
-//! not over repetitions of one scan.
+//! in `--passes` runs of the log (default 5), each from a fresh state, the two priors' runs
+//! taking turns: the runs are deterministic, so each pass does the same work at each scan, and
+//! the median sets aside a pass preempted on a shared machine. Where the time goes varies from
+//! scan to scan (a keyframe remakes the map, a failed match searches the headings), so these
+//! are quantiles over scans, not over repetitions of one scan.
 //!
 //! `taskset -c 0 cargo bench -p rosi-odom --bench icp2d [-- --passes N]`; skips without the data.
 
@@ -58,13 +58,13 @@ fn row(times: &[f64]) -> String {
     )
 }
 
-/// `--passes N` (cargo bench adds `--bench`); anything else is refused.
+/// `--passes N`. Other arguments are left alone with a note: `cargo bench -p rosi-odom -- ...`
+/// hands the criterion benches' options (and `--bench`) to this one too.
 fn passes() -> Result<usize, String> {
-    let mut passes = 3;
+    let mut passes = 5;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         match arg.as_str() {
-            "--bench" => {}
             "--passes" => {
                 passes = args
                     .next()
@@ -72,7 +72,8 @@ fn passes() -> Result<usize, String> {
                     .filter(|&n| n > 0)
                     .ok_or("--passes needs a positive count")?;
             }
-            other => return Err(format!("unknown argument {other} (only --passes N)")),
+            "--bench" => {}
+            other => eprintln!("icp2d bench: {other} left alone (this bench takes --passes N)"),
         }
     }
     Ok(passes)
@@ -106,22 +107,32 @@ fn main() -> ExitCode {
         "{:<40} {:>7} {:>7} {:>7} {:>7} {:>8}",
         "", "median", "mean", "p90", "p99", "max"
     );
-    for (name, prior, odometry) in [
+    let max_range = log.max_range().min(Odometry2dConfig::default().max_range);
+    let benches = [
         ("odom2d_scan_aces", MotionPrior2::WheelOdometry, &wheels),
         (
             "odom2d_scan_aces_laser_only",
             MotionPrior2::ConstantVelocity,
             &laser_only,
         ),
-    ] {
+    ]
+    .map(|(name, prior, odometry)| {
         let config = Odometry2dConfig {
             prior,
-            max_range: log.max_range().min(Odometry2dConfig::default().max_range),
+            max_range,
             ..Odometry2dConfig::default()
         };
-        let runs: Vec<Vec<f64>> = (0..passes)
-            .map(|_| run_times(&config, &log.scans, odometry))
-            .collect();
+        (name, config, odometry)
+    });
+    // The passes of the two priors take turns, so that a slow spell of a shared machine falls
+    // on both.
+    let mut runs: Vec<Vec<Vec<f64>>> = vec![Vec::new(); benches.len()];
+    for _ in 0..passes {
+        for ((_, config, odometry), r) in benches.iter().zip(&mut runs) {
+            r.push(run_times(config, &log.scans, odometry));
+        }
+    }
+    for ((name, _, _), runs) in benches.iter().zip(&runs) {
         let times: Vec<f64> = (0..log.scans.len())
             .map(|k| {
                 let mut t: Vec<f64> = runs.iter().map(|r| r[k]).collect();
