@@ -479,7 +479,6 @@ impl Ord for Block {
     }
 }
 
-/// The value at `(x, y)` of a row-major array of `width` x `height` cells, `None` outside it.
 /// One level of a [`LikelihoodGrid`]: its cells' values or a level of block maxima.
 struct Level<'a> {
     values: &'a [f32],
@@ -491,14 +490,15 @@ struct Level<'a> {
 }
 
 impl Level<'_> {
-    /// The largest value of the cells `[x, x + 2^level) x [y, y + 2^level)` (level 0: the
-    /// value of cell `(x, y)`).
+    /// The largest value of the cells `[x, x + 2^level) x [y, y + 2^level)` of this level
+    /// (level 0: the value of cell `(x, y)`).
     fn bound(&self, x: i64, y: i64) -> f32 {
         let (w, h) = (self.width, self.height);
         cell_value(self.values, w, h, x + self.shift, y + self.shift).unwrap_or(self.floor)
     }
 }
 
+/// The value at `(x, y)` of a row-major array of `width` x `height` cells, `None` outside it.
 fn cell_value(values: &[f32], width: usize, height: usize, x: i64, y: i64) -> Option<f32> {
     let inside = x >= 0 && y >= 0 && (x as usize) < width && (y as usize) < height;
     inside.then(|| values[y as usize * width + x as usize])

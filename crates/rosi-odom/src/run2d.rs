@@ -500,16 +500,16 @@ pub fn run_clf_odometry(
             scan_matching: RelationsSummary::evaluate(&result.scan_matching, &r),
             wheel_odometry: RelationsSummary::evaluate(&result.wheel_odometry, &r),
             ground_truth_triangles: triangle_inconsistency(&r),
-            noise_split: (config.prior == MotionPrior2::ConstantVelocity && !no_wheels)
-                .then(|| {
-                    three_cornered_hat(
-                        &result.scan_matching,
-                        &result.wheel_odometry,
-                        &r,
-                        SHORT_RELATION_S,
-                    )
-                })
-                .flatten(),
+            noise_split: if config.prior == MotionPrior2::ConstantVelocity && !no_wheels {
+                three_cornered_hat(
+                    &result.scan_matching,
+                    &result.wheel_odometry,
+                    &r,
+                    SHORT_RELATION_S,
+                )
+            } else {
+                None
+            },
         }),
     };
     let metrics = out_dir.join("metrics.txt");
