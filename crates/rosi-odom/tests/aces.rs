@@ -118,7 +118,8 @@ fn aces_scan_matching_against_the_targets() {
 /// Met in each: short relations 0.30 deg (target 0.5 deg), all relations 0.59-0.75 deg
 /// (target 1.2 deg). Not met: short relations 0.035-0.036 m (target 0.03 m; the wheel prior's
 /// 0.033 m is near the ground truth's own inconsistency, see above); all relations 0.127, 0.202,
-/// 0.147 and 0.188 m (target 0.17 m), asserted at the figures reached.
+/// 0.147 and 0.188 m (target 0.17 m), asserted at the figures reached (over twelve starts
+/// 0.127-0.363 m, mean 0.186 m, seven above 0.17 m).
 ///
 /// Where the match from the correlative search fails (too few correspondences: the robot
 /// faces clutter at 1 m at 579.9 s; a 3 s gap in which it turns 80 degrees at 610-613 s), the
