@@ -693,8 +693,8 @@ mod tests {
     /// After a 2 s gap in which the robot moved 3 m and turned 69 degrees, beyond the window
     /// around the constant-velocity prediction (standing still), the heading search's reach
     /// and ICP's capture, the search of every pose within reach places the scan; with it off
-    /// (`laser_only_gap` infinite) the scan is not placed at its pose, nor by a search of
-    /// every heading alone.
+    /// (`laser_only_gap` infinite) the scan is not placed at its pose. (Nor was it, checked by
+    /// editing the search, with the translations left to the window: every heading alone.)
     ///
     /// The scans see all around (360 beams), so that the map holds the whole room: of a
     /// 180-degree view, the turned scan fits the half of the room first seen better at a
@@ -704,11 +704,10 @@ mod tests {
     fn after_a_gap_every_pose_within_reach_is_searched() {
         let start = Pose2::new(2.0, 1.0, 0.0);
         let turned = Pose2::new(-1.0, 0.5, 1.2);
-        let run = |laser_only_gap: f64, max_speed: f64| {
+        let run = |laser_only_gap: f64| {
             let mut odom = Odometry2d::new(Odometry2dConfig {
                 prior: MotionPrior2::ConstantVelocity,
                 laser_only_gap,
-                max_speed,
                 ..Odometry2dConfig::default()
             });
             let still = boxed_room_ranges_around(&start, 360);
@@ -721,7 +720,7 @@ mod tests {
             (r, odom.pose())
         };
         let gap = Odometry2dConfig::default().laser_only_gap;
-        let (r, pose) = run(gap, 2.0);
+        let (r, pose) = run(gap);
         r.expect("placed");
         // The odometry frame is the first scan's pose.
         let truth = se2::between(&start, &turned);
@@ -730,7 +729,7 @@ mod tests {
             off(&pose) < 0.02 && (pose.yaw - truth.yaw).abs() < 0.01,
             "{pose:?}"
         );
-        let (r, pose) = run(f64::INFINITY, 2.0);
+        let (r, pose) = run(f64::INFINITY);
         assert!(off(&pose) > 0.5, "{r:?} {pose:?}");
     }
 
