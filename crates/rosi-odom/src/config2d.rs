@@ -112,6 +112,10 @@ impl Parameters for Odometry2dConfig {
         let gap = |v: f64| v >= 0.0;
         let reason = "must be at least 0 (inf: never)";
         require("laser_only_gap", self.laser_only_gap, gap, reason)?;
+        positive(
+            "laser_only_gap_heading_step",
+            self.laser_only_gap_heading_step,
+        )?;
         let l = &self.likelihood;
         positive("likelihood.cell", l.cell)?;
         positive("likelihood.sigma", l.sigma)?;
@@ -165,6 +169,10 @@ mod tests {
             ("max_speed = 0.0", "max_speed"),
             ("velocity_baseline = nan", "velocity_baseline"),
             ("laser_only_gap = -0.5", "laser_only_gap"),
+            (
+                "laser_only_gap_heading_step = 0.0",
+                "laser_only_gap_heading_step",
+            ),
             ("min_range = 50.0", "max_range"),
             ("keyframes = 0", "keyframes"),
             ("normal_neighbours = 2", "normal_neighbours"),

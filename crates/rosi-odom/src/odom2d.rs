@@ -65,9 +65,17 @@ pub struct Odometry2dConfig {
     /// [`crate::run2d::calibrate_laser_offset`] measures it from a log.
     pub laser_offset: Vector2<f64>,
     /// Without wheel odometry each scan is first placed by a correlative search of this window
-    /// around the constant-velocity prediction, then refined by ICP. Default +-0.25 m and +-25
-    /// degrees every degree: a turn rate that changes by the `aces` robot's largest 1.7 rad/s
-    /// within a 0.2 s scan period moves the heading 19 degrees from the prediction.
+    /// around the constant-velocity prediction, then refined by ICP. Default +-0.25 m (every
+    /// 5 cm cell) and +-25 degrees every 0.25 degree: a turn rate that changes by the `aces`
+    /// robot's largest 1.7 rad/s within a 0.2 s scan period moves the heading 19 degrees from
+    /// the prediction. In a corridor the heading and the placement along it go together (at
+    /// 1084.46 s on `aces` the likeliest placement moves 0.22 m along per degree of heading,
+    /// from the far end's clutter at 10 m), so a heading step of a degree put the search up to
+    /// 0.11 m off along the corridor, where point-to-line ICP, sliding along the walls, does
+    /// not bring it back. A quarter degree keeps that within a cell. Over twelve starts a scan
+    /// apart all relations went from 0.127-0.363 m (mean 0.186 m) to 0.122-0.199 m (mean
+    /// 0.147 m); half a degree gave a mean of 0.173 m, an eighth 0.155 m. It doubles the
+    /// laser-only time per scan.
     pub laser_only_window: SearchWindow,
     /// Without wheel odometry, a scan more than this after the one before it (s) is also
     /// placed by a search of every pose the robot can have reached since: every heading
@@ -83,6 +91,11 @@ pub struct Odometry2dConfig {
     /// 14.8 m), and at every scan (0) made 8 false matches on `aces` (all relations 0.127 ->
     /// 0.162 m).
     pub laser_only_gap: f64,
+    /// Step between the headings of that search, rad. Default 1 degree, coarser than the
+    /// window's: it tries up to a half turn, and ICP refines its pose. At the window's quarter
+    /// degree `intel` laser-only took 58 s instead of 25 s and ended 0.44 m from its start
+    /// (0.41 m at a degree).
+    pub laser_only_gap_heading_step: f64,
     /// The map's likelihood grid for that search.
     pub likelihood: LikelihoodModel,
     /// Standard deviation of a range reading, m (weighs the prior against the points).
@@ -134,9 +147,10 @@ impl Default for Odometry2dConfig {
             laser_only_window: SearchWindow {
                 half_translation: 0.25,
                 half_heading: 25f64.to_radians(),
-                heading_step: 1f64.to_radians(),
+                heading_step: 0.25f64.to_radians(),
             },
             laser_only_gap: MIN_BOUND_INTERVAL,
+            laser_only_gap_heading_step: 1f64.to_radians(),
             likelihood: LikelihoodModel::default(),
             range_sigma: 0.015,
             max_speed: 2.0,
@@ -492,7 +506,8 @@ impl Odometry2d {
 
     /// Without wheel odometry, more than [`Odometry2dConfig::laser_only_gap`] (`dt`, s) after
     /// the last scan: the match from the correlative search of every heading within
-    /// `max_turn_rate * dt` of the prediction (no heading prior) and every translation within
+    /// `max_turn_rate * dt` of the prediction (every `laser_only_gap_heading_step`, no heading
+    /// prior) and every translation within
     /// `max_speed * dt` of it (up to half the grid), if the scan is likelier under it than at
     /// `kept` on the search's grid.
     fn gap_match(
@@ -513,7 +528,7 @@ impl Odometry2d {
         let window = SearchWindow {
             half_translation: c.laser_only_window.half_translation.max(reach),
             half_heading: (c.max_turn_rate * dt).min(std::f64::consts::PI),
-            ..c.laser_only_window
+            heading_step: c.laser_only_gap_heading_step,
         };
         let free = PriorSigma2 {
             heading: f64::INFINITY,

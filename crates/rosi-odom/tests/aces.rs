@@ -115,11 +115,14 @@ fn aces_scan_matching_against_the_targets() {
 /// Scan matching alone (no wheel odometry: each scan placed by the correlative search around
 /// the constant-velocity prediction, then ICP), in four runs started a scan apart.
 ///
-/// Met in each: short relations 0.30 deg (target 0.5 deg), all relations 0.59-0.75 deg
+/// Met in each: short relations 0.29-0.31 deg (target 0.5 deg), all relations 0.59-0.65 deg
 /// (target 1.2 deg). Not met: short relations 0.035-0.036 m (target 0.03 m; the wheel prior's
-/// 0.033 m is near the ground truth's own inconsistency, see above); all relations 0.127, 0.202,
-/// 0.147 and 0.188 m (target 0.17 m), asserted at the figures reached (over twelve starts
-/// 0.127-0.363 m, mean 0.186 m, seven above 0.17 m).
+/// 0.033 m is near the ground truth's own inconsistency, see above); all relations 0.143,
+/// 0.150, 0.132 and 0.171 m (target 0.17 m), asserted at the figures reached (over twelve
+/// starts 0.122-0.199 m, mean 0.147 m, two above 0.17 m; with the search's headings every
+/// degree instead of every quarter degree, 0.127-0.363 m, mean 0.186 m, seven above: a
+/// corridor at 1084-1091 s where the search landed up to 0.11 m off along the corridor and
+/// ICP slid on from there, see `Odometry2dConfig::laser_only_window`).
 ///
 /// Where the match from the correlative search fails (too few correspondences: the robot
 /// faces clutter at 1 m at 579.9 s; a 3 s gap in which it turns 80 degrees at 610-613 s), the
@@ -151,16 +154,16 @@ fn aces_scan_matching_alone_against_the_targets() {
             "start {skip}: {text}"
         );
         assert!(r.short.translation.mean < 0.037, "start {skip}: {text}");
-        assert!(r.all.translation.mean < 0.21, "start {skip}: {text}");
+        assert!(r.all.translation.mean < 0.18, "start {skip}: {text}");
     }
     // The short relations' disagreement split among the ground truth, scan matching alone and
     // the wheel odometry (logged, and synchronised with the scans), all three independent but
     // for the ground truth's mapper having used the same scans, which shrinks its share. The
-    // ground truth's own spread along the heading is 0.039 m with either wheel odometry, larger
-    // than the scan matching's in every component (0.022 m, 0.009 m, 0.20 deg): with that
-    // spread alone, exact relative poses would score about 0.031-0.036 m on the short relations
-    // (0.036 m were its errors normal; the scores' own ratio of mean to normal spread gives
-    // 0.031 m), over the target of 0.03 m.
+    // ground truth's own spread along the heading is 0.038-0.039 m with either wheel odometry,
+    // larger than the scan matching's in every component (0.020-0.022 m, 0.010 m, 0.16-0.22
+    // deg): with that spread alone, exact relative poses would score about 0.031-0.036 m on
+    // the short relations (0.036 m were its errors normal; the scores' own ratio of mean to
+    // normal spread gives 0.031 m), over the target of 0.03 m.
     let synced = synchronised_wheel_odometry(&log, LASER_LATENCY_S);
     for wheels in [&run.wheel_odometry, &synced] {
         let split = three_cornered_hat(&run.scan_matching, wheels, &relations, SHORT_RELATION_S)
@@ -241,9 +244,10 @@ fn intel_runs_on_the_logged_odometry() {
 }
 
 /// `intel` on scan matching alone (constant-velocity prior, each scan placed by the correlative
-/// search): the path is 518 m, within 10 % of the logged wheel odometry's 508 m (scan matching
+/// search): the path is 517 m, within 10 % of the logged wheel odometry's 508 m (scan matching
 /// with the wheels: 514 m, ending 0.29 m from its start), no match is rejected as implausible,
-/// and the end is 0.22 m from the start. Without the search of every pose within reach after
+/// and the end is 0.41 m from the start (0.22 m with the window's headings every degree, not
+/// every quarter degree). Without the search of every pose within reach after
 /// a gap over 0.5 s (`laser_only_gap`; the log has 1409) the end was 26.4 m from the start,
 /// with headings alone 7.2 m; with the velocity of each scan's last increment
 /// (`velocity_baseline` 0, the stamps' errors in every velocity) the path was 1301 m, 297
