@@ -448,15 +448,8 @@ impl Odometry2d {
                 None => Err(NoEstimate2::TooFewPoints { valid: 0 }),
             }
         };
-        // After a gap, the search of every pose the robot can have reached, where the
-        // scan is likelier under its match than under the window's (or the window's pose),
-        // and that match is plausible.
-        let kept = result.as_ref().map_or(prior.pose, |m| m.pose);
-        let result = searched
-            .and_then(|_| self.gap_match(&points, &predicted, &sigma, dt, &kept))
-            .and_then(|wide| self.plausible(wide, dt).ok())
-            .map_or(result, Ok);
-        let new_pose = match &result {
+        // The pose the state takes after `result`.
+        let taken = |result: &Result<Match2, NoEstimate2>| match result {
             Ok(m) => m.pose,
             // The scene did not fix a match from the search's pose, the likeliest of its
             // window (or the prediction where there was no search).
@@ -464,6 +457,15 @@ impl Odometry2d {
             // A false minimum or too few points: the prediction.
             Err(_) => predicted,
         };
+        // After a gap, the search of every pose the robot can have reached, where the
+        // scan is likelier under its match than under the pose the state would take without
+        // it, and that match is plausible.
+        let kept = taken(&result);
+        let result = searched
+            .and_then(|_| self.gap_match(&points, &predicted, &sigma, dt, &kept))
+            .and_then(|wide| self.plausible(wide, dt).ok())
+            .map_or(result, Ok);
+        let new_pose = taken(&result);
         self.pose = new_pose;
         self.recent.push_back((time, new_pose));
         // NaN and negative baselines are 0 (`max` takes the number).
@@ -509,7 +511,7 @@ impl Odometry2d {
     /// `max_turn_rate * dt` of the prediction (every `laser_only_gap_heading_step`, no heading
     /// prior) and every translation within
     /// `max_speed * dt` of it (up to half the grid), if the scan is likelier under it than at
-    /// `kept` on the search's grid.
+    /// `kept`, the pose the state takes without it, on the search's grid.
     fn gap_match(
         &self,
         points: &[Point2<f64>],
