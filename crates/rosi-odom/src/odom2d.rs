@@ -74,8 +74,8 @@ pub struct Odometry2dConfig {
     /// 0.11 m off along the corridor, where point-to-line ICP, sliding along the walls, does
     /// not bring it back. A quarter degree keeps that within a cell. Over twelve starts a scan
     /// apart all relations went from 0.127-0.363 m (mean 0.186 m) to 0.122-0.199 m (mean
-    /// 0.147 m); half a degree gave a mean of 0.173 m, an eighth 0.155 m. It doubles the
-    /// laser-only time per scan.
+    /// 0.147 m); half a degree gave a mean of 0.173 m, an eighth 0.155 m. It costs time: the
+    /// laser-only bench's median went from 0.36 to 0.83 ms per scan.
     pub laser_only_window: SearchWindow,
     /// Without wheel odometry, a scan more than this after the one before it (s) is also
     /// placed by a search of every pose the robot can have reached since: every heading
