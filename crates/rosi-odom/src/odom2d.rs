@@ -509,9 +509,9 @@ impl Odometry2d {
     /// Without wheel odometry, more than [`Odometry2dConfig::laser_only_gap`] (`dt`, s) after
     /// the last scan: the match from the correlative search of every heading within
     /// `max_turn_rate * dt` of the prediction (every `laser_only_gap_heading_step`, no heading
-    /// prior) and every translation within
-    /// `max_speed * dt` of it (up to half the grid), if the scan is likelier under it than at
-    /// `kept`, the pose the state takes without it, on the search's grid.
+    /// prior) and every translation within `max_speed * dt` of it (up to half the grid), if
+    /// the scan is likelier under it than at `kept`, the pose the state takes without it, on
+    /// the search's grid.
     fn gap_match(
         &self,
         points: &[Point2<f64>],
