@@ -26,8 +26,14 @@ use std::f64::consts::PI;
 use crate::config::{
     OdomConfigError, Parameters, count, non_negative, positive, range_limits, require,
 };
+use crate::correlative::MAX_HEADINGS;
 use crate::icp2d::PriorSigma2;
 use crate::odom2d::Odometry2dConfig;
+
+/// Headings a correlative search of `half` (rad) either way every `step` (rad) tries.
+fn headings(half: f64, step: f64) -> f64 {
+    2.0 * (half / step).round() + 1.0
+}
 
 /// Checks that the three deviations of a prior, whose fields are named `name`, are positive.
 fn sigma(name: [&'static str; 3], s: &PriorSigma2) -> Result<(), OdomConfigError> {
@@ -41,7 +47,8 @@ impl Parameters for Odometry2dConfig {
     /// means "every scan" or "no window"; `laser_only_gap` may also be infinite: never), the
     /// correspondence distances and the ranges ordered, at least 3 correspondences (one per
     /// degree of freedom) and 3 neighbours of a normal, at most a half turn of heading window,
-    /// a finite laser offset.
+    /// heading steps that make at most [`MAX_HEADINGS`] headings a search (the gap search's
+    /// reaching a half turn either way), a finite laser offset.
     fn validate(&self) -> Result<(), OdomConfigError> {
         let icp = &self.icp;
         positive(
@@ -109,12 +116,25 @@ impl Parameters for Odometry2dConfig {
             "must lie in [0, pi] rad",
         )?;
         positive("laser_only_window.heading_step", w.heading_step)?;
+        let half = w.half_heading;
+        require(
+            "laser_only_window.heading_step",
+            w.heading_step,
+            |step| headings(half, step) <= MAX_HEADINGS as f64,
+            "makes more than correlative::MAX_HEADINGS (16384) headings in the window",
+        )?;
         let gap = |v: f64| v >= 0.0;
         let reason = "must be at least 0 (inf: never)";
         require("laser_only_gap", self.laser_only_gap, gap, reason)?;
         positive(
             "laser_only_gap_heading_step",
             self.laser_only_gap_heading_step,
+        )?;
+        require(
+            "laser_only_gap_heading_step",
+            self.laser_only_gap_heading_step,
+            |step| headings(PI, step) <= MAX_HEADINGS as f64,
+            "makes more than correlative::MAX_HEADINGS (16384) headings in a half turn either way",
         )?;
         let l = &self.likelihood;
         positive("likelihood.cell", l.cell)?;
@@ -172,6 +192,14 @@ mod tests {
             (
                 "laser_only_gap_heading_step = 0.0",
                 "laser_only_gap_heading_step",
+            ),
+            (
+                "laser_only_gap_heading_step = 1e-6",
+                "laser_only_gap_heading_step",
+            ),
+            (
+                "[laser_only_window]\nhalf_translation = 0.2\nhalf_heading = 0.4\nheading_step = 1e-6",
+                "laser_only_window.heading_step",
             ),
             ("min_range = 50.0", "max_range"),
             ("keyframes = 0", "keyframes"),

@@ -99,6 +99,10 @@ const MAX_LEVEL: u32 = 3;
 /// most 80 m across); a map wider than this is not gridded.
 const MAX_SIDE: usize = 4000;
 
+/// Most headings [`LikelihoodGrid::search`] tries: 16384, a full turn every 0.022 degree. The
+/// cells of a 180-point scan at that many headings take 47 MB.
+pub const MAX_HEADINGS: usize = 1 << 14;
+
 impl LikelihoodGrid {
     /// The grid of `map` (world points, m); `None` for an empty map, a non-positive or
     /// non-finite model, or a map wider than 4000 cells.
@@ -275,8 +279,8 @@ impl LikelihoodGrid {
     /// about `predicted` (which only breaks ties where the scene leaves the pose free, such as
     /// along a corridor). Translations are tried every grid cell, headings every
     /// `window.heading_step`; of equal scores the first in the order (heading, y, x), each
-    /// ascending, is kept. `None` for an empty scan, or a window that is not finite or wider
-    /// than the largest grid.
+    /// ascending, is kept. `None` for an empty scan, or a window that is not finite, wider
+    /// than the largest grid or of more than [`MAX_HEADINGS`] headings.
     pub fn search(
         &self,
         scan: &[Point2<f64>],
@@ -298,6 +302,9 @@ impl LikelihoodGrid {
         }
         let m = (window.half_heading.clamp(0.0, std::f64::consts::PI) / window.heading_step).round()
             as i64;
+        if 2 * m + 1 > MAX_HEADINGS as i64 {
+            return None;
+        }
         let prior = Prior::new(predicted.yaw, c, window.heading_step, sigma);
         // The cell of each point at each heading, with the translation (0, 0).
         let cells: Vec<Vec<(i64, i64)>> = (-m..=m)
@@ -809,6 +816,12 @@ mod tests {
             ..window
         };
         assert!(grid.search(&scan, &pose, &huge, &WIDE).is_none());
+        let fine = SearchWindow {
+            half_heading: std::f64::consts::PI,
+            heading_step: std::f64::consts::PI / MAX_HEADINGS as f64,
+            ..window
+        };
+        assert!(grid.search(&scan, &pose, &fine, &WIDE).is_none());
         assert!(grid.search(&scan, &pose, &window, &WIDE).is_some());
     }
 }
