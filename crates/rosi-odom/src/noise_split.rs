@@ -16,7 +16,6 @@ use std::fmt;
 use rosi_kinematics::{Pose2, wrap_angle};
 
 use crate::relations::Relation;
-use crate::se2;
 use crate::trajectory::Trajectory;
 
 /// The spreads (standard deviations) of one measurement's relation errors, per component of the
@@ -79,13 +78,13 @@ pub fn three_cornered_hat(
     relations: &[Relation],
     max_dt: f64,
 ) -> Option<NoiseSplit> {
-    let relative = |t: &Trajectory, r: &Relation| -> Option<Pose2> {
-        Some(se2::between(&t.at(r.t1)?.planar(), &t.at(r.t2)?.planar()))
-    };
     let triples: Vec<[Pose2; 3]> = relations
         .iter()
-        .filter(|r| (r.t2 - r.t1).abs() <= max_dt)
-        .filter_map(|r| Some([r.delta.planar(), relative(first, r)?, relative(second, r)?]))
+        .filter(|r| r.within(max_dt))
+        .filter_map(|r| {
+            let measured = |t: &Trajectory| Some(r.measured_by(t)?.planar());
+            Some([r.delta.planar(), measured(first)?, measured(second)?])
+        })
         .collect();
     if triples.len() < 3 {
         return None;
@@ -130,6 +129,7 @@ pub fn three_cornered_hat(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::se2;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Normal};

@@ -24,6 +24,24 @@ pub struct Relation {
     pub delta: Pose,
 }
 
+impl Relation {
+    /// Whether the relation spans at most `max_dt` (s).
+    pub fn within(&self, max_dt: f64) -> bool {
+        (self.t2 - self.t1).abs() <= max_dt
+    }
+
+    /// The relative pose `trajectory` measures over the relation, `inverse(pose(t1)) *
+    /// pose(t2)` with the poses interpolated; `None` where a time falls outside it.
+    pub fn measured_by(&self, trajectory: &Trajectory) -> Option<Pose> {
+        Some(
+            trajectory
+                .at(self.t1)?
+                .inverse()
+                .compose(&trajectory.at(self.t2)?),
+        )
+    }
+}
+
 /// Parses a relations file: lines `t1 t2 x y z roll pitch yaw`; blank and `#` lines skipped.
 pub fn parse_relations(reader: impl BufRead) -> Result<Vec<Relation>, OdomError> {
     let mut out = Vec::new();
@@ -99,12 +117,12 @@ pub fn evaluate_relations(
 ) -> RelationsReport {
     let mut errors = Vec::new();
     let mut skipped = 0;
-    for r in relations.iter().filter(|r| (r.t2 - r.t1).abs() <= max_dt) {
-        let (Some(a), Some(b)) = (trajectory.at(r.t1), trajectory.at(r.t2)) else {
+    for r in relations.iter().filter(|r| r.within(max_dt)) {
+        let Some(estimate) = r.measured_by(trajectory) else {
             skipped += 1;
             continue;
         };
-        errors.push(relation_error(&a.inverse().compose(&b), &r.delta));
+        errors.push(relation_error(&estimate, &r.delta));
     }
     RelationsReport::from_errors(&errors, skipped)
 }
