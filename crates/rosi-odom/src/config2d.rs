@@ -26,13 +26,20 @@ use std::f64::consts::PI;
 use crate::config::{
     OdomConfigError, Parameters, count, non_negative, positive, range_limits, require,
 };
-use crate::correlative::MAX_HEADINGS;
+use crate::correlative::{MAX_HEADINGS, SearchWindow};
 use crate::icp2d::PriorSigma2;
 use crate::odom2d::Odometry2dConfig;
 
-/// Headings a correlative search of `half` (rad) either way every `step` (rad) tries.
-fn headings(half: f64, step: f64) -> f64 {
-    2.0 * (half / step).round() + 1.0
+/// Checks that the heading step of `window`, a field named `field`, is positive and makes at
+/// most [`MAX_HEADINGS`] headings, `reason` saying where.
+fn heading_step(
+    field: &'static str,
+    window: &SearchWindow,
+    reason: &'static str,
+) -> Result<(), OdomConfigError> {
+    positive(field, window.heading_step)?;
+    let few = |_| window.headings() <= MAX_HEADINGS as f64;
+    require(field, window.heading_step, few, reason)
 }
 
 /// Checks that the three deviations of a prior, whose fields are named `name`, are positive.
@@ -115,25 +122,23 @@ impl Parameters for Odometry2dConfig {
             half_turn,
             "must lie in [0, pi] rad",
         )?;
-        positive("laser_only_window.heading_step", w.heading_step)?;
-        let half = w.half_heading;
-        require(
+        heading_step(
             "laser_only_window.heading_step",
-            w.heading_step,
-            |step| headings(half, step) <= MAX_HEADINGS as f64,
+            w,
             "makes more than correlative::MAX_HEADINGS (16384) headings in the window",
         )?;
         let gap = |v: f64| v >= 0.0;
         let reason = "must be at least 0 (inf: never)";
         require("laser_only_gap", self.laser_only_gap, gap, reason)?;
-        positive(
+        // The gap search's headings reach a half turn either way.
+        let gap_window = SearchWindow {
+            half_translation: 0.0,
+            half_heading: PI,
+            heading_step: self.laser_only_gap_heading_step,
+        };
+        heading_step(
             "laser_only_gap_heading_step",
-            self.laser_only_gap_heading_step,
-        )?;
-        require(
-            "laser_only_gap_heading_step",
-            self.laser_only_gap_heading_step,
-            |step| headings(PI, step) <= MAX_HEADINGS as f64,
+            &gap_window,
             "makes more than correlative::MAX_HEADINGS (16384) headings in a half turn either way",
         )?;
         let l = &self.likelihood;

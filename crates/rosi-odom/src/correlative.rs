@@ -58,6 +58,20 @@ pub struct SearchWindow {
     pub heading_step: f64,
 }
 
+impl SearchWindow {
+    /// Headings on either side of the prediction: `half_heading` (at most a half turn) over
+    /// `heading_step`, rounded.
+    fn half_headings(&self) -> f64 {
+        (self.half_heading.clamp(0.0, std::f64::consts::PI) / self.heading_step).round()
+    }
+
+    /// The headings [`LikelihoodGrid::search`] tries over this window (a float: a tiny step
+    /// makes more than any integer holds).
+    pub fn headings(&self) -> f64 {
+        2.0 * self.half_headings() + 1.0
+    }
+}
+
 /// The log-likelihood of a point at each cell of a grid over a map: `-d² / (2 sigma²)` for the
 /// distance `d` from the cell's centre to the nearest map point, `d` capped at
 /// [`LikelihoodModel::max_distance`].
@@ -270,8 +284,9 @@ impl LikelihoodGrid {
             .sum()
     }
 
+    /// The value of cell `(x, y)`, the floor outside the grid.
     fn value(&self, x: i64, y: i64) -> f32 {
-        cell_value(&self.values, self.width, self.height, x, y).unwrap_or(self.floor)
+        self.level(0).bound(x, y)
     }
 
     /// The pose of `scan` (scan-frame points, m) in `window` around `predicted` that
@@ -300,11 +315,10 @@ impl LikelihoodGrid {
         if 2 * n + 1 > MAX_SIDE as i64 {
             return None;
         }
-        let m = (window.half_heading.clamp(0.0, std::f64::consts::PI) / window.heading_step).round()
-            as i64;
-        if 2 * m + 1 > MAX_HEADINGS as i64 {
+        if window.headings() > MAX_HEADINGS as f64 {
             return None;
         }
+        let m = window.half_headings() as i64;
         let prior = Prior::new(predicted.yaw, c, window.heading_step, sigma);
         // The cell of each point at each heading, with the translation (0, 0).
         let cells: Vec<Vec<(i64, i64)>> = (-m..=m)
