@@ -104,17 +104,19 @@ struct BlockMaxima {
     values: Vec<f32>,
 }
 
-/// Levels of block maxima: blocks of 2, 4 and 8 cells (10, 20 and 40 cm by default). The
-/// search starts from blocks of the highest level, at most 4 of them at each heading in the
-/// default +-0.25 m window.
-const MAX_LEVEL: u32 = 3;
+/// Levels of block maxima: blocks of 2, 4, 8 and 16 cells (10, 20, 40 and 80 cm by default).
+/// The search starts from blocks of the highest level: one covers the default +-0.25 m window
+/// (11 cells a side) at each heading. With 8 cells as the highest, the 4 blocks that took
+/// were 72 % of the blocks scored, and a quarter of the laser-only `aces` run's time; the
+/// looser bounds of one block let twice as many headings (48 of 201) on to the level below.
+const MAX_LEVEL: u32 = 4;
 
 /// Largest grid side, cells: 4000 cells of 5 cm are 200 m (a 40 m range scanner's map is at
 /// most 80 m across); a map wider than this is not gridded.
 const MAX_SIDE: usize = 4000;
 
 /// Most headings [`LikelihoodGrid::search`] tries: 16384, a full turn every 0.022 degree. The
-/// cells of a 180-point scan at that many headings take 47 MB.
+/// cells of a 180-point scan at that many headings take 24 MB.
 pub const MAX_HEADINGS: usize = 1 << 14;
 
 impl LikelihoodGrid {
@@ -273,7 +275,7 @@ impl LikelihoodGrid {
     /// The log-likelihood of a world point.
     pub fn score(&self, p: &Point2<f64>) -> f64 {
         let (x, y) = cell_of(&self.origin, self.model.cell, p);
-        f64::from(self.value(x, y))
+        f64::from(self.value(x.into(), y.into()))
     }
 
     /// The log-likelihood of a scan (points in its own frame, m) at `pose`: the sum of its
@@ -321,7 +323,7 @@ impl LikelihoodGrid {
         let m = window.half_headings() as i64;
         let prior = Prior::new(predicted.yaw, c, window.heading_step, sigma);
         // The cell of each point at each heading, with the translation (0, 0).
-        let cells: Vec<Vec<(i64, i64)>> = (-m..=m)
+        let cells: Vec<Vec<(i32, i32)>> = (-m..=m)
             .map(|k| {
                 let yaw = predicted.yaw + k as f64 * window.heading_step;
                 let pose = Pose2::new(predicted.x, predicted.y, yaw);
@@ -333,9 +335,9 @@ impl LikelihoodGrid {
         let side = 2 * n + 1;
         let block_score = |level: u32, k: i64, i: i64, j: i64| {
             let values = self.level(level);
-            let points: f32 = cells[(k + m) as usize]
-                .iter()
-                .fold(0.0, |sum, &(x, y)| sum + values.bound(x + i, y + j));
+            let points: f32 = cells[(k + m) as usize].iter().fold(0.0, |sum, &(x, y)| {
+                sum + values.bound(i64::from(x) + i, i64::from(y) + j)
+            });
             f64::from(points)
         };
         let pose_score = |k: i64, i: i64, j: i64| block_score(0, k, i, j) - prior.offset(i, j, k);
@@ -526,23 +528,23 @@ fn cell_value(values: &[f32], width: usize, height: usize, x: i64, y: i64) -> Op
 }
 
 /// The cell holding world point `p` of a grid with lower corner `origin` and cells of side
-/// `cell` (m).
-fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i64, i64) {
+/// `cell` (m), its indices clamped to +-2^30: a cell that far is outside every grid
+/// ([`MAX_SIDE`]) at every translation of a search window, as its exact index would be.
+fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i32, i32) {
     (
-        floor_index((p.x - origin.x) / cell),
-        floor_index((p.y - origin.y) / cell),
+        floor_cell((p.x - origin.x) / cell),
+        floor_cell((p.y - origin.y) / cell),
     )
 }
 
-/// `v.floor() as i64` (saturating, NaN 0) without the call to `floor` that a baseline x86-64
-/// target makes: the search takes the cell of every scan point at every heading it tries.
-fn floor_index(v: f64) -> i64 {
-    let t = v as i64;
-    if (t as f64) > v {
-        t.saturating_sub(1)
-    } else {
-        t
-    }
+/// `v.floor()` clamped to +-2^30, NaN 0, without the call to `floor` that a baseline x86-64
+/// target makes, and in 32 bits, which that target converts two at a time: the search takes
+/// the cell of every scan point at every heading it tries.
+fn floor_cell(v: f64) -> i32 {
+    const LIMIT: f64 = (1 << 30) as f64;
+    let v = v.clamp(-LIMIT, LIMIT);
+    let t = v as i32;
+    t - i32::from(f64::from(t) > v)
 }
 
 #[cfg(test)]
@@ -589,7 +591,7 @@ mod tests {
                 for i in -n..=n {
                     let points: f32 = scan.iter().fold(0.0, |sum, p| {
                         let (x, y) = cell_of(&grid.origin, c, &se2::transform(&pose, p));
-                        sum + grid.value(x + i, y + j)
+                        sum + grid.value(i64::from(x) + i, i64::from(y) + j)
                     });
                     let score = f64::from(points) - prior.offset(i, j, k);
                     if score > best.0 {
@@ -613,7 +615,7 @@ mod tests {
     };
 
     #[test]
-    fn floor_index_is_the_saturating_floor() {
+    fn floor_cell_is_the_clamped_floor() {
         let near = (-400..=400).map(|k| f64::from(k) * 0.0125);
         let edges = [
             -0.0,
@@ -621,6 +623,10 @@ mod tests {
             -f64::MIN_POSITIVE,
             1.0 - f64::EPSILON,
             -1.0 + f64::EPSILON,
+            1073741823.5,
+            -1073741823.5,
+            1073741824.5,
+            -1073741824.5,
             4.5e15 + 0.5,
             -4.5e15 - 0.5,
             1e19,
@@ -630,7 +636,8 @@ mod tests {
             f64::NAN,
         ];
         for v in near.chain(edges) {
-            assert_eq!(floor_index(v), v.floor() as i64, "{v}");
+            let limit = f64::from(1 << 30);
+            assert_eq!(floor_cell(v), v.floor().clamp(-limit, limit) as i32, "{v}");
         }
     }
 
