@@ -3,21 +3,20 @@
 //! the map, and the best is kept. Where a local matcher started from a poor prediction (a turn
 //! begun between two scans, seen by the laser alone) slides into a wrong basin, this exhaustive
 //! search still finds the right one; [`crate::odom2d`] refines its result with point-to-line ICP.
-//! The search is a branch and bound over blocks of translations (Olson's multi-resolution
-//! search): a block's score is bounded from above by the grid's maxima over blocks of cells, and
-//! only blocks whose bound beats the best pose found so far are split, so it returns the very
-//! pose an exhaustive search would, at a fraction of the lookups.
+//! The search ([`search`]) is a branch and bound over groups of headings, then blocks of
+//! translations at each heading (Olson's multi-resolution search): a block's score is bounded
+//! from above by the grid's maxima over blocks of cells, and only blocks whose bound beats the
+//! best pose found so far are split, so it returns the very pose an exhaustive search would, at
+//! a fraction of the lookups.
 //!
 //! Frames: the map's points and the poses are in the world (odometry) frame, the scan's points
 //! in the scan frame. Units m, rad.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+mod search;
 
 use nalgebra::{Point2, Vector2};
-use rosi_kinematics::{Pose2, wrap_angle};
+use rosi_kinematics::Pose2;
 
-use crate::icp2d::PriorSigma2;
 use crate::se2;
 
 /// How a [`LikelihoodGrid`] scores a point.
@@ -290,216 +289,6 @@ impl LikelihoodGrid {
     fn value(&self, x: i64, y: i64) -> f32 {
         self.level(0).bound(x, y)
     }
-
-    /// The pose of `scan` (scan-frame points, m) in `window` around `predicted` that
-    /// maximises the scan's log-likelihood plus that of a Gaussian prior of deviations `sigma`
-    /// about `predicted` (which only breaks ties where the scene leaves the pose free, such as
-    /// along a corridor). Translations are tried every grid cell, headings every
-    /// `window.heading_step`; of equal scores the first in the order (heading, y, x), each
-    /// ascending, is kept. `None` for an empty scan, or a window that is not finite, wider
-    /// than the largest grid or of more than [`MAX_HEADINGS`] headings.
-    pub fn search(
-        &self,
-        scan: &[Point2<f64>],
-        predicted: &Pose2,
-        window: &SearchWindow,
-        sigma: &PriorSigma2,
-    ) -> Option<Pose2> {
-        let c = self.model.cell;
-        let finite = window.half_translation.is_finite()
-            && window.half_heading.is_finite()
-            && window.heading_step.is_finite()
-            && window.heading_step > 0.0;
-        if scan.is_empty() || !finite {
-            return None;
-        }
-        let n = (window.half_translation.max(0.0) / c).round() as i64;
-        if 2 * n + 1 > MAX_SIDE as i64 {
-            return None;
-        }
-        if window.headings() > MAX_HEADINGS as f64 {
-            return None;
-        }
-        let m = window.half_headings() as i64;
-        let prior = Prior::new(predicted.yaw, c, window.heading_step, sigma);
-        // The cell of each point at each heading, with the translation (0, 0).
-        let cells: Vec<Vec<(i32, i32)>> = (-m..=m)
-            .map(|k| {
-                let yaw = predicted.yaw + k as f64 * window.heading_step;
-                let pose = Pose2::new(predicted.x, predicted.y, yaw);
-                scan.iter()
-                    .map(|p| cell_of(&self.origin, c, &se2::transform(&pose, p)))
-                    .collect()
-            })
-            .collect();
-        let side = 2 * n + 1;
-        let block_score = |level: u32, k: i64, i: i64, j: i64| {
-            let values = self.level(level);
-            let points: f32 = cells[(k + m) as usize].iter().fold(0.0, |sum, &(x, y)| {
-                sum + values.bound(i64::from(x) + i, i64::from(y) + j)
-            });
-            f64::from(points)
-        };
-        let pose_score = |k: i64, i: i64, j: i64| block_score(0, k, i, j) - prior.offset(i, j, k);
-        let order = |k: i64, i: i64, j: i64| ((k + m) * side + j + n) * side + i + n;
-        let mut best = Candidate {
-            score: pose_score(0, 0, 0),
-            order: order(0, 0, 0),
-            pose: (0, 0, 0),
-        };
-        let consider = |best: &mut Candidate, k: i64, i: i64, j: i64| {
-            let candidate = Candidate {
-                score: pose_score(k, i, j),
-                order: order(k, i, j),
-                pose: (k, i, j),
-            };
-            if candidate.beats(best) {
-                *best = candidate;
-            }
-        };
-        // Blocks of translations `[i, i + 2^level) x [j, j + 2^level)` (clipped to the window)
-        // at heading `k`, best bound first.
-        let top = side_level(side as usize).min(MAX_LEVEL);
-        let mut blocks = BinaryHeap::new();
-        let block = |level: u32, k: i64, i: i64, j: i64| Block {
-            bound: block_score(level, k, i, j) - prior.lower_bound(level, n, i, j, k),
-            level,
-            k,
-            i,
-            j,
-        };
-        let starts = |step: usize| (-n..=n).step_by(step);
-        for k in -m..=m {
-            if top == 0 {
-                consider(&mut best, k, 0, 0);
-                continue;
-            }
-            for j in starts(1 << top) {
-                for i in starts(1 << top) {
-                    blocks.push(block(top, k, i, j));
-                }
-            }
-        }
-        while let Some(b) = blocks.pop() {
-            // Rounding: the bound and a pose's score are summed alike, but the prior's
-            // bound is another expression of the same quadratic.
-            if b.bound < best.score - 1e-9 * best.score.abs().max(1.0) {
-                break;
-            }
-            let half = 1i64 << (b.level - 1);
-            for (di, dj) in [(0, 0), (half, 0), (0, half), (half, half)] {
-                let (i, j) = (b.i + di, b.j + dj);
-                if i > n || j > n {
-                    continue;
-                }
-                if b.level == 1 {
-                    consider(&mut best, b.k, i, j);
-                } else {
-                    blocks.push(block(b.level - 1, b.k, i, j));
-                }
-            }
-        }
-        let (k, i, j) = best.pose;
-        Some(Pose2::new(
-            predicted.x + i as f64 * c,
-            predicted.y + j as f64 * c,
-            wrap_angle(predicted.yaw + k as f64 * window.heading_step),
-        ))
-    }
-}
-
-/// The prior's cost of a translation of `(i, j)` cells and `k` heading steps from the
-/// prediction: half the squared Mahalanobis distance, along and across the predicted heading.
-struct Prior {
-    /// Sine and cosine of the predicted heading (computed once: the search prices thousands
-    /// of poses).
-    sin_cos: (f64, f64),
-    cell: f64,
-    heading_step: f64,
-    sigma: PriorSigma2,
-}
-
-impl Prior {
-    /// The prior about a prediction of heading `predicted_yaw` (rad), deviations `sigma`, on
-    /// cells of `cell` (m) and headings every `heading_step` (rad).
-    fn new(predicted_yaw: f64, cell: f64, heading_step: f64, sigma: &PriorSigma2) -> Self {
-        Self {
-            sin_cos: predicted_yaw.sin_cos(),
-            cell,
-            heading_step,
-            sigma: *sigma,
-        }
-    }
-
-    fn offset(&self, i: i64, j: i64, k: i64) -> f64 {
-        let (s, co) = self.sin_cos;
-        let (dx, dy) = (i as f64 * self.cell, j as f64 * self.cell);
-        let (along, across) = (co * dx + s * dy, -s * dx + co * dy);
-        let dyaw = k as f64 * self.heading_step;
-        0.5 * ((along / self.sigma.along).powi(2)
-            + (across / self.sigma.across).powi(2)
-            + (dyaw / self.sigma.heading).powi(2))
-    }
-
-    /// A lower bound of [`Self::offset`] over the translations of the block `[i, i + 2^level)
-    /// x [j, j + 2^level)` within `-n..=n`: the nearest of them to the prediction, at the
-    /// smaller of the two translation weights.
-    fn lower_bound(&self, level: u32, n: i64, i: i64, j: i64, k: i64) -> f64 {
-        let last = (1i64 << level) - 1;
-        let nearest = |lo: i64| (0i64.clamp(lo, (lo + last).min(n)) as f64) * self.cell;
-        let (dx, dy) = (nearest(i), nearest(j));
-        let weight = self.sigma.along.max(self.sigma.across).powi(-2);
-        let dyaw = k as f64 * self.heading_step;
-        0.5 * ((dx * dx + dy * dy) * weight + (dyaw / self.sigma.heading).powi(2))
-    }
-}
-
-/// The smallest level whose blocks (`2^level` cells) cover `side` cells.
-fn side_level(side: usize) -> u32 {
-    side.next_power_of_two().trailing_zeros()
-}
-
-/// A pose of the search and its score; `pose` is `(k, i, j)` (heading steps, cells).
-struct Candidate {
-    score: f64,
-    /// Its place in the order (heading, y, x) that breaks ties.
-    order: i64,
-    pose: (i64, i64, i64),
-}
-
-impl Candidate {
-    fn beats(&self, other: &Self) -> bool {
-        self.score > other.score || (self.score == other.score && self.order < other.order)
-    }
-}
-
-/// A block of translations at one heading and the upper bound of its poses' scores.
-struct Block {
-    bound: f64,
-    level: u32,
-    k: i64,
-    i: i64,
-    j: i64,
-}
-
-impl PartialEq for Block {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-
-impl Eq for Block {}
-
-impl PartialOrd for Block {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Block {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.bound.total_cmp(&other.bound)
-    }
 }
 
 /// One level of a [`LikelihoodGrid`]: its cells' values or a level of block maxima.
@@ -549,7 +338,10 @@ fn floor_cell(v: f64) -> i32 {
 
 #[cfg(test)]
 mod tests {
+    use super::search::Prior;
     use super::*;
+    use crate::icp2d::PriorSigma2;
+    use rosi_kinematics::wrap_angle;
 
     /// An L of walls and a post, sampled every 2 cm (m, world frame).
     fn scene() -> Vec<Point2<f64>> {
@@ -760,13 +552,15 @@ mod tests {
 
     /// The branch and bound returns the exhaustive search's pose, to the bit, over random
     /// scenes, scans (some partly outside the map), predictions, priors (from a corridor's
-    /// tight one to none) and windows of 1 to 25 cells a side (every level of blocks).
+    /// tight one to none), windows of 1 to 25 cells a side (every level of blocks) and of 1
+    /// to 200 headings (groups of headings whole and clipped, points whose arcs span one, a
+    /// few and too many blocks).
     #[test]
     fn the_branch_and_bound_finds_the_exhaustive_searchs_pose() {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let model = LikelihoodModel::default();
-        for case in 0..60 {
+        for case in 0..120 {
             let mut world = scene();
             for _ in 0..rng.random_range(0..40) {
                 world.push(Point2::new(
@@ -790,7 +584,7 @@ mod tests {
             );
             let window = SearchWindow {
                 half_translation: rng.random_range(0..=12) as f64 * model.cell,
-                half_heading: rng.random_range(0.0..0.4),
+                half_heading: rng.random_range(0.0..1.5),
                 heading_step: rng.random_range(0.01..0.05),
             };
             let sigma = match case % 3 {
