@@ -7,11 +7,14 @@
 //! a group come the blocks of translations at each of its headings, bounded by the grid's block
 //! maxima, down to single poses.
 //!
+//! Every sum of values or bounds stops once it falls below what it must reach to matter
+//! ([`sum_above`]): most blocks are pruned that way part of the way through their points.
+//!
 //! On the laser-only `aces` run (201 headings, 13 groups) the cells of 64 headings a scan are
 //! computed (median; 68 mean) instead of all, and the bench's median went from 0.61 to 0.50 ms
-//! a scan.
-//! Groups of 4, 8 and 32 headings gave 0.59, 0.55 and 0.53 ms; groups of 32 or 64 split in
-//! halves down to 8 or 16 were no faster than 16 alone.
+//! a scan; stopping the sums early took it to 0.46 ms. Groups of 4, 8 and 32 headings gave
+//! 0.59, 0.55 and 0.53 ms; groups of 32 or 64 split in halves down to 8 or 16 were no faster
+//! than 16 alone.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -106,15 +109,18 @@ impl Search<'_> {
         let (n, m) = (self.n, self.m);
         let top = side_level((2 * n + 1) as usize).min(MAX_LEVEL);
         self.compute_cells(0);
-        let mut best = self.candidate(0, 0, 0);
+        let mut best = Candidate {
+            score: f64::NEG_INFINITY,
+            order: i64::MAX,
+            pose: (0, 0, 0),
+        };
+        best = best.or(self.candidate(0, 0, 0, best.score));
         let mut blocks: BinaryHeap<Block> = (-m..=m)
             .step_by(GROUP as usize)
-            .map(|k| self.group(k))
+            .filter_map(|k| self.group(k, best.score))
             .collect();
         while let Some(b) = blocks.pop() {
-            // Rounding: the bound and a pose's score are summed alike, but the prior's
-            // bound is another expression of the same quadratic.
-            if b.bound < best.score - 1e-9 * best.score.abs().max(1.0) {
+            if b.bound < best.score - slack(best.score) {
                 break;
             }
             match b.span {
@@ -122,13 +128,13 @@ impl Search<'_> {
                     for k in first..=(first + GROUP - 1).min(m) {
                         self.compute_cells(k);
                         if top == 0 {
-                            best = best.or(self.candidate(k, 0, 0));
+                            best = best.or(self.candidate(k, 0, 0, best.score));
                             continue;
                         }
                         let starts = || (-n..=n).step_by(1 << top);
                         for j in starts() {
                             for i in starts() {
-                                blocks.push(self.block(top, k, i, j));
+                                blocks.extend(self.block(top, k, i, j, best.score));
                             }
                         }
                     }
@@ -141,9 +147,9 @@ impl Search<'_> {
                             continue;
                         }
                         if level == 1 {
-                            best = best.or(self.candidate(k, i, j));
+                            best = best.or(self.candidate(k, i, j, best.score));
                         } else {
-                            blocks.push(self.block(level - 1, k, i, j));
+                            blocks.extend(self.block(level - 1, k, i, j, best.score));
                         }
                     }
                 }
@@ -175,78 +181,100 @@ impl Search<'_> {
 
     /// The sum of the values of `level` at the points' cells at heading `k` shifted by
     /// `(i, j)`: a pose's log-likelihood at level 0, the bound of a block of translations
-    /// above. The points are summed in the scan's order, so that a sum of bounds is at least
-    /// the sum of the values they bound, rounding included.
-    fn block_score(&self, level: u32, k: i64, i: i64, j: i64) -> f64 {
+    /// above; `None` once it falls below `limit` ([`sum_above`]).
+    fn block_score(&self, level: u32, k: i64, i: i64, j: i64, limit: f64) -> Option<f64> {
         let values = self.grid.level(level);
-        let points: f32 = self.cells[(k + self.m) as usize]
+        let points = self.cells[(k + self.m) as usize]
             .iter()
-            .fold(0.0, |sum, &(x, y)| {
-                sum + values.bound(i64::from(x) + i, i64::from(y) + j)
-            });
-        f64::from(points)
+            .map(|&(x, y)| values.bound(i64::from(x) + i, i64::from(y) + j));
+        sum_above(points, limit)
     }
 
-    fn candidate(&self, k: i64, i: i64, j: i64) -> Candidate {
+    /// The pose `(k, i, j)` and its score, unless that is below `to_beat` (then it could not
+    /// be the best).
+    fn candidate(&self, k: i64, i: i64, j: i64, to_beat: f64) -> Option<Candidate> {
         let (n, side) = (self.n, 2 * self.n + 1);
-        Candidate {
-            score: self.block_score(0, k, i, j) - self.prior.offset(i, j, k),
+        let offset = self.prior.offset(i, j, k);
+        let points = self.block_score(0, k, i, j, to_beat - slack(to_beat) + offset)?;
+        Some(Candidate {
+            score: points - offset,
             order: ((k + self.m) * side + j + n) * side + i + n,
             pose: (k, i, j),
-        }
+        })
     }
 
     /// The block of translations `[i, i + 2^level) x [j, j + 2^level)` (clipped to the
-    /// window) at heading `k`, with its bound.
-    fn block(&self, level: u32, k: i64, i: i64, j: i64) -> Block {
-        Block {
-            bound: self.block_score(level, k, i, j)
-                - self.prior.lower_bound(level, self.n, i, j, k),
+    /// window) at heading `k`, with its bound, unless that is below `to_beat`.
+    fn block(&self, level: u32, k: i64, i: i64, j: i64, to_beat: f64) -> Option<Block> {
+        let prior = self.prior.lower_bound(level, self.n, i, j, k);
+        let points = self.block_score(level, k, i, j, to_beat - slack(to_beat) + prior)?;
+        Some(Block {
+            bound: points - prior,
             span: Span::Translations { level, k, i, j },
-        }
+        })
     }
 
     /// The group of headings `[k, k + GROUP)` (clipped to the window) at every translation,
     /// with its bound: for each point, the grid's largest value over the box of cells it
     /// sweeps ([`Sweep`]) widened by the window's translations.
-    fn group(&self, k: i64) -> Block {
+    fn group(&self, k: i64, to_beat: f64) -> Option<Block> {
         let (n, last) = (self.n, (k + GROUP - 1).min(self.m));
         let sweep = Sweep::new(self.pose(k), self.pose(last));
         let (origin, c) = (&self.grid.origin, self.grid.model.cell);
         let top = self.grid.level(MAX_LEVEL);
         let side = 1i64 << MAX_LEVEL;
-        let points: f32 = self
-            .scan
-            .iter()
-            .zip(&self.ranges)
-            .fold(0.0, |sum, (p, &range)| {
-                let (lo, hi) = sweep.cells(origin, c, p, range);
-                let (x0, y0) = (i64::from(lo.0) - n, i64::from(lo.1) - n);
-                let (x1, y1) = (i64::from(hi.0) + n, i64::from(hi.1) + n);
-                let tiles = |lo: i64, hi: i64| (hi - lo) / side + 1;
-                let (tx, ty) = (tiles(x0, x1), tiles(y0, y1));
-                let most = if tx == 1 && ty == 1 {
-                    top.bound(x0, y0)
-                } else if tx > MAX_TILES || ty > MAX_TILES {
-                    0.0
-                } else {
-                    let xs = || (x0..=x1).step_by(side as usize);
-                    (y0..=y1)
-                        .step_by(side as usize)
-                        .flat_map(|y| xs().map(move |x| (x, y)))
-                        .map(|(x, y)| top.bound(x, y))
-                        .fold(f32::NEG_INFINITY, f32::max)
-                };
-                sum + most
-            });
+        let points = self.scan.iter().zip(&self.ranges).map(|(p, &range)| {
+            let (lo, hi) = sweep.cells(origin, c, p, range);
+            let (x0, y0) = (i64::from(lo.0) - n, i64::from(lo.1) - n);
+            let (x1, y1) = (i64::from(hi.0) + n, i64::from(hi.1) + n);
+            let tiles = |lo: i64, hi: i64| (hi - lo) / side + 1;
+            let (tx, ty) = (tiles(x0, x1), tiles(y0, y1));
+            if tx == 1 && ty == 1 {
+                top.bound(x0, y0)
+            } else if tx > MAX_TILES || ty > MAX_TILES {
+                0.0
+            } else {
+                let xs = || (x0..=x1).step_by(side as usize);
+                (y0..=y1)
+                    .step_by(side as usize)
+                    .flat_map(|y| xs().map(move |x| (x, y)))
+                    .map(|(x, y)| top.bound(x, y))
+                    .fold(f32::NEG_INFINITY, f32::max)
+            }
+        });
         // The window holds the prediction's translation, which the prior does not price.
         let nearest = 0i64.clamp(k, last);
         let covering = side_level((2 * n + 1) as usize);
-        Block {
-            bound: f64::from(points) - self.prior.lower_bound(covering, n, -n, -n, nearest),
+        let prior = self.prior.lower_bound(covering, n, -n, -n, nearest);
+        let points = sum_above(points, to_beat - slack(to_beat) + prior)?;
+        Some(Block {
+            bound: points - prior,
             span: Span::Headings { first: k },
+        })
+    }
+}
+
+/// The sum of `values`, each at most 0 (log-likelihoods and their maxima), in their order and
+/// in `f32`, or `None` once a partial sum falls below `limit`: adding such a value never
+/// raises a sum, rounding included, so the whole would be below it too. Summing bounds in the
+/// order of the values they bound gives a sum at least theirs, rounding included. The partial
+/// sum is checked every 16 values.
+fn sum_above(values: impl Iterator<Item = f32>, limit: f64) -> Option<f64> {
+    let mut sum = 0f32;
+    for (index, v) in values.enumerate() {
+        sum += v;
+        if index % 16 == 15 && f64::from(sum) < limit {
+            return None;
         }
     }
+    let sum = f64::from(sum);
+    (sum >= limit).then_some(sum)
+}
+
+/// How far a bound may fall short of a score and still be split: the bound and a pose's score
+/// are summed alike, but the prior's bound is another expression of the same quadratic.
+fn slack(score: f64) -> f64 {
+    1e-9 * score.abs().max(1.0)
 }
 
 /// A scan turned about its origin from one pose's heading to another's.
@@ -351,6 +379,7 @@ fn side_level(side: usize) -> u32 {
 }
 
 /// A pose of the search and its score; `pose` is `(k, i, j)` (heading steps, cells).
+#[derive(Debug, Clone, Copy)]
 struct Candidate {
     score: f64,
     /// Its place in the order (heading, y, x) that breaks ties.
@@ -359,9 +388,12 @@ struct Candidate {
 }
 
 impl Candidate {
-    /// The better of `self` and `other`.
-    fn or(self, other: Self) -> Self {
-        if other.beats(&self) { other } else { self }
+    /// The better of `self` and `other`, if any.
+    fn or(self, other: Option<Self>) -> Self {
+        match other {
+            Some(other) if other.beats(&self) => other,
+            _ => self,
+        }
     }
 
     fn beats(&self, other: &Self) -> bool {
@@ -411,6 +443,32 @@ mod tests {
 
     use super::*;
     use crate::correlative::LikelihoodModel;
+
+    /// `sum_above` is the sum in order, in `f32`, where it reaches the limit, and `None`
+    /// where it does not, wherever the partial sums cross it.
+    #[test]
+    fn sum_above_is_the_ordered_sum_or_none_below_the_limit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for len in [0, 1, 15, 16, 17, 100] {
+            let values: Vec<f32> = (0..len).map(|_| -rng.random_range(0.0..4.5f32)).collect();
+            let sum = f64::from(values.iter().fold(0f32, |s, v| s + v));
+            for limit in [
+                f64::NEG_INFINITY,
+                sum - 1e-3,
+                sum,
+                sum + 1e-3,
+                0.5 * sum,
+                1.0,
+            ] {
+                let expected = (sum >= limit).then_some(sum);
+                assert_eq!(
+                    sum_above(values.iter().copied(), limit),
+                    expected,
+                    "{len} {limit}"
+                );
+            }
+        }
+    }
 
     /// The box of a sweep holds the point's cell at every heading between its ends, for
     /// turns of up to 40 degrees either way and points out to 40 m, where the arc strays up
@@ -490,9 +548,13 @@ mod tests {
             for k in -m..=m {
                 search.compute_cells(k);
             }
-            let score = |k: i64, i: i64, j: i64| search.candidate(k, i, j).score;
+            let none = f64::NEG_INFINITY;
+            let score = |k: i64, i: i64, j: i64| {
+                let candidate = search.candidate(k, i, j, none).expect("no limit");
+                candidate.score
+            };
             for first in (-m..=m).step_by(GROUP as usize) {
-                let bound = search.group(first).bound;
+                let bound = search.group(first, none).expect("no limit").bound;
                 for k in first..=(first + GROUP - 1).min(m) {
                     for (i, j) in (-n..=n).flat_map(|j| (-n..=n).map(move |i| (i, j))) {
                         assert!(
@@ -502,7 +564,8 @@ mod tests {
                         for level in 1..=MAX_LEVEL {
                             let size = 1i64 << level;
                             let corner = |v: i64| v - (v + n).rem_euclid(size);
-                            let b = search.block(level, k, corner(i), corner(j)).bound;
+                            let b = search.block(level, k, corner(i), corner(j), none);
+                            let b = b.expect("no limit").bound;
                             assert!(b >= score(k, i, j) - 1e-9, "case {case}: level {level}");
                         }
                     }
