@@ -3,11 +3,11 @@
 //! the map, and the best is kept. Where a local matcher started from a poor prediction (a turn
 //! begun between two scans, seen by the laser alone) slides into a wrong basin, this exhaustive
 //! search still finds the right one; [`crate::odom2d`] refines its result with point-to-line ICP.
-//! The search ([`search`]) is a branch and bound over groups of headings, then blocks of
-//! translations at each heading (Olson's multi-resolution search): a block's score is bounded
-//! from above by the grid's maxima over blocks of cells, and only blocks whose bound beats the
-//! best pose found so far are split, so it returns the very pose an exhaustive search would, at
-//! a fraction of the lookups.
+//! The search ([`LikelihoodGrid::search`], in `correlative/search.rs`) is a branch and bound
+//! over groups of headings, then blocks of translations at each heading (Olson's
+//! multi-resolution search): a block's score is bounded from above by the grid's maxima over
+//! blocks of cells, and only blocks whose bound beats the best pose found so far are split, so
+//! it returns the very pose an exhaustive search would, at a fraction of the lookups.
 //!
 //! Frames: the map's points and the poses are in the world (odometry) frame, the scan's points
 //! in the scan frame. Units m, rad.
