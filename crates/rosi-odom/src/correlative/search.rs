@@ -50,33 +50,7 @@ impl LikelihoodGrid {
         sigma: &PriorSigma2,
     ) -> Option<Pose2> {
         let c = self.model.cell;
-        let finite = window.half_translation.is_finite()
-            && window.half_heading.is_finite()
-            && window.heading_step.is_finite()
-            && window.heading_step > 0.0;
-        if scan.is_empty() || !finite {
-            return None;
-        }
-        let n = (window.half_translation.max(0.0) / c).round() as i64;
-        if 2 * n + 1 > MAX_SIDE as i64 {
-            return None;
-        }
-        if window.headings() > MAX_HEADINGS as f64 {
-            return None;
-        }
-        let m = window.half_headings() as i64;
-        let mut search = Search {
-            grid: self,
-            scan,
-            predicted,
-            step: window.heading_step,
-            n,
-            m,
-            prior: Prior::new(predicted.yaw, c, window.heading_step, sigma),
-            ranges: scan.iter().map(|p| p.coords.norm()).collect(),
-            cells: vec![Vec::new(); (2 * m + 1) as usize],
-        };
-        let (k, i, j) = search.run();
+        let (k, i, j) = Search::new(self, scan, predicted, window, sigma)?.run();
         Some(Pose2::new(
             predicted.x + i as f64 * c,
             predicted.y + j as f64 * c,
@@ -103,7 +77,43 @@ struct Search<'a> {
     cells: Vec<Vec<(i32, i32)>>,
 }
 
-impl Search<'_> {
+impl<'a> Search<'a> {
+    /// The search of `window` around `predicted`, no cells computed yet; `None` for an empty
+    /// scan, or a window that is not finite, wider than [`MAX_SIDE`] cells or of more than
+    /// [`MAX_HEADINGS`] headings.
+    fn new(
+        grid: &'a LikelihoodGrid,
+        scan: &'a [Point2<f64>],
+        predicted: &'a Pose2,
+        window: &SearchWindow,
+        sigma: &PriorSigma2,
+    ) -> Option<Self> {
+        let c = grid.model.cell;
+        let finite = window.half_translation.is_finite()
+            && window.half_heading.is_finite()
+            && window.heading_step.is_finite()
+            && window.heading_step > 0.0;
+        if scan.is_empty() || !finite {
+            return None;
+        }
+        let n = (window.half_translation.max(0.0) / c).round() as i64;
+        if 2 * n + 1 > MAX_SIDE as i64 || window.headings() > MAX_HEADINGS as f64 {
+            return None;
+        }
+        let m = window.half_headings() as i64;
+        Some(Self {
+            grid,
+            scan,
+            predicted,
+            step: window.heading_step,
+            n,
+            m,
+            prior: Prior::new(predicted.yaw, c, window.heading_step, sigma),
+            ranges: scan.iter().map(|p| p.coords.norm()).collect(),
+            cells: vec![Vec::new(); (2 * m + 1) as usize],
+        })
+    }
+
     /// The best pose `(k, i, j)` (heading steps, cells).
     fn run(&mut self) -> (i64, i64, i64) {
         let (n, m) = (self.n, self.m);
@@ -534,17 +544,14 @@ mod tests {
                 truth.yaw + off(&mut rng, m as f64 * step),
             );
             let sigma = PriorSigma2::isotropic(0.3, 0.2);
-            let mut search = Search {
-                grid: &grid,
-                scan: &scan,
-                predicted: &predicted,
-                step,
-                n,
-                m,
-                prior: Prior::new(predicted.yaw, model.cell, step, &sigma),
-                ranges: scan.iter().map(|p| p.coords.norm()).collect(),
-                cells: vec![Vec::new(); (2 * m + 1) as usize],
+            let window = SearchWindow {
+                half_translation: n as f64 * model.cell,
+                half_heading: m as f64 * step,
+                heading_step: step,
             };
+            let search = Search::new(&grid, &scan, &predicted, &window, &sigma);
+            let mut search = search.expect("a valid window");
+            assert_eq!((search.n, search.m), (n, m));
             for k in -m..=m {
                 search.compute_cells(k);
             }
