@@ -106,8 +106,9 @@ struct BlockMaxima {
 /// Levels of block maxima: blocks of 2, 4, 8 and 16 cells (10, 20, 40 and 80 cm by default).
 /// The search starts from blocks of the highest level: one covers the default +-0.25 m window
 /// (11 cells a side) at each heading. With 8 cells as the highest, the 4 blocks that took
-/// were 72 % of the blocks scored, and a quarter of the laser-only `aces` run's time; the
-/// looser bounds of one block let twice as many headings (48 of 201) on to the level below.
+/// were 72 % of the blocks scored (about a fifth of the laser-only `aces` run's time, by
+/// `perf`); the looser bounds of one block let twice as many headings (48 of 201, against 27)
+/// on to the level below, and the run was faster by a sixth.
 const MAX_LEVEL: u32 = 4;
 
 /// Largest grid side, cells: 4000 cells of 5 cm are 200 m (a 40 m range scanner's map is at
