@@ -61,7 +61,7 @@ fn direct_alignment(
     };
     let distance = |a: &Pose2, b: &Pose2| (a.x - b.x).hypot(a.y - b.y);
     let (mut count, mut to_truth, mut to_wheels, mut wheels_to_truth) = (0, 0.0, 0.0, 0.0);
-    for r in relations.iter().filter(|r| r.t2 - r.t1 <= SHORT_RELATION_S) {
+    for r in relations.iter().filter(|r| r.within(SHORT_RELATION_S)) {
         let (Some(first), Some(second), Some(w1), Some(w2)) = (
             scan_at(r.t1),
             scan_at(r.t2),
