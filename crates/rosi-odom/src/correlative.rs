@@ -554,7 +554,7 @@ mod tests {
     /// The branch and bound returns the exhaustive search's pose, to the bit, over random
     /// scenes, scans (some partly outside the map), predictions, priors (from a corridor's
     /// tight one to none), windows of 1 to 25 cells a side (every level of blocks) and of 1
-    /// to 200 headings (groups of headings whole and clipped, points whose arcs span one, a
+    /// to 301 headings (groups of headings whole and clipped, points whose arcs span one, a
     /// few and too many blocks).
     #[test]
     fn the_branch_and_bound_finds_the_exhaustive_searchs_pose() {
