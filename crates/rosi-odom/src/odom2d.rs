@@ -74,8 +74,9 @@ pub struct Odometry2dConfig {
     /// 0.11 m off along the corridor, where point-to-line ICP, sliding along the walls, does
     /// not bring it back. A quarter degree keeps that within a cell. Over twelve starts a scan
     /// apart all relations went from 0.127-0.363 m (mean 0.186 m) to 0.122-0.199 m (mean
-    /// 0.147 m); half a degree gave a mean of 0.173 m, an eighth 0.155 m. It costs time: the
-    /// laser-only bench's median went from 0.36 to 0.83 ms per scan.
+    /// 0.147 m); half a degree gave a mean of 0.173 m, an eighth 0.155 m. It cost time: the
+    /// laser-only bench's median went from 0.36 to 0.83 ms per scan, 0.46-0.49 ms since the
+    /// search bounds groups of headings (`correlative/search.rs`; the same poses).
     pub laser_only_window: SearchWindow,
     /// Without wheel odometry, a scan more than this after the one before it (s) is also
     /// placed by a search of every pose the robot can have reached since: every heading
@@ -93,8 +94,8 @@ pub struct Odometry2dConfig {
     pub laser_only_gap: f64,
     /// Step between the headings of that search, rad. Default 1 degree, coarser than the
     /// window's: it tries up to a half turn, and ICP refines its pose. At the window's quarter
-    /// degree `intel` laser-only took 58 s instead of 25 s and ended 0.44 m from its start
-    /// (0.41 m at a degree).
+    /// degree `intel` laser-only took 58 s instead of 25 s (21 s instead of 12 s with the
+    /// search of 2026-12-22) and ended 0.44 m from its start (0.41 m at a degree).
     pub laser_only_gap_heading_step: f64,
     /// The map's likelihood grid for that search.
     pub likelihood: LikelihoodModel,
