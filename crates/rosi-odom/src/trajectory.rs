@@ -48,12 +48,13 @@ impl Trajectory {
         self.poses.is_empty()
     }
 
-    /// Length of the path through the positions, m.
+    /// Length of the path through the positions, m; 0 (not the `-0` of an empty `f64` sum)
+    /// with fewer than two poses.
     pub fn path_length(&self) -> f64 {
         self.poses
             .windows(2)
             .map(|w| (w[1].pose.translation - w[0].pose.translation).norm())
-            .sum()
+            .fold(0.0, |length, step| length + step)
     }
 
     /// The pose at `time`, linearly interpolated (slerp for the rotation) between the two
@@ -96,5 +97,13 @@ mod tests {
         assert!((p.rpy().z - 0.5).abs() < 1e-12);
         assert!(t.at(0.5).is_none() && t.at(2.5).is_none());
         assert!((t.path_length() - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_path_without_steps_has_length_positive_zero() {
+        let mut t = Trajectory::new();
+        assert!(t.path_length().is_sign_positive());
+        assert!(t.push(1.0, Pose::identity()));
+        assert_eq!(t.path_length().to_bits(), 0.0f64.to_bits());
     }
 }
