@@ -1,6 +1,6 @@
 //! The `run` subcommand: arguments, signals, output and exit status.
 
-use crate::cli_sim::{ControllerArg, PresetArg, read_file_arg};
+use crate::cli_sim::{ControllerArg, PresetArg, file_argument_error, read_file_arg};
 use clap::Args;
 use rosi_cli::live::{self, LiveError, RunOptions};
 use rosi_cli::sim::report::TableEntry;
@@ -52,7 +52,7 @@ pub enum RunCommandError {
     #[error(transparent)]
     Profile(#[from] ProfileError),
     /// The configuration file could not be used.
-    #[error("{path}: {source}")]
+    #[error("{}", file_argument_error("--config", path, source))]
     Config {
         /// The file.
         path: PathBuf,
@@ -60,7 +60,7 @@ pub enum RunCommandError {
         source: ConfigError,
     },
     /// The odometry's parameter file could not be used.
-    #[error("{path}: {source}")]
+    #[error("{}", file_argument_error("--odom-config", path, source))]
     OdometryConfig {
         /// The file.
         path: PathBuf,

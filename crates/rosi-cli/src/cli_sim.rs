@@ -150,7 +150,7 @@ pub struct SimArgs {
 #[derive(Debug, thiserror::Error)]
 pub enum SimCommandError {
     /// The configuration file could not be used.
-    #[error("{path}: {source}")]
+    #[error("{}", file_argument_error("--config", path, source))]
     Config {
         /// The file.
         path: PathBuf,
@@ -166,7 +166,7 @@ pub enum SimCommandError {
         source: std::io::Error,
     },
     /// The odometry's parameter file could not be used.
-    #[error("{path}: {source}")]
+    #[error("{}", file_argument_error("--odom-config", path, source))]
     OdometryConfig {
         /// The file.
         path: PathBuf,
@@ -360,6 +360,18 @@ fn odometry_setup(args: &SimArgs) -> Result<Option<OdometrySetup>, SimCommandErr
     let mut setup = OdometrySetup::for_geometry(&rosi_kinematics::RobotGeometry::rosi());
     setup.node.odometry = parameters.unwrap_or_default();
     Ok(Some(setup))
+}
+
+/// The message of a file argument's error: `"{flag} {path}: {error}"`, or `"{flag}: {error}"`
+/// where the error names the file already (one that could not be read), so that the file is
+/// named once.
+pub fn file_argument_error(flag: &str, path: &Path, error: &dyn std::fmt::Display) -> String {
+    let message = error.to_string();
+    if message.contains(&path.display().to_string()) {
+        format!("{flag}: {message}")
+    } else {
+        format!("{flag} {}: {message}", path.display())
+    }
 }
 
 /// Reads the file of an optional argument with `read`; its error, with the file's name, is

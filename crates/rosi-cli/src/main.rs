@@ -13,7 +13,7 @@ mod cli_sim;
 
 use clap::{Parser, Subcommand};
 use rosi_kinematics::{ModuleId, RobotGeometry};
-use rosi_odom::config::{OdomConfigError, Parameters};
+use rosi_odom::config::Parameters;
 use rosi_odom::odom2d::{MotionPrior2, Odometry2dConfig};
 use rosi_odom::run2d::ClfOdometryOptions;
 use std::path::PathBuf;
@@ -142,11 +142,8 @@ fn odom(
     options: OdomOptions,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let mut config = match &options.config {
-        Some(path) => Odometry2dConfig::from_file(path).map_err(|e| match e {
-            // Its message names the file already.
-            OdomConfigError::Read { .. } => format!("--config: {e}"),
-            _ => format!("--config {}: {e}", path.display()),
-        })?,
+        Some(path) => Odometry2dConfig::from_file(path)
+            .map_err(|e| cli_sim::file_argument_error("--config", path, &e))?,
         None => Odometry2dConfig::default(),
     };
     if let Some(prior) = options.prior {

@@ -85,6 +85,15 @@ fn a_bad_argument_is_one_clear_message_and_status_2() {
             vec!["--speed", "0", "--sweep", "2"],
             "invalid forward speed 0 m/s",
         ),
+        // A file that cannot be read is named once, after its option.
+        (
+            vec!["--config", "missing-controller.toml"],
+            "--config: cannot read missing-controller.toml: ",
+        ),
+        (
+            vec!["--odom-config", "missing-odometry.toml"],
+            "--odom-config: cannot read missing-odometry.toml: ",
+        ),
     ] {
         let out = rosi_cli(&[&["sim"], &args[..]].concat());
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
@@ -94,6 +103,9 @@ fn a_bad_argument_is_one_clear_message_and_status_2() {
             "{args:?}: {stderr}"
         );
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        if let Some(file) = args.iter().find(|a| a.ends_with(".toml")) {
+            assert_eq!(stderr.matches(file).count(), 1, "{stderr}");
+        }
         assert!(out.stdout.is_empty(), "{args:?}: no run: {out:?}");
     }
     // A sweep of no runs, and plots of a sweep, are refused by the argument parser.
