@@ -99,6 +99,28 @@ impl RelationsReport {
     }
 }
 
+/// `trans M +- S m   rot M +- S deg` (mean +- standard deviation), or, where no relation was
+/// scored, `none scored` (with the count outside the trajectory, if any), not a mean of zero
+/// that would read as exact.
+impl std::fmt::Display for RelationsReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (t, r) = (&self.translation, &self.rotation);
+        match (t.count, self.skipped) {
+            (0, 0) => return write!(f, "none scored"),
+            (0, skipped) => return write!(f, "none scored ({skipped} outside the trajectory)"),
+            _ => {}
+        }
+        write!(
+            f,
+            "trans {:.4} +- {:.4} m   rot {:.3} +- {:.3} deg",
+            t.mean,
+            t.std,
+            r.mean.to_degrees(),
+            r.std.to_degrees()
+        )
+    }
+}
+
 /// The error of relative pose `estimate` against `truth`: translation (m) and rotation angle
 /// (rad).
 fn relation_error(estimate: &Pose, truth: &Pose) -> (f64, f64) {
@@ -175,9 +197,18 @@ mod tests {
         assert_eq!(all.translation.count, 2);
         assert!((all.translation.mean - 0.05).abs() < 1e-9, "{all:?}");
         assert!(all.rotation.max < 1e-9);
+        assert_eq!(
+            all.to_string(),
+            "trans 0.0500 +- 0.0500 m   rot 0.000 +- 0.000 deg"
+        );
         let short = evaluate_relations(&t, &rel, 1.5);
         assert_eq!(short.translation.count, 1);
         assert!(short.translation.max < 1e-9);
+        // Relations beyond the trajectory are not scored, and the report says so.
+        let beyond = parse_relations("5 6 1.0 0 0 0 0 0\n".as_bytes()).expect("parse");
+        let none = evaluate_relations(&t, &beyond, f64::INFINITY);
+        assert_eq!((none.translation.count, none.skipped), (0, 1));
+        assert_eq!(none.to_string(), "none scored (1 outside the trajectory)");
         let err = parse_relations("0 1 2\n".as_bytes());
         assert!(matches!(err, Err(OdomError::Parse { line: 1, .. })));
         // Read from a file, the error names it.
@@ -202,6 +233,8 @@ mod tests {
         // a -> c should be (1 + cos 0.5, sin 0.5) = (1.87758, 0.47943).
         assert!(report.translation.max < 1e-4, "{report:?}");
         assert!(report.rotation.max < 1e-12);
+        let lone = parse_relations("0 1 1.0 0 0 0 0 0\n".as_bytes()).expect("parse");
+        assert_eq!(triangle_inconsistency(&lone).to_string(), "none scored");
         let text = "0 1 1.0 0 0 0 0 0\n1 2 1.0 0 0 0 0 0.1\n0 2 2.03 0.04 0 0 0 0\n";
         let report = triangle_inconsistency(&parse_relations(text.as_bytes()).expect("parse"));
         assert!((report.translation.mean - 0.05).abs() < 1e-12, "{report:?}");

@@ -312,15 +312,7 @@ impl RelationsSummary {
     pub fn write(&self, f: &mut impl fmt::Write, name: &str) -> fmt::Result {
         let short = format!("< {SHORT_RELATION_S} s");
         for (set, r) in [(short.as_str(), &self.short), ("all", &self.all)] {
-            writeln!(
-                f,
-                "{name:<15} {set:<6} n={:<5} trans {:.4} +- {:.4} m   rot {:.3} +- {:.3} deg",
-                r.translation.count,
-                r.translation.mean,
-                r.translation.std,
-                r.rotation.mean.to_degrees(),
-                r.rotation.std.to_degrees()
-            )?;
+            writeln!(f, "{name:<15} {set:<6} n={:<5} {r}", r.translation.count)?;
         }
         Ok(())
     }
@@ -549,13 +541,9 @@ impl fmt::Display for ClfOdometryReport {
                 let gt = &scores.ground_truth_triangles;
                 writeln!(
                     f,
-                    "ground truth    triangles n={:<3} trans {:.4} +- {:.4} m   rot {:.3} +- {:.3} deg \
-                     (a->b then b->c against a->c: its own inconsistency)",
+                    "ground truth    triangles n={:<3} {gt} (a->b then b->c against a->c: its \
+                     own inconsistency)",
                     gt.translation.count,
-                    gt.translation.mean,
-                    gt.translation.std,
-                    gt.rotation.mean.to_degrees(),
-                    gt.rotation.std.to_degrees()
                 )?;
                 match &scores.noise_split {
                     Some(split) => {
