@@ -4,6 +4,8 @@
 //! Points are in metres; the map is in the world frame and the scan in the laser/robot frame,
 //! so the result is the pose of the scan frame in the world.
 
+mod nearest;
+
 use std::num::NonZero;
 
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
@@ -12,6 +14,7 @@ use rosi_kinematics::{Pose2, wrap_angle};
 
 use crate::correlative::LikelihoodGrid;
 use crate::se2;
+use nearest::{NearestPoints, Neighbours};
 
 /// Parameters of [`match_scan`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -65,11 +68,14 @@ pub enum MatchError2 {
 }
 
 /// A planar point map with, per point, the local line of its neighbourhood (centroid and unit
-/// normal; `None` where the neighbourhood is not line-like), and a k-d tree over the points.
+/// normal; `None` where the neighbourhood is not line-like), a k-d tree over the points, and
+/// each point's nearest map points, kept from fitting the lines: from them [`match_scan`]
+/// finds most correspondences without the tree, with the tree's answers (`nearest`).
 pub struct LineMap2 {
     points: Vec<Point2<f64>>,
     lines: Vec<Option<(Point2<f64>, Vector2<f64>)>>,
     tree: ImmutableKdTree<f64, 2>,
+    neighbours: Neighbours,
 }
 
 impl LineMap2 {
@@ -82,11 +88,13 @@ impl LineMap2 {
         let coords: Vec<[f64; 2]> = points.iter().map(|p| [p.x, p.y]).collect();
         let tree = ImmutableKdTree::<f64, 2>::new_from_slice(&coords);
         let k = NonZero::new(neighbours.max(3)).unwrap_or(NonZero::<usize>::MIN);
+        let mut near_points = Neighbours::default();
         let lines = coords
             .iter()
             .map(|q| {
-                let near: Vec<Point2<f64>> = tree
-                    .nearest_n::<SquaredEuclidean>(q, k)
+                let found = tree.nearest_n::<SquaredEuclidean>(q, k);
+                near_points.push(&found, points.len());
+                let near: Vec<Point2<f64>> = found
                     .iter()
                     .filter(|n| n.distance <= radius * radius)
                     .map(|n| points[n.item as usize])
@@ -98,6 +106,7 @@ impl LineMap2 {
             points,
             lines,
             tree,
+            neighbours: near_points,
         })
     }
 
@@ -258,18 +267,25 @@ impl Problem<'_> {
         0.5 * self.c2 * (r2 / self.c2).ln_1p()
     }
 
-    /// Correspondences within `threshold` (m) of `pose`, and the linearisation there.
-    fn linearise(&self, pose: &Pose2, threshold: f64) -> Linearisation {
+    /// Correspondences within `threshold` (m) of `pose` (the nearest map points, from
+    /// `nearest`), and the linearisation there.
+    fn linearise(
+        &self,
+        pose: &Pose2,
+        threshold: f64,
+        nearest: &mut NearestPoints<'_>,
+    ) -> Linearisation {
         let max_d2 = threshold * threshold;
         let unmatched = self.rho(max_d2);
         let mut h = Matrix3::<f64>::zeros();
         let mut g = Vector3::<f64>::zeros();
         let (mut cost, mut count, mut sum_r2) = (0.0, 0, 0.0);
-        for p in self.scan {
+        for (i, p) in self.scan.iter().enumerate() {
             let q = se2::transform(pose, p);
-            let nearest = self.map.tree.nearest_one::<SquaredEuclidean>(&[q.x, q.y]);
-            let line = self.map.lines[nearest.item as usize];
-            let (Some((c, n)), true) = (line, nearest.distance <= max_d2) else {
+            let line = nearest
+                .within(i, q, max_d2)
+                .and_then(|item| self.map.lines[item as usize]);
+            let Some((c, n)) = line else {
                 cost += unmatched;
                 continue;
             };
@@ -329,9 +345,10 @@ pub fn match_scan(
             .information(prior.pose.yaw, prior.sigma_point.powi(2)),
         c2: config.kernel_scale.powi(2),
     };
+    let mut nearest = NearestPoints::new(map, scan.len());
     let mut pose = prior.pose;
     let mut threshold = config.max_correspondence_distance;
-    let mut lin = problem.linearise(&pose, threshold);
+    let mut lin = problem.linearise(&pose, threshold, &mut nearest);
     let mut best: Option<(f64, Match2)> = None;
     let mut without_progress = 0;
     for iteration in 1..=config.max_iterations {
@@ -358,7 +375,7 @@ pub fn match_scan(
             wrap_angle(pose.yaw + delta.z),
         );
         threshold = (0.5 * threshold).max(config.min_correspondence_distance);
-        lin = problem.linearise(&pose, threshold);
+        lin = problem.linearise(&pose, threshold, &mut nearest);
         // The costs are comparable once the distance is final (or at the last iteration, so
         // that a limit reached before then still gives its iterate).
         if threshold > config.min_correspondence_distance && iteration < config.max_iterations {
