@@ -76,7 +76,9 @@ pub struct Odometry2dConfig {
     /// apart all relations went from 0.127-0.363 m (mean 0.186 m) to 0.122-0.199 m (mean
     /// 0.147 m); half a degree gave a mean of 0.173 m, an eighth 0.155 m. It cost time: the
     /// laser-only bench's median went from 0.36 to 0.83 ms per scan, 0.46-0.49 ms since the
-    /// search bounds groups of headings (`correlative/search.rs`; the same poses).
+    /// search bounds groups of headings (`correlative/search.rs`), 0.35-0.37 ms since ICP
+    /// takes most correspondences from the map's neighbourhoods (`icp2d/nearest.rs`; the same
+    /// poses).
     pub laser_only_window: SearchWindow,
     /// Without wheel odometry, a scan more than this after the one before it (s) is also
     /// placed by a search of every pose the robot can have reached since: every heading
