@@ -108,7 +108,7 @@ pub fn bag(args: &BagArgs) -> Result<bool, BagCommandError> {
 pub fn replay_command(args: &ReplayArgs) -> Result<bool, BagCommandError> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
         return Err(BagCommandError::Argument(format!(
-            "--rate {} must be a positive number",
+            "--rate {} must be a positive finite number (or --fast: as fast as it runs)",
             args.rate
         )));
     }

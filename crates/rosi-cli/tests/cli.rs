@@ -340,6 +340,12 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
             vec!["sim", "--scenario", "rail", "--odom-config", file],
             "cannot parse the odometry parameters",
         ),
+        // Refused before the bag is read.
+        (
+            vec!["replay", file, "--rate", "inf"],
+            "--rate inf must be a positive finite number",
+        ),
+        (vec!["replay", file, "--rate", "0"], "--rate 0 must be"),
     ] {
         let out = rosi_cli(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
