@@ -26,6 +26,9 @@ pub use rosi_odom::node::ODOMETRY_NODE;
 /// Distance of the relative pose error, m (the RPE per 1 m).
 pub const RPE_DELTA_M: f64 = 1.0;
 
+/// Distance of the long relative pose error, m (RPE per 10 m: the drift over a longer stretch).
+pub const RPE_LONG_DELTA_M: f64 = 10.0;
+
 /// How the odometry runs in a simulation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OdometrySetup {
@@ -160,6 +163,16 @@ pub struct OdometryResult {
     pub rpe_1m_deg: f64,
     /// Pairs in the RPE.
     pub rpe_pairs: usize,
+    /// Mean translational RPE over [`RPE_LONG_DELTA_M`] of travel, % of that distance; none
+    /// where the path is shorter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rpe_10m_percent: Option<f64>,
+    /// Mean rotational RPE over [`RPE_LONG_DELTA_M`] of travel, degrees; none where the path
+    /// is shorter.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rpe_10m_deg: Option<f64>,
+    /// Pairs in the RPE over [`RPE_LONG_DELTA_M`].
+    pub rpe_10m_pairs: usize,
     /// Final position error, % of `path_m`.
     pub final_error_percent: f64,
     /// Final position error, m.
@@ -203,7 +216,9 @@ impl OdometryResult {
             (rebase(&log.trajectory, s), rebase(truth, s))
         });
         let path = relative.path_length();
+        let rpe_long = rpe(&estimate, &relative, RPE_LONG_DELTA_M);
         let rpe = rpe(&estimate, &relative, RPE_DELTA_M);
+        let long = (rpe_long.translation.count > 0).then_some(rpe_long);
         let ape = ape(&estimate, &relative);
         let endpoint = |t: &Trajectory| {
             t.poses()
@@ -234,6 +249,9 @@ impl OdometryResult {
             rpe_1m_percent: 100.0 * rpe.translation_ratio(),
             rpe_1m_deg: rpe.rotation.mean.to_degrees(),
             rpe_pairs: rpe.translation.count,
+            rpe_10m_percent: long.map(|r| 100.0 * r.translation_ratio()),
+            rpe_10m_deg: long.map(|r| r.rotation.mean.to_degrees()),
+            rpe_10m_pairs: rpe_long.translation.count,
             final_error_percent: percent(final_error, path),
             final_error_m: final_error,
             ape_rmse_m: ape.rmse,
@@ -259,6 +277,13 @@ impl OdometryResult {
             self.ape_rmse_m,
             self.ape_max_m
         );
+        out += &match (self.rpe_10m_percent, self.rpe_10m_deg) {
+            (Some(percent), Some(deg)) => format!(
+                "  odometry: RPE/10 m {percent:.2} % and {deg:.2} deg ({} pairs)\n",
+                self.rpe_10m_pairs
+            ),
+            _ => "  odometry: RPE/10 m none (a path under 10 m)\n".to_string(),
+        };
         if let Some(scale) = self.wheel_scale {
             out += &format!("  odometry: wheel scale {scale:.4} at the end\n");
         }
