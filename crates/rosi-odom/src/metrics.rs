@@ -1,5 +1,6 @@
 //! Trajectory error metrics: APE (absolute pose error after a rigid alignment) and RPE
-//! (relative pose error over a distance travelled), as the `evo` tool defines them.
+//! (relative pose error over a distance travelled), as the `evo` tool defines them
+//! (`tests/evo.rs` sets the real evo's figures against these).
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use rosi_kinematics::{Pose, rotation_angle};
@@ -110,6 +111,10 @@ impl RpeReport {
 
 /// RPE: for each ground-truth pose `i`, the first pose `j` after at least `delta` m of path
 /// (along the ground truth) gives the error `inverse(gt_i^-1 gt_j) (est_i^-1 est_j)`.
+///
+/// `evo_rpe --delta D --delta_unit m --pairs_from_reference` measures the same errors but
+/// only over consecutive pairs (each `j` the next `i`), and without `--pairs_from_reference`
+/// it measures the path along the estimate.
 pub fn rpe(estimate: &Trajectory, truth: &Trajectory, delta: f64) -> RpeReport {
     let pairs = associate(estimate, truth);
     let mut along = Vec::with_capacity(pairs.len());
