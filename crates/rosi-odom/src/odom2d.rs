@@ -185,6 +185,26 @@ pub enum NoEstimate2 {
         /// The time given, s.
         time: f64,
     },
+    /// The beams' angles are NaN or infinite, so no range has a direction (the state is left
+    /// as it was).
+    #[error("beam angles not finite: first {angle_min} rad, increment {angle_increment} rad")]
+    NonFiniteBeams {
+        /// The first beam's angle given, rad.
+        angle_min: f64,
+        /// The increment given, rad.
+        angle_increment: f64,
+    },
+    /// The wheel odometry pose given with the scan is NaN or infinite (the state is left as
+    /// it was: a NaN increment would carry into every later pose).
+    #[error("wheel odometry pose ({x}, {y}, {yaw}) not finite")]
+    NonFiniteOdometry {
+        /// The pose given, m.
+        x: f64,
+        /// The pose given, m.
+        y: f64,
+        /// The pose given, rad.
+        yaw: f64,
+    },
     /// The scan time does not increase.
     #[error("scan time {time} s is not after the previous scan's {previous} s")]
     TimeNotIncreasing {
@@ -216,6 +236,8 @@ impl NoEstimate2 {
         match self {
             Self::TooFewPoints { .. } => "too few valid ranges",
             Self::NonFiniteTime { .. } => "time not finite",
+            Self::NonFiniteBeams { .. } => "beam angles not finite",
+            Self::NonFiniteOdometry { .. } => "wheel odometry not finite",
             Self::TimeNotIncreasing { .. } => "time not increasing",
             Self::Match(MatchError2::TooFewCorrespondences { .. }) => "too few correspondences",
             Self::Match(MatchError2::Degenerate { .. }) => "degenerate geometry",
@@ -349,7 +371,8 @@ impl Odometry2d {
     /// Processes one scan taken at `time` (s) with ranges `ranges` (m), beams from `angle_min`
     /// every `angle_increment` (rad), and optionally the wheel-odometry pose at that time
     /// (needed by [`MotionPrior2::WheelOdometry`]; without it the constant-velocity prior is
-    /// used). On "no estimate" the state moves on by the prior and the caller gets the reason.
+    /// used). On "no estimate" the state moves on by the prior and the caller gets the reason;
+    /// a non-finite time, beam angle or odometry pose is refused before anything moves.
     pub fn process(
         &mut self,
         time: f64,
@@ -360,6 +383,20 @@ impl Odometry2d {
     ) -> Result<Estimate2, NoEstimate2> {
         if !time.is_finite() {
             return Err(NoEstimate2::NonFiniteTime { time });
+        }
+        if !(angle_min.is_finite() && angle_increment.is_finite()) {
+            return Err(NoEstimate2::NonFiniteBeams {
+                angle_min,
+                angle_increment,
+            });
+        }
+        if let Some(p) = odom.filter(|p| !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()))
+        {
+            return Err(NoEstimate2::NonFiniteOdometry {
+                x: p.x,
+                y: p.y,
+                yaw: p.yaw,
+            });
         }
         let c = &self.config;
         let (points, dropped_non_finite) =
@@ -870,6 +907,29 @@ mod tests {
             let r = odom.process(time, &room_ranges(), ANGLE_MIN, INCREMENT, None);
             assert!(matches!(r, Err(NoEstimate2::NonFiniteTime { .. })), "{r:?}");
         }
+        // NaN or infinite beam angles or wheel odometry are refused, the state left as it was.
+        let before = odom.pose();
+        let r = odom.process(0.8, &room_ranges(), f64::NAN, INCREMENT, None);
+        assert!(
+            matches!(r, Err(NoEstimate2::NonFiniteBeams { .. })),
+            "{r:?}"
+        );
+        let r = odom.process(0.8, &room_ranges(), ANGLE_MIN, f64::INFINITY, None);
+        assert_eq!(r.map_err(|e| e.kind()), Err("beam angles not finite"));
+        let bad = Some(Pose2::new(f64::NAN, 0.0, 0.0));
+        let r = odom.process(0.8, &room_ranges(), ANGLE_MIN, INCREMENT, bad);
+        assert!(
+            matches!(r, Err(NoEstimate2::NonFiniteOdometry { .. })),
+            "{r:?}"
+        );
+        assert_eq!(odom.pose(), before);
+        let e = odom
+            .process(0.8, &room_ranges(), ANGLE_MIN, INCREMENT, None)
+            .expect("matched after them");
+        assert!(
+            e.pose.x.is_finite() && e.pose.x.hypot(e.pose.y) < 1e-3,
+            "{e:?}"
+        );
         // A first scan with a NaN time does not start the odometry with it.
         let mut fresh = Odometry2d::new(Odometry2dConfig::default());
         let r = fresh.process(f64::NAN, &room_ranges(), ANGLE_MIN, INCREMENT, None);

@@ -173,6 +173,15 @@ pub enum NoEstimate3 {
         /// The stamp given, s.
         stamp: f64,
     },
+    /// The measured motion (IMU rotation, wheel translation) has a NaN or infinite entry (the
+    /// state is left as it was).
+    #[error("measured motion not finite: rotation {rotation:?}, translation {translation:?}")]
+    NonFiniteMotion {
+        /// The rotation given.
+        rotation: Option<Rotation3<f64>>,
+        /// The translation given, m.
+        translation: Option<Vector3<f64>>,
+    },
     /// The scan time does not increase.
     #[error("scan time {stamp} s is not after the previous {previous} s")]
     TimeNotIncreasing {
@@ -233,7 +242,7 @@ impl Odometry3d {
     /// Processes one revolution stamped `stamp` (s; point times are relative to it); the
     /// estimate refers to the middle of the revolution. `measured` is the motion since the
     /// previous accepted revolution as other sensors saw it (default: none, scan matching
-    /// alone).
+    /// alone); a non-finite stamp or measured motion is refused, the state left as it was.
     pub fn process(
         &mut self,
         stamp: f64,
@@ -242,6 +251,18 @@ impl Odometry3d {
     ) -> Result<Estimate3, NoEstimate3> {
         if !stamp.is_finite() {
             return Err(NoEstimate3::NonFiniteStamp { stamp });
+        }
+        let rotation_ok = measured
+            .rotation
+            .is_none_or(|r| r.matrix().iter().all(|v| v.is_finite()));
+        let translation_ok = measured
+            .translation
+            .is_none_or(|t| t.iter().all(|v| v.is_finite()));
+        if !(rotation_ok && translation_ok) {
+            return Err(NoEstimate3::NonFiniteMotion {
+                rotation: measured.rotation,
+                translation: measured.translation,
+            });
         }
         let c = &self.config;
         let mut stats = ScanStats {

@@ -94,6 +94,25 @@ fn bad_points_are_dropped_and_empty_scans_give_no_estimate() {
         );
     }
     assert!(odom.pose().is_none());
+    // So is a NaN or infinite measured motion.
+    let nan_step = MeasuredMotion {
+        rotation: None,
+        translation: Some(Vector3::new(f64::NAN, 0.0, 0.0)),
+    };
+    let inf_turn = MeasuredMotion {
+        rotation: Some(nalgebra::Rotation3::from_matrix_unchecked(
+            nalgebra::Matrix3::from_element(f64::INFINITY),
+        )),
+        translation: None,
+    };
+    for motion in [nan_step, inf_turn] {
+        let r = odom.process(0.0, &points, motion);
+        assert!(
+            matches!(r, Err(NoEstimate3::NonFiniteMotion { .. })),
+            "{r:?}"
+        );
+    }
+    assert!(odom.pose().is_none());
     let e = odom
         .process(0.0, &points, MeasuredMotion::default())
         .expect("first scan");
