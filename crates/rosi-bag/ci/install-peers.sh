@@ -8,10 +8,5 @@ set -euo pipefail
 
 # shellcheck source=../../../.ci/peer-venv.sh
 source "$(dirname "$0")/../../../.ci/peer-venv.sh"
-if ! "$venv/bin/python" -c 'import mcap, mcap_ros2.decoder, rosbags.rosbag2' >/dev/null 2>&1; then
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
-        mcap==1.6.0 mcap-ros2-support==0.6.0 rosbags==0.11.9 zstandard==0.26.0 lz4==4.4.5
-fi
-"$venv/bin/python" -m pip show mcap mcap-ros2-support rosbags | grep -E "^(Name|Version):"
-"$venv/bin/python" -c "import mcap.reader, mcap_ros2.decoder, rosbags.rosbag2, rosbags.typesys"
-echo "ROSI_PEER_PYTHON=$venv/bin/python"
+pip_peer "mcap.reader, mcap_ros2.decoder, rosbags.rosbag2, rosbags.typesys" \
+    mcap==1.6.0 mcap-ros2-support==0.6.0 rosbags==0.11.9 zstandard==0.26.0 lz4==4.4.5

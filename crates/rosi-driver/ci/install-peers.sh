@@ -12,9 +12,4 @@ if ! command -v ip >/dev/null 2>&1; then
 fi
 # shellcheck source=../../../.ci/peer-venv.sh
 source "$(dirname "$0")/../../../.ci/peer-venv.sh"
-if ! "$venv/bin/python" -c 'import cyclonedds' >/dev/null 2>&1; then
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check cyclonedds==11.0.1
-fi
-"$venv/bin/python" -m pip show cyclonedds | grep -E "^(Name|Version):"
-"$venv/bin/python" -c "import cyclonedds.domain, cyclonedds.idl"
-echo "ROSI_PEER_PYTHON=$venv/bin/python"
+pip_peer "cyclonedds.domain, cyclonedds.idl" cyclonedds==11.0.1

@@ -8,9 +8,4 @@ set -euo pipefail
 
 # shellcheck source=../../../.ci/peer-venv.sh
 source "$(dirname "$0")/../../../.ci/peer-venv.sh"
-if ! "$venv/bin/python" -c 'import evo.core.metrics, evo.tools.file_interface' >/dev/null 2>&1; then
-    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check evo==1.38.1
-fi
-"$venv/bin/python" -m pip show evo | grep -E "^(Name|Version):"
-"$venv/bin/python" -c "import evo.core.metrics, evo.core.sync, evo.tools.file_interface"
-echo "ROSI_PEER_PYTHON=$venv/bin/python"
+pip_peer "evo.core.metrics, evo.core.sync, evo.tools.file_interface" evo==1.38.1

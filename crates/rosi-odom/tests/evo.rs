@@ -4,7 +4,7 @@
 #[path = "../../../tests/support/peers.rs"]
 mod peers;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use peers::{peer_python, require};
@@ -44,6 +44,15 @@ fn evo(python: &Path, truth: &Trajectory, estimate: &Trajectory, delta: f64) -> 
     serde_json::from_slice(&out.stdout).expect("JSON")
 }
 
+/// The python with evo, or `None` after saying why there is none (a failure under
+/// `ROSI_REQUIRE_PEERS=1`).
+fn evo_python() -> Option<PathBuf> {
+    require(peer_python(
+        "evo.core.metrics, evo.tools.file_interface",
+        "crates/rosi-odom/ci/install-peers.sh",
+    ))
+}
+
 fn number(value: &serde_json::Value) -> f64 {
     value.as_f64().expect("a number")
 }
@@ -81,10 +90,7 @@ fn trajectories() -> (Trajectory, Trajectory) {
 /// to within what the files' 6 decimals (1 um, 1e-9 in the quaternion) leave.
 #[test]
 fn evo_reads_our_tum_files_and_agrees_on_ape() {
-    let Some(python) = require(peer_python(
-        "evo.core.metrics, evo.tools.file_interface",
-        "crates/rosi-odom/ci/install-peers.sh",
-    )) else {
+    let Some(python) = evo_python() else {
         return;
     };
     let (truth, estimate) = trajectories();
@@ -151,10 +157,7 @@ fn evo_reads_our_tum_files_and_agrees_on_ape() {
 /// constant scale error every pair is alike, and the means agree.
 #[test]
 fn evo_and_we_agree_on_rpe_where_every_pair_is_alike() {
-    let Some(python) = require(peer_python(
-        "evo.core.metrics, evo.tools.file_interface",
-        "crates/rosi-odom/ci/install-peers.sh",
-    )) else {
+    let Some(python) = evo_python() else {
         return;
     };
     let (mut truth, mut estimate) = (Trajectory::new(), Trajectory::new());
