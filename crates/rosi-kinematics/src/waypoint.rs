@@ -88,6 +88,9 @@ pub enum FollowerCommand {
     },
     /// The last waypoint is reached: stop.
     Arrived,
+    /// The pose given is NaN or infinite: stop until a usable pose comes (the follower's
+    /// progress along the route is kept).
+    NoPose,
 }
 
 /// Follows a route of waypoints one after the other.
@@ -143,7 +146,11 @@ impl WaypointFollower {
     }
 
     /// The command for the robot at `pose`; advances along the route as waypoints are passed.
+    /// A NaN or infinite pose gives [`FollowerCommand::NoPose`], not NaN speeds.
     pub fn command(&mut self, pose: &Pose2) -> FollowerCommand {
+        if !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite()) {
+            return FollowerCommand::NoPose;
+        }
         let last = self.route.len() - 1;
         while self.target < last && self.distance_to(self.target, pose) < self.config.pass_radius {
             self.target += 1;

@@ -128,6 +128,8 @@ fn a_route_of_ten_waypoints_is_followed_to_its_end() {
     while t < 600.0 {
         match follower.command(&pose) {
             FollowerCommand::Arrived => break,
+            // The integrated pose stays finite; breaking here fails the checks below.
+            FollowerCommand::NoPose => break,
             FollowerCommand::Drive { v, omega, target } => {
                 if visited_order.last() != Some(&target) {
                     visited_order.push(target);
@@ -169,4 +171,30 @@ fn bad_routes_are_rejected() {
         WaypointFollower::new(bad, FollowerConfig::default()).unwrap_err(),
         ControlError::NonFiniteWaypoint { index: 1 }
     );
+}
+
+/// A NaN or infinite pose gives no speeds (not NaN ones), and the route is taken up again
+/// where it was once a usable pose comes.
+#[test]
+fn a_pose_that_is_not_finite_stops_the_follower() {
+    let route = vec![Waypoint::new(1.0, 0.0), Waypoint::new(2.0, 0.0)];
+    let mut follower = WaypointFollower::new(route, FollowerConfig::default()).unwrap();
+    let at = |x: f64| Pose2::new(x, 0.0, 0.0);
+    // Past the first waypoint: the second is the target.
+    let FollowerCommand::Drive { target, .. } = follower.command(&at(0.99)) else {
+        unreachable!("a finite pose short of the goal drives");
+    };
+    assert_eq!(target, 1);
+    for bad in [
+        Pose2::new(f64::NAN, 0.0, 0.0),
+        Pose2::new(0.0, f64::INFINITY, 0.0),
+        Pose2::new(0.0, 0.0, f64::NAN),
+    ] {
+        assert_eq!(follower.command(&bad), FollowerCommand::NoPose);
+    }
+    assert_eq!(follower.target(), 1);
+    assert!(matches!(
+        follower.command(&at(1.5)),
+        FollowerCommand::Drive { target: 1, v, omega } if v > 0.0 && omega.is_finite()
+    ));
 }

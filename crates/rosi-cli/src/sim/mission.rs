@@ -140,6 +140,7 @@ impl Route {
                     return (v, omega);
                 }
                 FollowerCommand::Arrived => self.leg += 1,
+                FollowerCommand::NoPose => return (0.0, 0.0),
             }
         }
         (0.0, 0.0)
