@@ -21,6 +21,12 @@ impl Pose2 {
         Self { x, y, yaw }
     }
 
+    /// `true` when no coordinate is NaN or infinite: a pose a controller or an odometry can
+    /// use.
+    pub fn is_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.yaw.is_finite()
+    }
+
     /// Integrates the unicycle `x_dot = v cos(yaw)`, `y_dot = v sin(yaw)`, `yaw_dot = omega`
     /// (eq. 3.32) over `dt` seconds at constant `v` (m/s) and `omega` (rad/s), exactly (along
     /// the circular arc).

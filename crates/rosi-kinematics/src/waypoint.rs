@@ -148,7 +148,7 @@ impl WaypointFollower {
     /// The command for the robot at `pose`; advances along the route as waypoints are passed.
     /// A NaN or infinite pose gives [`FollowerCommand::NoPose`], not NaN speeds.
     pub fn command(&mut self, pose: &Pose2) -> FollowerCommand {
-        if !(pose.x.is_finite() && pose.y.is_finite() && pose.yaw.is_finite()) {
+        if !pose.is_finite() {
             return FollowerCommand::NoPose;
         }
         let last = self.route.len() - 1;

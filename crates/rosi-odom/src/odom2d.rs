@@ -390,8 +390,7 @@ impl Odometry2d {
                 angle_increment,
             });
         }
-        if let Some(p) = odom.filter(|p| !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()))
-        {
+        if let Some(p) = odom.filter(|p| !p.is_finite()) {
             return Err(NoEstimate2::NonFiniteOdometry {
                 x: p.x,
                 y: p.y,
