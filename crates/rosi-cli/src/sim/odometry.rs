@@ -216,9 +216,9 @@ impl OdometryResult {
             (rebase(&log.trajectory, s), rebase(truth, s))
         });
         let path = relative.path_length();
-        let rpe_long = rpe(&estimate, &relative, RPE_LONG_DELTA_M);
-        let rpe = rpe(&estimate, &relative, RPE_DELTA_M);
-        let long = (rpe_long.translation.count > 0).then_some(rpe_long);
+        let short = rpe(&estimate, &relative, RPE_DELTA_M);
+        let long = rpe(&estimate, &relative, RPE_LONG_DELTA_M);
+        let scored_long = (long.translation.count > 0).then_some(long);
         let ape = ape(&estimate, &relative);
         let endpoint = |t: &Trajectory| {
             t.poses()
@@ -246,12 +246,12 @@ impl OdometryResult {
             path_m: path,
             distance_m: endpoint(&estimate),
             true_distance_m: endpoint(&relative),
-            rpe_1m_percent: 100.0 * rpe.translation_ratio(),
-            rpe_1m_deg: rpe.rotation.mean.to_degrees(),
-            rpe_pairs: rpe.translation.count,
-            rpe_10m_percent: long.map(|r| 100.0 * r.translation_ratio()),
-            rpe_10m_deg: long.map(|r| r.rotation.mean.to_degrees()),
-            rpe_10m_pairs: rpe_long.translation.count,
+            rpe_1m_percent: 100.0 * short.translation_ratio(),
+            rpe_1m_deg: short.rotation.mean.to_degrees(),
+            rpe_pairs: short.translation.count,
+            rpe_10m_percent: scored_long.map(|r| 100.0 * r.translation_ratio()),
+            rpe_10m_deg: scored_long.map(|r| r.rotation.mean.to_degrees()),
+            rpe_10m_pairs: long.translation.count,
             final_error_percent: percent(final_error, path),
             final_error_m: final_error,
             ape_rmse_m: ape.rmse,
