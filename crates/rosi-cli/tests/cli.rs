@@ -213,12 +213,12 @@ fn odom_says_which_motion_prior_it_ran_on() {
     for (prior, says) in [
         (
             None,
-            "ConstantVelocity (scan matching alone: the log has no wheel odometry",
+            "constant-velocity (scan matching alone: the log has no wheel odometry",
         ),
         (Some("wheel"), "the log has no wheel odometry"),
         (
             Some("constant-velocity"),
-            "ConstantVelocity (scan matching alone, as asked)",
+            "constant-velocity (scan matching alone, as asked)",
         ),
     ] {
         let extra: Vec<&str> = prior.iter().flat_map(|p| ["--prior", p]).collect();
@@ -322,6 +322,11 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
     let path = dir.join("taken");
     std::fs::write(&path, "keep me").expect("write");
     let file = path.to_str().expect("UTF-8 path");
+    // A log that reads, so that the output folder is what stops `odom`.
+    let log = dir.join("one-scan.clf");
+    std::fs::write(&log, "FLASER 3 1 1 1 0 0 0 0 0 0 1.0 host 1.0\n").expect("write");
+    let log = log.to_str().expect("UTF-8 path");
+    let under_file = format!("{file}/out");
     for (args, says) in [
         (
             vec!["sim", "--scenario", "rail", "--record", file],
@@ -334,6 +339,11 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
         (
             vec!["odom", "--input", "none.clf", "--out", file],
             "a file, not a folder",
+        ),
+        // A folder that cannot be made (under a file) is named, before the run.
+        (
+            vec!["odom", "--input", log, "--out", &under_file],
+            &under_file,
         ),
         // Not TOML: the parameter file is named.
         (

@@ -189,6 +189,18 @@ mod tests {
     }
 
     #[test]
+    fn a_prior_is_shown_by_its_name_in_the_file() {
+        for prior in [MotionPrior2::ConstantVelocity, MotionPrior2::WheelOdometry] {
+            let config = Odometry2dConfig {
+                prior,
+                ..Odometry2dConfig::default()
+            };
+            let text = config.to_toml().unwrap();
+            assert!(text.contains(&format!("prior = \"{prior}\"")), "{text}");
+        }
+    }
+
+    #[test]
     fn a_bad_value_or_an_unknown_key_is_named() {
         for (text, field) in [
             ("max_speed = 0.0", "max_speed"),

@@ -37,6 +37,16 @@ pub enum MotionPrior2 {
     WheelOdometry,
 }
 
+impl std::fmt::Display for MotionPrior2 {
+    /// The name the parameter file gives it (`prior = "..."`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            MotionPrior2::ConstantVelocity => "constant-velocity",
+            MotionPrior2::WheelOdometry => "wheel-odometry",
+        })
+    }
+}
+
 /// Parameters of [`Odometry2d`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -440,6 +440,9 @@ pub fn run_clf_odometry(
         .clone()
         .or_else(|| default_relations(input));
     let relations = relations_path.as_deref().map(read_relations).transpose()?;
+    // Once the inputs are read and before the run (the laser offset's calibration
+    // included), so that a run is not lost to an output folder it cannot write.
+    std::fs::create_dir_all(out_dir).map_err(|e| OdomError::io(out_dir, e))?;
     let mut config = options.config.clone();
     let no_wheels = config.prior == MotionPrior2::WheelOdometry && !log.has_wheel_odometry();
     if no_wheels {
@@ -452,7 +455,6 @@ pub fn run_clf_odometry(
         config.laser_offset = offset;
     }
     let result = odometry_from_log(&log, &config);
-    std::fs::create_dir_all(out_dir).map_err(|e| OdomError::io(out_dir, e))?;
     let write = |name: &str, t: &Trajectory| -> Result<PathBuf, OdomError> {
         let path = out_dir.join(name);
         let file = std::fs::File::create(&path).map_err(|e| OdomError::io(&path, e))?;
@@ -512,7 +514,7 @@ pub fn run_clf_odometry(
 impl fmt::Display for ClfOdometryReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "log            {}", self.input.display())?;
-        writeln!(f, "motion prior   {:?} ({})", self.prior, self.prior_source)?;
+        writeln!(f, "motion prior   {} ({})", self.prior, self.prior_source)?;
         if self.prior == MotionPrior2::WheelOdometry {
             writeln!(
                 f,
