@@ -213,11 +213,11 @@ fn inspection_run_rpe_below_1_percent_and_final_error_below_half_a_percent() {
     let odom = report.odometry.as_ref().expect("odometry figures");
     assert!(odom.path_m > 30.0, "{odom:?}");
     assert_eq!(odom.estimates, odom.revolutions, "{odom:?}");
-    assert!(odom.rpe_1m_percent < 1.0, "{odom:?}");
+    assert!(odom.rpe_1m.percent.is_some_and(|p| p < 1.0), "{odom:?}");
     // Over 10 m the drift is a smaller share still (the way back registers against the way
     // out), and there are pairs: the path is 40 m.
-    assert!(odom.rpe_10m_pairs > 0, "{odom:?}");
-    assert!(odom.rpe_10m_percent.is_some_and(|p| p < 1.0), "{odom:?}");
+    assert!(odom.rpe_10m.pairs > 0, "{odom:?}");
+    assert!(odom.rpe_10m.percent.is_some_and(|p| p < 1.0), "{odom:?}");
     assert!(odom.final_error_percent < 0.5, "{odom:?}");
     // The hall's walls and pillars fix the motion along the track, so the wheel scale is
     // learnt: the simulated tracks do not slip, and the skid-steer model's lambda (0.965)

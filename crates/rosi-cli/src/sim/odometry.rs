@@ -157,22 +157,10 @@ pub struct OdometryResult {
     pub distance_m: f64,
     /// The same distance of the ground truth, m.
     pub true_distance_m: f64,
-    /// Mean translational RPE over [`RPE_DELTA_M`] of travel, % of that distance.
-    pub rpe_1m_percent: f64,
-    /// Mean rotational RPE over [`RPE_DELTA_M`] of travel, degrees.
-    pub rpe_1m_deg: f64,
-    /// Pairs in the RPE.
-    pub rpe_pairs: usize,
-    /// Mean translational RPE over [`RPE_LONG_DELTA_M`] of travel, % of that distance; none
-    /// where the path is shorter.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rpe_10m_percent: Option<f64>,
-    /// Mean rotational RPE over [`RPE_LONG_DELTA_M`] of travel, degrees; none where the path
-    /// is shorter.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rpe_10m_deg: Option<f64>,
-    /// Pairs in the RPE over [`RPE_LONG_DELTA_M`].
-    pub rpe_10m_pairs: usize,
+    /// RPE over [`RPE_DELTA_M`] of travel.
+    pub rpe_1m: RpeFigures,
+    /// RPE over [`RPE_LONG_DELTA_M`] of travel (the drift over a longer stretch).
+    pub rpe_10m: RpeFigures,
     /// Final position error, % of `path_m`.
     pub final_error_percent: f64,
     /// Final position error, m.
@@ -187,6 +175,48 @@ pub struct OdometryResult {
     /// The ground truth in the same frame, at the estimate's span.
     #[serde(skip)]
     pub truth: Trajectory,
+}
+
+/// The relative pose error over one distance of travel, in the report's units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RpeFigures {
+    /// The distance of travel of each pair, m.
+    pub over_m: f64,
+    /// Mean translational error, % of `over_m`; none without pairs (a shorter path).
+    pub percent: Option<f64>,
+    /// Mean rotational error, degrees; none without pairs.
+    pub deg: Option<f64>,
+    /// Pairs of poses `over_m` apart along the ground truth.
+    pub pairs: usize,
+}
+
+impl RpeFigures {
+    /// The RPE of `estimate` against `truth` over `over_m` of travel.
+    fn of(estimate: &Trajectory, truth: &Trajectory, over_m: f64) -> Self {
+        let report = rpe(estimate, truth, over_m);
+        let pairs = report.translation.count;
+        let scored = (pairs > 0).then_some(report);
+        Self {
+            over_m,
+            percent: scored.map(|r| 100.0 * r.translation_ratio()),
+            deg: scored.map(|r| r.rotation.mean.to_degrees()),
+            pairs,
+        }
+    }
+
+    /// One line of the summary: `RPE/1 m 0.48 % and 0.09 deg (2064 pairs)`.
+    fn line(&self) -> String {
+        match (self.percent, self.deg) {
+            (Some(percent), Some(deg)) => format!(
+                "  odometry: RPE/{} m {percent:.2} % and {deg:.2} deg ({} pairs)\n",
+                self.over_m, self.pairs
+            ),
+            _ => format!(
+                "  odometry: RPE/{0} m none (a path under {0} m)\n",
+                self.over_m
+            ),
+        }
+    }
 }
 
 impl OdometryResult {
@@ -216,9 +246,8 @@ impl OdometryResult {
             (rebase(&log.trajectory, s), rebase(truth, s))
         });
         let path = relative.path_length();
-        let short = rpe(&estimate, &relative, RPE_DELTA_M);
-        let long = rpe(&estimate, &relative, RPE_LONG_DELTA_M);
-        let scored_long = (long.translation.count > 0).then_some(long);
+        let rpe_1m = RpeFigures::of(&estimate, &relative, RPE_DELTA_M);
+        let rpe_10m = RpeFigures::of(&estimate, &relative, RPE_LONG_DELTA_M);
         let ape = ape(&estimate, &relative);
         let endpoint = |t: &Trajectory| {
             t.poses()
@@ -246,12 +275,8 @@ impl OdometryResult {
             path_m: path,
             distance_m: endpoint(&estimate),
             true_distance_m: endpoint(&relative),
-            rpe_1m_percent: 100.0 * short.translation_ratio(),
-            rpe_1m_deg: short.rotation.mean.to_degrees(),
-            rpe_pairs: short.translation.count,
-            rpe_10m_percent: scored_long.map(|r| 100.0 * r.translation_ratio()),
-            rpe_10m_deg: scored_long.map(|r| r.rotation.mean.to_degrees()),
-            rpe_10m_pairs: long.translation.count,
+            rpe_1m,
+            rpe_10m,
             final_error_percent: percent(final_error, path),
             final_error_m: final_error,
             ape_rmse_m: ape.rmse,
@@ -267,23 +292,12 @@ impl OdometryResult {
             "  odometry: {} of {} revolutions registered; path {:.2} m, distance {:.3} m (true {:.3} m)\n",
             self.estimates, self.revolutions, self.path_m, self.distance_m, self.true_distance_m
         );
+        out += &self.rpe_1m.line();
         out += &format!(
-            "  odometry: RPE/1 m {:.2} % and {:.2} deg ({} pairs), final error {:.3} m = {:.2} % of the path, APE RMSE {:.3} m (max {:.3} m)\n",
-            self.rpe_1m_percent,
-            self.rpe_1m_deg,
-            self.rpe_pairs,
-            self.final_error_m,
-            self.final_error_percent,
-            self.ape_rmse_m,
-            self.ape_max_m
+            "  odometry: final error {:.3} m = {:.2} % of the path, APE RMSE {:.3} m (max {:.3} m)\n",
+            self.final_error_m, self.final_error_percent, self.ape_rmse_m, self.ape_max_m
         );
-        out += &match (self.rpe_10m_percent, self.rpe_10m_deg) {
-            (Some(percent), Some(deg)) => format!(
-                "  odometry: RPE/10 m {percent:.2} % and {deg:.2} deg ({} pairs)\n",
-                self.rpe_10m_pairs
-            ),
-            _ => "  odometry: RPE/10 m none (a path under 10 m)\n".to_string(),
-        };
+        out += &self.rpe_10m.line();
         if let Some(scale) = self.wheel_scale {
             out += &format!("  odometry: wheel scale {scale:.4} at the end\n");
         }
@@ -325,10 +339,10 @@ mod tests {
         let mut log = OdometryLog::default();
         for k in 0..=40 {
             let t = 0.05 * k as f64;
-            let step = Pose::from_xyz_rpy([0.5 * t, 0.0, 0.0], [0.0; 3]);
+            let step = Pose::from_xyz_rpy([t, 0.0, 0.0], [0.0; 3]);
             truth.push(t, start.compose(&step));
             if k % 2 == 1 {
-                let moved = Pose::from_xyz_rpy([0.5 * (t - 0.05), 0.0, 0.0], [0.0; 3]);
+                let moved = Pose::from_xyz_rpy([t - 0.05, 0.0, 0.0], [0.0; 3]);
                 log.trajectory.push(t, moved);
             }
         }
@@ -336,11 +350,14 @@ mod tests {
         log.estimates = 20;
         let r = OdometryResult::evaluate(&log, &truth);
         assert!(r.final_error_m.abs() < 1e-9, "{r:?}");
-        assert!(
-            r.ape_rmse_m < 1e-9 && r.rpe_1m_percent.abs() < 1e-9,
-            "{r:?}"
-        );
-        assert!((r.distance_m - 0.95).abs() < 1e-9 && (r.true_distance_m - 0.95).abs() < 1e-9);
+        assert!(r.ape_rmse_m < 1e-9, "{r:?}");
+        // 1.9 m of path: RPE pairs 1 m apart, none 10 m apart.
+        assert!(r.rpe_1m.pairs > 0, "{r:?}");
+        assert!(r.rpe_1m.percent.is_some_and(|p| p.abs() < 1e-9), "{r:?}");
+        assert!(r.rpe_1m.deg.is_some_and(|d| d.abs() < 1e-9), "{r:?}");
+        assert_eq!((r.rpe_10m.pairs, r.rpe_10m.percent), (0, None), "{r:?}");
+        assert!(r.summary().contains("RPE/10 m none"), "{}", r.summary());
+        assert!((r.distance_m - 1.9).abs() < 1e-9 && (r.true_distance_m - 1.9).abs() < 1e-9);
         // Scaled by 2 % the estimate reports it.
         let mut scaled = OdometryLog::default();
         for p in log.trajectory.poses() {
@@ -350,6 +367,8 @@ mod tests {
         }
         let r = OdometryResult::evaluate(&scaled, &truth);
         assert!((r.final_error_percent - 2.0).abs() < 1e-6, "{r:?}");
-        assert!(r.summary().contains("odometry"));
+        // Each pair's error is 2 % of its distance, 1.0-1.1 m (poses 0.1 s apart at 1 m/s).
+        let rpe = r.rpe_1m.percent.expect("pairs");
+        assert!((2.0..2.2).contains(&rpe), "{r:?}");
     }
 }
