@@ -487,6 +487,14 @@ fn measure_rise(
         (false, true) => ObstacleKind::Rise,
         (_, false) => ObstacleKind::StepUp,
     };
+    // A step's face is one plane from the floor up, with no head or foot: its returns from a
+    // quarter of the height up settle the distance, three to four times as many as those of
+    // the upper quarter where few beams meet the face (2 m ahead, one every 1.3 cm of it).
+    let distance = if kind == ObstacleKind::StepUp {
+        settle(distance, face_above(0.25).iter().map(|p| (u(p), band_u(p))))
+    } else {
+        distance
+    };
     Obstacle {
         kind,
         distance,
