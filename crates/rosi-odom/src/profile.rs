@@ -458,21 +458,30 @@ fn measure_rise(
         .filter(|p| h(p) > 0.5 * rough)
         .map(|p| u(p))
         .fold(f64::INFINITY, f64::min);
-    // Returns of the face above `fraction` of the height, near the nearest.
-    let face_above = |fraction: f64| -> Vec<&ProfilePoint> {
+    // Returns of the face above `fraction` of the height, at most `bands` of their noise
+    // beyond the nearest. The nearest is at most a band short of the face, and the face's
+    // returns within a band of it: two bands keep all of them, where one had cut them off at a
+    // nearest return 3 cm short (1.5 m ahead), on which the distance then settled. One band
+    // where a rail's web, 3 cm behind its head, can be among them.
+    let face_above = |fraction: f64, bands: f64| -> Vec<&ProfilePoint> {
         above
             .iter()
             .copied()
             .filter(|p| h(p) > fraction * rough && h(p) < rough - band_h(p))
-            .filter(|p| u(p) <= nearest_upper + band_u(p))
+            .filter(|p| u(p) <= nearest_upper + bands * band_u(p))
             .collect()
     };
-    let mut face = face_above(0.75);
+    let mut face = face_above(0.75, 2.0);
     if face.len() < 2 {
         // A low face seen from near: the noise of the top takes up its upper quarter.
-        face = face_above(0.5);
+        face = face_above(0.5, 1.0);
     }
-    let distance = settle(nearest_upper, face.iter().map(|p| (u(p), band_u(p))));
+    let start = if face.is_empty() {
+        nearest_upper
+    } else {
+        median(face.iter().map(|p| u(p)))
+    };
+    let distance = settle(start, face.iter().map(|p| (u(p), band_u(p))));
     // The top: the returns beyond the face (on the top, not its edge) settled the same way
     // from the first top; without any, the first top.
     let top: Vec<&ProfilePoint> = near
@@ -491,7 +500,10 @@ fn measure_rise(
     // quarter of the height up settle the distance, three to four times as many as those of
     // the upper quarter where few beams meet the face (2 m ahead, one every 1.3 cm of it).
     let distance = if kind == ObstacleKind::StepUp {
-        settle(distance, face_above(0.25).iter().map(|p| (u(p), band_u(p))))
+        settle(
+            distance,
+            face_above(0.25, 2.0).iter().map(|p| (u(p), band_u(p))),
+        )
     } else {
         distance
     };
