@@ -245,3 +245,47 @@ fn a_bus_scan_is_read_with_its_own_beam_geometry() {
         ));
     }
 }
+
+/// Over 300 noise seeds, the largest distance error, m, and the count within 2 cm, of the
+/// obstacle of `terrain`, of kind `kind`, whose near edge is `distance` ahead (m).
+fn distance_errors(terrain: &[Point2<f64>], kind: ObstacleKind, distance: f64) -> (f64, usize) {
+    let g = RobotGeometry::rosi();
+    let (mut worst, mut within) = (0.0f64, 0);
+    for seed in 0..300 {
+        let ranges = scan(terrain, seed);
+        let (points, _) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
+        let o = find_obstacle(&points, laser_xz(&g), &ProfileConfig::default())
+            .expect("profile")
+            .expect("an obstacle");
+        assert_eq!(o.kind, kind, "seed {seed}: {o:?}");
+        let error = (o.distance - distance).abs();
+        worst = worst.max(error);
+        within += usize::from(error < 0.02);
+    }
+    (worst, within)
+}
+
+/// The near face of a step 2 m ahead and of the rail's head 1.5 m ahead, where a beam meets
+/// the face every 1-1.3 cm and the noise along the floor is 1 cm a return: the face is
+/// settled on the median of its returns, not on the nearest, which the noise puts up to 3 cm
+/// short. Asserted: every one of 300 seeds within the 2 cm. On 2026-12-23: worst
+/// 1.29 cm (step) and 1.75 cm (rail); settled from the nearest return (before that day) 296
+/// and 297 within, worst 2.55 and 2.69 cm.
+#[test]
+fn a_face_is_not_settled_on_its_nearest_return() {
+    let z = floor_z(&RobotGeometry::rosi());
+    let step = vec![
+        Point2::new(-1.0, z),
+        Point2::new(2.0, z),
+        Point2::new(2.0, z + 0.14),
+        Point2::new(10.0, z + 0.14),
+    ];
+    for (terrain, kind, distance) in [
+        (step, ObstacleKind::StepUp, 2.0),
+        (rail(z, 1.5), ObstacleKind::Bump, 1.5 - 0.0375),
+    ] {
+        let (worst, within) = distance_errors(&terrain, kind, distance);
+        println!("{kind:?} {distance} m: worst {worst:.4} m, {within} of 300 within 2 cm");
+        assert_eq!(within, 300, "{kind:?}: worst {worst} m off");
+    }
+}
