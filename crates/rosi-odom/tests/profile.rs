@@ -9,8 +9,8 @@ use rand_distr::{Distribution, Normal};
 use rosi_bus::{Header, LaserScan};
 use rosi_kinematics::RobotGeometry;
 use rosi_odom::profile::{
-    LaserSpec, ObstacleKind, ProfileConfig, ProfileError, find_obstacle, obstacle_in_scan,
-    profile_points,
+    LaserSpec, Obstacle, ObstacleKind, ProfileConfig, ProfileError, find_obstacle,
+    obstacle_in_scan, profile_points,
 };
 
 /// Range noise of the synthetic laser, m (Hokuyo class: about 1 cm).
@@ -66,15 +66,21 @@ fn ray_segment(o: Point2<f64>, d: Vector2<f64>, a: Point2<f64>, b: Point2<f64>) 
     (t > 1e-9 && (0.0..=1.0).contains(&s)).then_some(t)
 }
 
-fn check(terrain: Vec<Point2<f64>>, kind: ObstacleKind, distance: f64, height: f64) {
+/// The obstacle found in the scan of `terrain` with noise seed `seed` (the scan has no
+/// non-finite range, and an obstacle must be found).
+fn obstacle_in(terrain: &[Point2<f64>], seed: u64) -> Obstacle {
     let g = RobotGeometry::rosi();
+    let ranges = scan(terrain, seed);
+    let (points, non_finite) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
+    assert_eq!(non_finite, 0);
+    find_obstacle(&points, laser_xz(&g), &ProfileConfig::default())
+        .expect("profile")
+        .expect("an obstacle")
+}
+
+fn check(terrain: Vec<Point2<f64>>, kind: ObstacleKind, distance: f64, height: f64) {
     for seed in 0..10 {
-        let ranges = scan(&terrain, seed);
-        let (points, non_finite) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
-        assert_eq!(non_finite, 0);
-        let o = find_obstacle(&points, laser_xz(&g), &ProfileConfig::default())
-            .expect("profile")
-            .expect("an obstacle");
+        let o = obstacle_in(&terrain, seed);
         println!(
             "{kind:?} seed {seed}: distance {:.4} (err {:+.4}) height {:.4} (err {:+.4}) {:?}",
             o.distance,
@@ -123,7 +129,6 @@ fn step_down_depth_and_distance() {
 #[test]
 fn a_deep_drop_is_measured_on_its_lower_floor() {
     let z = floor_z(&RobotGeometry::rosi());
-    let g = RobotGeometry::rosi();
     for d in [1.0, 1.15] {
         let terrain = vec![
             Point2::new(-1.0, z),
@@ -133,11 +138,7 @@ fn a_deep_drop_is_measured_on_its_lower_floor() {
         ];
         let mut within = 0;
         for seed in 0..300 {
-            let ranges = scan(&terrain, seed);
-            let (points, _) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
-            let o = find_obstacle(&points, laser_xz(&g), &ProfileConfig::default())
-                .expect("profile")
-                .expect("an obstacle");
+            let o = obstacle_in(&terrain, seed);
             assert_eq!(o.kind, ObstacleKind::StepDown, "seed {seed}: {o:?}");
             let error = (o.height + 0.20).abs();
             assert!(error < 0.02, "seed {seed}: {o:?}");
@@ -249,14 +250,9 @@ fn a_bus_scan_is_read_with_its_own_beam_geometry() {
 /// Over 300 noise seeds, the largest distance error, m, and the count within 2 cm, of the
 /// obstacle of `terrain`, of kind `kind`, whose near edge is `distance` ahead (m).
 fn distance_errors(terrain: &[Point2<f64>], kind: ObstacleKind, distance: f64) -> (f64, usize) {
-    let g = RobotGeometry::rosi();
     let (mut worst, mut within) = (0.0f64, 0);
     for seed in 0..300 {
-        let ranges = scan(terrain, seed);
-        let (points, _) = profile_points(&ranges, &LaserSpec::rosi(), &g.sensors.laser);
-        let o = find_obstacle(&points, laser_xz(&g), &ProfileConfig::default())
-            .expect("profile")
-            .expect("an obstacle");
+        let o = obstacle_in(terrain, seed);
         assert_eq!(o.kind, kind, "seed {seed}: {o:?}");
         let error = (o.distance - distance).abs();
         worst = worst.max(error);
@@ -265,7 +261,8 @@ fn distance_errors(terrain: &[Point2<f64>], kind: ObstacleKind, distance: f64) -
     (worst, within)
 }
 
-/// The near face of a step 2 m ahead and of the rail's head 1.5 m ahead, where a beam meets
+/// The near face of a step 2 m ahead and of the rail's head 1.46 m ahead (the rail centred
+/// 1.5 m ahead), where a beam meets
 /// the face every 1-1.3 cm and the noise along the floor is 1 cm a return: the face is
 /// settled on the median of its returns, not on the nearest, which the noise puts up to 3 cm
 /// short. Asserted: every one of 300 seeds within the 2 cm. On 2026-12-23: worst
