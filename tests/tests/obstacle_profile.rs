@@ -218,9 +218,9 @@ fn at_rest(
 /// obstacle and tilt the robot (see the next test).
 ///
 /// Asserted: every kind right, and [`Errors::assert_within`] the issue's [`TARGETS`]. On
-/// 2026-12-23: heights mean 0.23 cm, worst 1.06 cm (a 0.20 m step at 0.7 m), distances mean
-/// 0.38 cm, worst 2.11 cm (a 0.12 m rail at 2 m, whose head is a 3 cm face hit by two or three
-/// beams there); 88 of the 90 within both targets.
+/// 2026-12-23: heights mean 0.17 cm, 95th percentile 0.43 cm, worst 1.06 cm (a 0.20 m step at
+/// 0.7 m), distances mean 0.38 cm, worst 2.11 cm (a 0.12 m rail at 2 m, whose head is a 3 cm
+/// face hit by two or three beams there); 88 of the 90 within both targets.
 #[test]
 fn the_simulated_laser_measures_steps_and_rails() {
     let mut errors = Errors::default();
@@ -259,10 +259,12 @@ fn an_obstacle_close_ahead_is_not_taken_for_the_floor() {
 
 /// Driving toward the obstacle at the rail preset's 0.13 m/s, flippers held, from 2.5 m to
 /// 0.7 m before it: every scan on the way (10 Hz, about 135 per obstacle) with the
-/// body moving. Asserted as at rest; on 2026-12-23, 805 scans: heights mean 0.19 cm, 95th
-/// percentile 0.59 cm, worst 1.62 cm; distances mean 0.38 cm, 95th percentile 1.05 cm, worst
-/// 2.41 cm; 795 (99 %) within both targets. The 10 others are rails 1.3-2.4 m ahead, where a
-/// rail's head gets one to three returns.
+/// body moving. Asserted as at rest; on 2026-12-23, 805 scans: heights mean 0.15 cm, 95th
+/// percentile 0.39 cm, worst 0.83 cm; distances mean 0.38 cm, 95th percentile 1.05 cm, worst
+/// 2.41 cm; 801 within both targets. The 4 others are rails 1.3-2.2 m ahead, where a rail's
+/// head gets one to three returns, with their distances 2.0-2.4 cm off. (With the top of a
+/// head no beam reached taken from the face's second-highest returns, before the same day:
+/// 795 within, heights worst 1.62 cm, six rails 2.1-2.4 m ahead 1.05-1.62 cm low.)
 #[test]
 fn the_profile_holds_on_the_approach() {
     on_the_approach(&CASES).assert_within(&TARGETS);

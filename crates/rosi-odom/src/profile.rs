@@ -271,16 +271,23 @@ pub fn find_obstacle(
                 .iter()
                 .all(|p| level(p) <= 1.0 || floor.h(p) < config.floor_return)
         });
-        let above: Vec<&ProfilePoint> = order[start..back.unwrap_or(order.len())]
-            .iter()
-            .copied()
-            .filter(|p| level(p) > 1.0)
-            .collect();
+        let rise = &order[start..back.unwrap_or(order.len())];
+        let above: Vec<&ProfilePoint> = rise.iter().copied().filter(|p| level(p) > 1.0).collect();
         // Empty when the floor is back at once: returns just above the threshold and below
         // `floor_return` (the floor's far end at a drop, against a floor line tilted by the
         // lower floor beyond it), not an obstacle.
         if !above.is_empty() {
-            return Ok(Some(measure_rise(&above, back.is_some(), &floor, config)));
+            let passing = rise
+                .iter()
+                .rposition(|p| level(p) > 1.0)
+                .and_then(|i| passing_ray(&order, start + i, laser));
+            return Ok(Some(measure_rise(
+                &above,
+                passing,
+                back.is_some(),
+                &floor,
+                config,
+            )));
         }
     }
     let Some(drop) = first_run(&|v| v < -1.0) else {
@@ -326,6 +333,14 @@ impl Floor {
     /// Range noise of the return `p` across the floor, m.
     fn sigma_h(&self, p: &ProfilePoint) -> f64 {
         self.range_sigma * (p - self.laser).normalize().dot(&self.up).abs()
+    }
+
+    /// Height above the floor at which the ray from the laser through `p` passes `u` along
+    /// the floor, m; `None` unless `u` lies between the laser and `p`.
+    fn ray_height(&self, p: &ProfilePoint, u: f64) -> Option<f64> {
+        let (u0, h0) = (self.u(&self.laser), self.h(&self.laser));
+        let (u1, h1) = (self.u(p), self.h(p));
+        (u0 < u && u < u1).then(|| h0 + (h1 - h0) * (u - u0) / (u1 - u0))
     }
 
     /// Range noise of the return `p` along the floor, m.
@@ -413,10 +428,29 @@ fn find_floor(
     Ok((floor, nearest(line)))
 }
 
+/// The return of the beam after `order[last]` (beam order), if that beam is the next one:
+/// the angle between their rays is at most 1.5 times that between `order[last]` and the
+/// return before it (a beam between them, without a return, would have passed lower).
+fn passing_ray<'a>(
+    order: &[&'a ProfilePoint],
+    last: usize,
+    laser: ProfilePoint,
+) -> Option<&'a ProfilePoint> {
+    let angle = |a: &ProfilePoint, b: &ProfilePoint| (a - laser).angle(&(b - laser));
+    let (before, hit, next) = (
+        order.get(last.checked_sub(1)?)?,
+        order.get(last)?,
+        order.get(last + 1)?,
+    );
+    (angle(hit, next) <= 1.5 * angle(before, hit)).then_some(*next)
+}
+
 /// The obstacle that rises from the floor at the returns `above` it (from its first raised
-/// return on, in beam order, up to where the floor is seen again if it is: `back`).
+/// return on, in beam order, up to where the floor is seen again if it is: `back`), and
+/// `passing`, the return of the beam after its last raised return.
 fn measure_rise(
     above: &[&ProfilePoint],
+    passing: Option<&ProfilePoint>,
     back: bool,
     floor: &Floor,
     config: &ProfileConfig,
@@ -489,7 +523,25 @@ fn measure_rise(
         .copied()
         .filter(|p| u(p) > distance + band_u(p) && h(p) > 0.5 * rough)
         .collect();
-    let height = settle(rough, top.iter().map(|p| (h(p), band_h(p))));
+    // Unless no beam reached the top (a rail's head far ahead, between two beams). Beams meet
+    // the face from its foot up, then the top, and the next beam after the last raised return
+    // passed over the obstacle. With the top seen, other returns beyond the face lie at the
+    // last one's height; without, those are the web's, below the head, or the face's own,
+    // moved along the floor by the noise, and the last return is the face's highest. The next
+    // beam passed over the whole head, descending across it: on a rail that return lies
+    // within a few millimetres of the top (2 m ahead a beam meets the face every 1.3 cm, and
+    // the ray descends 1.1 cm across a 7.5 cm head), where the first top, from the face's
+    // second-highest returns, was up to a spacing low. Without the next beam's return, the
+    // top as above.
+    let face_top = || {
+        let (&last, before) = above.split_last()?;
+        let over = floor.ray_height(passing?, distance)?;
+        let top_seen = before
+            .iter()
+            .any(|p| u(p) > distance + band_u(p) && (h(p) - h(last)).abs() <= band_h(p));
+        (!top_seen && (rough..over).contains(&h(last))).then(|| h(last))
+    };
+    let height = face_top().unwrap_or_else(|| settle(rough, top.iter().map(|p| (h(p), band_h(p)))));
     let width = far - distance;
     let kind = match (back, width <= config.bump_max_width) {
         (true, true) => ObstacleKind::Bump,

@@ -286,3 +286,34 @@ fn a_face_is_not_settled_on_its_nearest_return() {
         assert_eq!(within, 300, "{kind:?}: worst {worst} m off");
     }
 }
+
+/// The thesis' rail 2.0-2.5 m ahead, where beams meet its face every 1.3-1.6 cm and mostly
+/// none its head's top: its height is that of the last return on the face, which the next
+/// beam passed over, not of the face's returns below it. Asserted: every one of 100 seeds at
+/// each of six distances within the issue's 1 cm. On 2026-12-23: worst 0.44 cm, mean error
+/// -0.01 cm; from the face's second-highest returns (before that day) 572 of 600 within,
+/// worst 1.54 cm, mean error -0.33 cm.
+#[test]
+fn a_rail_head_no_beam_reaches_is_measured_from_its_face() {
+    let z = floor_z(&RobotGeometry::rosi());
+    let (mut worst, mut within, mut low) = (0.0f64, 0, 0.0);
+    let centres = [2.0, 2.1, 2.2, 2.3, 2.4, 2.5];
+    for c in centres {
+        let terrain = rail(z, c);
+        for seed in 0..100 {
+            let o = obstacle_in(&terrain, seed);
+            assert_eq!(o.kind, ObstacleKind::Bump, "{c} m, seed {seed}: {o:?}");
+            let error = o.height - 0.18;
+            worst = worst.max(error.abs());
+            low += error;
+            within += usize::from(error.abs() < 0.01);
+        }
+    }
+    let n = 100 * centres.len();
+    println!(
+        "rail 2.0-2.5 m ahead: height worst {worst:.4} m, mean error {:+.4} m, {within} of {n} \
+         within 1 cm",
+        low / n as f64
+    );
+    assert_eq!(within, n, "worst {worst} m off");
+}
