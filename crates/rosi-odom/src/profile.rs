@@ -430,7 +430,8 @@ fn find_floor(
 
 /// The return of the beam after `order[last]` (beam order), if that beam is the next one:
 /// the angle between their rays is at most 1.5 times that between `order[last]` and the
-/// return before it (a beam between them, without a return, would have passed lower).
+/// return before it. Past a beam between them that gave no return, the top could lie up to
+/// two beams' spacing above `order[last]`.
 fn passing_ray<'a>(
     order: &[&'a ProfilePoint],
     last: usize,
