@@ -271,16 +271,16 @@ pub fn find_obstacle(
                 .iter()
                 .all(|p| level(p) <= 1.0 || floor.h(p) < config.floor_return)
         });
-        let rise = &order[start..back.unwrap_or(order.len())];
-        let above: Vec<&ProfilePoint> = rise.iter().copied().filter(|p| level(p) > 1.0).collect();
+        // Indices in `order` of the raised returns.
+        let raised: Vec<usize> = (start..back.unwrap_or(order.len()))
+            .filter(|&i| level(order[i]) > 1.0)
+            .collect();
+        let above: Vec<&ProfilePoint> = raised.iter().map(|&i| order[i]).collect();
         // Empty when the floor is back at once: returns just above the threshold and below
         // `floor_return` (the floor's far end at a drop, against a floor line tilted by the
         // lower floor beyond it), not an obstacle.
         if !above.is_empty() {
-            let passing = rise
-                .iter()
-                .rposition(|p| level(p) > 1.0)
-                .and_then(|i| passing_ray(&order, start + i, laser));
+            let passing = raised.last().and_then(|&i| passing_ray(&order, i, laser));
             return Ok(Some(measure_rise(
                 &above,
                 passing,
@@ -519,10 +519,11 @@ fn measure_rise(
     let distance = settle(start, face.iter().map(|p| (u(p), band_u(p))));
     // The top: the returns beyond the face (on the top, not its edge) settled the same way
     // from the first top; without any, the first top.
+    let beyond_face = |p: &ProfilePoint| u(p) > distance + band_u(p);
     let top: Vec<&ProfilePoint> = near
         .iter()
         .copied()
-        .filter(|p| u(p) > distance + band_u(p) && h(p) > 0.5 * rough)
+        .filter(|p| beyond_face(p) && h(p) > 0.5 * rough)
         .collect();
     // Unless no beam reached the top (a rail's head far ahead, between two beams). Beams meet
     // the face from its foot up, then the top, and the next beam after the last raised return
@@ -539,7 +540,7 @@ fn measure_rise(
         let over = floor.ray_height(passing?, distance)?;
         let top_seen = before
             .iter()
-            .any(|p| u(p) > distance + band_u(p) && (h(p) - h(last)).abs() <= band_h(p));
+            .any(|p| beyond_face(p) && (h(p) - h(last)).abs() <= band_h(p));
         (!top_seen && (rough..over).contains(&h(last))).then(|| h(last))
     };
     let height = face_top().unwrap_or_else(|| settle(rough, top.iter().map(|p| (h(p), band_h(p)))));

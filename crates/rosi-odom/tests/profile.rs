@@ -247,25 +247,33 @@ fn a_bus_scan_is_read_with_its_own_beam_geometry() {
     }
 }
 
-/// Over 300 noise seeds, the largest distance error, m, and the count within 2 cm, of the
-/// obstacle of `terrain`, of kind `kind`, whose near edge is `distance` ahead (m).
-fn distance_errors(terrain: &[Point2<f64>], kind: ObstacleKind, distance: f64) -> (f64, usize) {
-    let (mut worst, mut within) = (0.0f64, 0);
-    for seed in 0..300 {
-        let o = obstacle_in(terrain, seed);
-        assert_eq!(o.kind, kind, "seed {seed}: {o:?}");
-        let error = (o.distance - distance).abs();
-        worst = worst.max(error);
-        within += usize::from(error < 0.02);
-    }
-    (worst, within)
+/// The errors `error(obstacle)` of the obstacle of `terrain`, of kind `kind`, over the noise
+/// seeds `seeds`.
+fn errors(
+    terrain: &[Point2<f64>],
+    kind: ObstacleKind,
+    seeds: std::ops::Range<u64>,
+    error: impl Fn(&Obstacle) -> f64,
+) -> Vec<f64> {
+    seeds
+        .map(|seed| {
+            let o = obstacle_in(terrain, seed);
+            assert_eq!(o.kind, kind, "seed {seed}: {o:?}");
+            error(&o)
+        })
+        .collect()
+}
+
+/// The largest of `errors` in size, m, and how many are smaller than `tolerance` in size.
+fn worst_and_within(errors: &[f64], tolerance: f64) -> (f64, usize) {
+    let worst = errors.iter().fold(0.0f64, |w, e| w.max(e.abs()));
+    (worst, errors.iter().filter(|e| e.abs() < tolerance).count())
 }
 
 /// The near face of a step 2 m ahead and of the rail's head 1.46 m ahead (the rail centred
-/// 1.5 m ahead), where a beam meets
-/// the face every 1-1.3 cm and the noise along the floor is 1 cm a return: the face is
-/// settled on the median of its returns, not on the nearest, which the noise puts up to 3 cm
-/// short. Asserted: every one of 300 seeds within the issue's 2 cm. On 2026-12-23: worst
+/// 1.5 m ahead), where a beam meets the face every 1-1.3 cm and the noise along the floor is
+/// 1 cm a return: the face is settled on the median of its returns, not on the nearest, which
+/// the noise puts up to 3 cm short. Asserted: every one of 300 seeds within the issue's 2 cm. On 2026-12-23: worst
 /// 1.29 cm (step) and 1.75 cm (rail); settled from the nearest return (before that day) 296
 /// and 297 within, worst 2.55 and 2.69 cm.
 #[test]
@@ -281,7 +289,8 @@ fn a_face_is_not_settled_on_its_nearest_return() {
         (step, ObstacleKind::StepUp, 2.0),
         (rail(z, 1.5), ObstacleKind::Bump, 1.5 - 0.0375),
     ] {
-        let (worst, within) = distance_errors(&terrain, kind, distance);
+        let distance_errors = errors(&terrain, kind, 0..300, |o| o.distance - distance);
+        let (worst, within) = worst_and_within(&distance_errors, 0.02);
         println!("{kind:?} {distance} m: worst {worst:.4} m, {within} of 300 within 2 cm");
         assert_eq!(within, 300, "{kind:?}: worst {worst} m off");
     }
@@ -296,24 +305,17 @@ fn a_face_is_not_settled_on_its_nearest_return() {
 #[test]
 fn a_rail_head_no_beam_reaches_is_measured_from_its_face() {
     let z = floor_z(&RobotGeometry::rosi());
-    let (mut worst, mut within, mut low) = (0.0f64, 0, 0.0);
     let centres = [2.0, 2.1, 2.2, 2.3, 2.4, 2.5];
-    for c in centres {
-        let terrain = rail(z, c);
-        for seed in 0..100 {
-            let o = obstacle_in(&terrain, seed);
-            assert_eq!(o.kind, ObstacleKind::Bump, "{c} m, seed {seed}: {o:?}");
-            let error = o.height - 0.18;
-            worst = worst.max(error.abs());
-            low += error;
-            within += usize::from(error.abs() < 0.01);
-        }
-    }
-    let n = 100 * centres.len();
+    let height_errors: Vec<f64> = centres
+        .iter()
+        .flat_map(|&c| errors(&rail(z, c), ObstacleKind::Bump, 0..100, |o| o.height - 0.18))
+        .collect();
+    let (worst, within) = worst_and_within(&height_errors, 0.01);
+    let n = height_errors.len();
     println!(
         "rail 2.0-2.5 m ahead: height worst {worst:.4} m, mean error {:+.4} m, {within} of {n} \
          within 1 cm",
-        low / n as f64
+        height_errors.iter().sum::<f64>() / n as f64
     );
     assert_eq!(within, n, "worst {worst} m off");
 }
