@@ -281,9 +281,8 @@ impl LikelihoodGrid {
     /// The log-likelihood of a scan (points in its own frame, m) at `pose`: the sum of its
     /// points' [`Self::score`].
     pub fn scan_score(&self, scan: &[Point2<f64>], pose: &Pose2) -> f64 {
-        scan.iter()
-            .map(|p| self.score(&se2::transform(pose, p)))
-            .sum()
+        let place = se2::Placement::new(pose);
+        scan.iter().map(|p| self.score(&place.apply(p))).sum()
     }
 
     /// The value of cell `(x, y)`, the floor outside the grid.
@@ -305,6 +304,7 @@ struct Level<'a> {
 impl Level<'_> {
     /// The largest value of the cells `[x, x + 2^level) x [y, y + 2^level)` of this level
     /// (level 0: the value of cell `(x, y)`).
+    #[inline]
     fn bound(&self, x: i64, y: i64) -> f32 {
         let (w, h) = (self.width, self.height);
         cell_value(self.values, w, h, x + self.shift, y + self.shift).unwrap_or(self.floor)
@@ -312,6 +312,7 @@ impl Level<'_> {
 }
 
 /// The value at `(x, y)` of a row-major array of `width` x `height` cells, `None` outside it.
+#[inline]
 fn cell_value(values: &[f32], width: usize, height: usize, x: i64, y: i64) -> Option<f32> {
     let inside = x >= 0 && y >= 0 && (x as usize) < width && (y as usize) < height;
     inside.then(|| values[y as usize * width + x as usize])
@@ -320,6 +321,7 @@ fn cell_value(values: &[f32], width: usize, height: usize, x: i64, y: i64) -> Op
 /// The cell holding world point `p` of a grid with lower corner `origin` and cells of side
 /// `cell` (m), its indices clamped to +-2^30: a cell that far is outside every grid
 /// ([`MAX_SIDE`]) at every translation of a search window, as its exact index would be.
+#[inline]
 fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i32, i32) {
     (
         floor_cell((p.x - origin.x) / cell),
@@ -330,6 +332,7 @@ fn cell_of(origin: &Point2<f64>, cell: f64, p: &Point2<f64>) -> (i32, i32) {
 /// `v.floor()` clamped to +-2^30, NaN 0, without the call to `floor` that a baseline x86-64
 /// target makes, and in 32 bits, which that target converts two at a time: the search takes
 /// the cell of every scan point at every heading it tries.
+#[inline]
 fn floor_cell(v: f64) -> i32 {
     const LIMIT: f64 = (1 << 30) as f64;
     let v = v.clamp(-LIMIT, LIMIT);
@@ -379,11 +382,11 @@ mod tests {
         let mut best = (f64::NEG_INFINITY, Pose2::default());
         for k in -m..=m {
             let yaw = predicted.yaw + k as f64 * window.heading_step;
-            let pose = Pose2::new(predicted.x, predicted.y, yaw);
+            let place = se2::Placement::new(&Pose2::new(predicted.x, predicted.y, yaw));
             for j in -n..=n {
                 for i in -n..=n {
                     let points: f32 = scan.iter().fold(0.0, |sum, p| {
-                        let (x, y) = cell_of(&grid.origin, c, &se2::transform(&pose, p));
+                        let (x, y) = cell_of(&grid.origin, c, &place.apply(p));
                         sum + grid.value(i64::from(x) + i, i64::from(y) + j)
                     });
                     let score = f64::from(points) - prior.offset(i, j, k);

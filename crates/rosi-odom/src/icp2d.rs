@@ -280,8 +280,9 @@ impl Problem<'_> {
         let mut h = Matrix3::<f64>::zeros();
         let mut g = Vector3::<f64>::zeros();
         let (mut cost, mut count, mut sum_r2) = (0.0, 0, 0.0);
+        let place = se2::Placement::new(pose);
         for (i, p) in self.scan.iter().enumerate() {
-            let q = se2::transform(pose, p);
+            let q = place.apply(p);
             let line = nearest
                 .within(i, q, max_d2)
                 .and_then(|item| self.map.lines[item as usize]);

@@ -607,10 +607,8 @@ impl Odometry2d {
     }
 
     fn add_keyframe(&mut self, points: Vec<Point2<f64>>) {
-        let world: Vec<Point2<f64>> = points
-            .iter()
-            .map(|p| se2::transform(&self.pose, p))
-            .collect();
+        let place = se2::Placement::new(&self.pose);
+        let world: Vec<Point2<f64>> = points.iter().map(|p| place.apply(p)).collect();
         self.keyframes.push_back((self.pose, world));
         self.grid_is_current = false;
         while self.keyframes.len() > self.config.keyframes.max(1) {

@@ -34,8 +34,34 @@ pub fn between_mounted(a: &Pose2, b: &Pose2, offset: &Vector2<f64>) -> Pose2 {
 
 /// Coordinates in the parent frame of a point given in the frame of `a`.
 pub fn transform(a: &Pose2, p: &Point2<f64>) -> Point2<f64> {
-    let (s, c) = a.yaw.sin_cos();
-    Point2::new(a.x + c * p.x - s * p.y, a.y + s * p.x + c * p.y)
+    Placement::new(a).apply(p)
+}
+
+/// The map of a pose's frame to its parent's, for mapping many points by one pose: its sine
+/// and cosine are computed once, where [`transform`] computes them for each point.
+///
+/// Not nalgebra's `Isometry2`, which sums the same terms in another order: the odometry's
+/// figures on the real logs are those of this rounding (a change in the last bit of a point
+/// changes which cell it falls in, and so, now and then, a match).
+#[derive(Clone, Copy, Debug)]
+pub struct Placement {
+    pose: Pose2,
+    sin: f64,
+    cos: f64,
+}
+
+impl Placement {
+    /// The map of `a`'s frame to its parent's.
+    pub fn new(a: &Pose2) -> Self {
+        let (sin, cos) = a.yaw.sin_cos();
+        Self { pose: *a, sin, cos }
+    }
+
+    /// Coordinates in the parent frame of a point `p` given in the pose's frame.
+    pub fn apply(&self, p: &Point2<f64>) -> Point2<f64> {
+        let (a, s, c) = (&self.pose, self.sin, self.cos);
+        Point2::new(a.x + c * p.x - s * p.y, a.y + s * p.x + c * p.y)
+    }
 }
 
 /// Rotates a free vector by the heading of `a`.

@@ -180,12 +180,12 @@ impl<'a> Search<'a> {
         if !self.cells[index].is_empty() {
             return;
         }
-        let pose = self.pose(k);
+        let place = se2::Placement::new(&self.pose(k));
         let (origin, c) = (&self.grid.origin, self.grid.model.cell);
         self.cells[index] = self
             .scan
             .iter()
-            .map(|p| cell_of(origin, c, &se2::transform(&pose, p)))
+            .map(|p| cell_of(origin, c, &place.apply(p)))
             .collect();
     }
 
@@ -289,8 +289,10 @@ fn slack(score: f64) -> f64 {
 
 /// A scan turned about its origin from one pose's heading to another's.
 struct Sweep {
-    first: Pose2,
-    last: Pose2,
+    /// The pose at the turn's first heading, as the map from scan to grid coordinates.
+    first: se2::Placement,
+    /// The same at its last heading.
+    last: se2::Placement,
     /// `1 - cos(a / 2)` for a turn `a` of less than a half turn: a point at range `r` sweeps
     /// an arc that strays at most `r` times this from its chord. 2 for larger turns: the box
     /// of the ends widened by `2 r` holds the whole circle.
@@ -306,7 +308,11 @@ impl Sweep {
         } else {
             2.0
         };
-        Self { first, last, sag }
+        Self {
+            first: se2::Placement::new(&first),
+            last: se2::Placement::new(&last),
+            sag,
+        }
     }
 
     /// The lower and upper corner cells of a box that holds scan point `p` (at `range` m from
@@ -320,10 +326,7 @@ impl Sweep {
         p: &Point2<f64>,
         range: f64,
     ) -> ((i32, i32), (i32, i32)) {
-        let (a, b) = (
-            se2::transform(&self.first, p),
-            se2::transform(&self.last, p),
-        );
+        let (a, b) = (self.first.apply(p), self.last.apply(p));
         let widen = Vector2::repeat(range * self.sag + 1e-6);
         (
             cell_of(origin, cell, &(a.inf(&b) - widen)),
