@@ -122,7 +122,11 @@ fn aces_scan_matching_against_the_targets() {
 /// starts 0.122-0.199 m, mean 0.147 m, two above 0.17 m; with the search's headings every
 /// degree instead of every quarter degree, 0.127-0.363 m, mean 0.186 m, seven above: a
 /// corridor at 1084-1091 s where the search landed up to 0.11 m off along the corridor and
-/// ICP slid on from there, see `Odometry2dConfig::laser_only_window`).
+/// ICP slid on from there, see `Odometry2dConfig::laser_only_window`). The same corridor made
+/// start 0 0.269 m when the scan points were mapped with nalgebra's rounding instead of
+/// `se2::transform`'s, a last-bit change: the estimate slid about 3 m back along it in 7 s.
+/// Tighter constant-velocity priors along the heading (0.02-0.1 m instead of 0.2 m) did not
+/// steady it: the four starts' mean went from 0.149 m to 0.146-0.200 m.
 ///
 /// Where the match from the correlative search fails (too few correspondences: the robot
 /// faces clutter at 1 m at 579.9 s; a 3 s gap in which it turns 80 degrees at 610-613 s), the
