@@ -5,12 +5,8 @@ use rosi_kinematics::{Pose, Pose2, wrap_angle};
 
 /// `a * b`: the pose `b`, given in the frame of `a`, expressed in the parent of `a`.
 pub fn compose(a: &Pose2, b: &Pose2) -> Pose2 {
-    let (s, c) = a.yaw.sin_cos();
-    Pose2::new(
-        a.x + c * b.x - s * b.y,
-        a.y + s * b.x + c * b.y,
-        wrap_angle(a.yaw + b.yaw),
-    )
+    let origin = transform(a, &Point2::new(b.x, b.y));
+    Pose2::new(origin.x, origin.y, wrap_angle(a.yaw + b.yaw))
 }
 
 /// The inverse pose.
@@ -45,7 +41,9 @@ pub fn transform(a: &Pose2, p: &Point2<f64>) -> Point2<f64> {
 /// changes which cell it falls in, and so, now and then, a match).
 #[derive(Clone, Copy, Debug)]
 pub struct Placement {
-    pose: Pose2,
+    /// The pose's origin in the parent frame, m.
+    origin: Point2<f64>,
+    /// Sine and cosine of its heading.
     sin: f64,
     cos: f64,
 }
@@ -54,13 +52,17 @@ impl Placement {
     /// The map of `a`'s frame to its parent's.
     pub fn new(a: &Pose2) -> Self {
         let (sin, cos) = a.yaw.sin_cos();
-        Self { pose: *a, sin, cos }
+        Self {
+            origin: Point2::new(a.x, a.y),
+            sin,
+            cos,
+        }
     }
 
     /// Coordinates in the parent frame of a point `p` given in the pose's frame.
     pub fn apply(&self, p: &Point2<f64>) -> Point2<f64> {
-        let (a, s, c) = (&self.pose, self.sin, self.cos);
-        Point2::new(a.x + c * p.x - s * p.y, a.y + s * p.x + c * p.y)
+        let (o, s, c) = (&self.origin, self.sin, self.cos);
+        Point2::new(o.x + c * p.x - s * p.y, o.y + s * p.x + c * p.y)
     }
 }
 
