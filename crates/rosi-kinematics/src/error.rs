@@ -105,4 +105,17 @@ pub enum ControlError {
         /// Index in the route.
         index: usize,
     },
+    /// The pose or the goal given to the posture regulator has a NaN or infinite coordinate:
+    /// no speeds are commanded from it (NaN speeds would reach the wheels).
+    #[error("the {which} ({x}, {y}, {yaw}) given to the posture regulator is not finite")]
+    NonFinitePose {
+        /// `"pose"` or `"goal"`.
+        which: &'static str,
+        /// The coordinates given, m.
+        x: f64,
+        /// The coordinates given, m.
+        y: f64,
+        /// The heading given, rad.
+        yaw: f64,
+    },
 }

@@ -153,7 +153,18 @@ impl PostureController {
 
     /// The command `(v, omega)` (m/s, rad/s) that drives `pose` toward `goal`. When a limit is
     /// reached both speeds are scaled by the same factor, which keeps the path's curvature.
-    pub fn command(&self, pose: &Pose2, goal: &Pose2) -> (f64, f64) {
+    /// A NaN or infinite pose or goal is refused ([`ControlError::NonFinitePose`]).
+    pub fn command(&self, pose: &Pose2, goal: &Pose2) -> Result<(f64, f64), ControlError> {
+        for (which, p) in [("pose", pose), ("goal", goal)] {
+            if !p.is_finite() {
+                return Err(ControlError::NonFinitePose {
+                    which,
+                    x: p.x,
+                    y: p.y,
+                    yaw: p.yaw,
+                });
+            }
+        }
         let e = PolarError::between(pose, goal);
         let g = &self.gains;
         let v = g.k_rho * e.rho;
@@ -162,7 +173,7 @@ impl PostureController {
             .max(omega.abs() / self.max_angular_speed)
             .max(1.0);
         let v = if e.reverse { -v } else { v };
-        (v / scale, omega / scale)
+        Ok((v / scale, omega / scale))
     }
 }
 

@@ -181,13 +181,18 @@ impl WaypointFollower {
         let heading = goal
             .heading
             .unwrap_or_else(|| (goal.y - pose.y).atan2(goal.x - pose.x));
-        let (v, omega) = self
+        match self
             .regulator
-            .command(pose, &Pose2::new(goal.x, goal.y, heading));
-        FollowerCommand::Drive {
-            v,
-            omega,
-            target: last,
+            .command(pose, &Pose2::new(goal.x, goal.y, heading))
+        {
+            Ok((v, omega)) => FollowerCommand::Drive {
+                v,
+                omega,
+                target: last,
+            },
+            // The route's waypoints are finite, so only a non-finite pose is refused (turned
+            // away above).
+            Err(_) => FollowerCommand::NoPose,
         }
     }
 

@@ -48,7 +48,7 @@ fn posture_regulation_reaches_the_goal_from_100_random_starts() {
             if t > 300.0 {
                 break false;
             }
-            let (v, w) = ctrl.command(&pose, &goal);
+            let (v, w) = ctrl.command(&pose, &goal).expect("finite pose and goal");
             assert!(v.abs() <= 1.0 + 1e-12 && w.abs() <= 1.5 + 1e-12);
             pose = pose.integrate(v, w, DT);
             t += DT;
@@ -103,6 +103,27 @@ fn gains_violating_the_stability_conditions_are_rejected() {
     }
     assert!(PostureGains::new(0.3, 0.8, -0.15).is_ok());
     assert!(PostureController::new(PostureGains::default(), 0.0, 1.0).is_err());
+}
+
+#[test]
+fn a_pose_or_goal_that_is_not_finite_gives_no_speeds() {
+    let ctrl = PostureController::new(PostureGains::default(), 0.5, 1.0).expect("controller");
+    let finite = Pose2::new(1.0, -2.0, 0.3);
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for (pose, goal, which) in [
+            (Pose2::new(bad, 0.0, 0.0), finite, "pose"),
+            (Pose2::new(0.0, 0.0, bad), finite, "pose"),
+            (finite, Pose2::new(0.0, bad, 0.0), "goal"),
+            (finite, Pose2::new(0.0, 0.0, bad), "goal"),
+        ] {
+            match ctrl.command(&pose, &goal) {
+                Err(ControlError::NonFinitePose { which: w, .. }) => assert_eq!(w, which),
+                other => panic!("{pose:?} -> {goal:?}: {other:?}"),
+            }
+        }
+    }
+    let (v, omega) = ctrl.command(&finite, &Pose2::default()).expect("finite");
+    assert!(v.is_finite() && omega.is_finite() && v != 0.0);
 }
 
 #[test]
