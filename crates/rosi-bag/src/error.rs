@@ -40,6 +40,15 @@ pub enum BagError {
         /// Its size, bytes.
         size: u64,
     },
+    /// An unfinished bag ends inside its first chunk: no message can be recovered from it.
+    #[error(
+        "{path}: the recording stopped inside its first chunk, so no message can be recovered \
+         (nothing written)"
+    )]
+    NothingToRecover {
+        /// The file.
+        path: PathBuf,
+    },
     /// A record of the data section runs past the end of the file.
     #[error("{path}: truncated record at byte {offset} (the file ends inside it)")]
     TruncatedRecord {

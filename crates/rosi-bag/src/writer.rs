@@ -244,12 +244,20 @@ impl<W: Write + Seek> BagWriter<W> {
 
 /// Rewrites the messages of the bag `input`, finished or not (after a crash: every message up
 /// to the last complete chunk), into a finished bag `output`, with its metadata records.
-/// Returns the counts per topic and whether `input` was finished.
+/// Returns the counts per topic and whether `input` was finished. An unfinished bag without a
+/// complete chunk is refused ([`BagError::NothingToRecover`]) before `output` is made: a bag
+/// of no messages would look like a recording of nothing.
 pub fn recover(input: &Path, output: &Path) -> Result<(TopicCounts, bool), BagError> {
     let bag = Bag::open_recovering(input)?;
-    let mut writer = BagWriter::create(output)?;
     let mut messages = bag.messages();
-    for msg in messages.by_ref() {
+    let first = messages.next().transpose()?;
+    if first.is_none() && !bag.is_complete() {
+        return Err(BagError::NothingToRecover {
+            path: input.to_owned(),
+        });
+    }
+    let mut writer = BagWriter::create(output)?;
+    for msg in first.map(Ok).into_iter().chain(messages.by_ref()) {
         writer.write_message(&msg?)?;
     }
     for (name, metadata) in messages.metadata() {
