@@ -126,7 +126,9 @@ fn aces_scan_matching_against_the_targets() {
 /// start 0 0.269 m when the scan points were mapped with nalgebra's rounding instead of
 /// `se2::transform`'s, a last-bit change: the estimate slid about 3 m back along it in 7 s.
 /// Tighter constant-velocity priors along the heading (0.02-0.1 m instead of 0.2 m) did not
-/// steady it: the four starts' mean went from 0.149 m to 0.146-0.200 m.
+/// steady it: the four starts' mean went from 0.149 m to 0.146-0.200 m. Nor did ICP's prior
+/// centred on the prediction, or the direction along the corridor put back to the prediction
+/// where the scan fixes it by less than a few points' worth (rosi-odom's README, 2026-12-24).
 ///
 /// Where the match from the correlative search fails (too few correspondences: the robot
 /// faces clutter at 1 m at 579.9 s; a 3 s gap in which it turns 80 degrees at 610-613 s), the
