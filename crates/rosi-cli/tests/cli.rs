@@ -374,6 +374,59 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `bag recover`: a finished bag is copied, the count of its messages said; one cut inside its
+/// only chunk, as a crash leaves it, is refused in one line, and nothing is written.
+#[test]
+fn bag_recover_copies_a_bag_and_refuses_one_with_nothing_to_recover() {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-recover-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = |name: &str| dir.join(name).to_str().expect("UTF-8 path").to_owned();
+    let mut writer = rosi_bag::BagWriter::create(dir.join("clock.mcap")).expect("create");
+    for tick in 0..2000 {
+        let clock = rosi_bus::Clock {
+            header: rosi_bus::Header::at(tick * 50_000_000),
+            tick,
+            step_ns: 50_000_000,
+        };
+        writer.write(&clock).expect("write");
+    }
+    writer.finish().expect("finish");
+    let out = rosi_cli(&["bag", "recover", &file("clock.mcap"), &file("copy.mcap")]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{out:?}");
+    assert!(
+        stdout.contains("wrote 2000 messages on 1 topics") && stdout.contains("finished already"),
+        "{stdout}"
+    );
+    // Cut half way through the one chunk (2000 clocks are far below a chunk's 1 MiB), found by
+    // walking the records after the magic: opcode (1 byte), length (u64 LE), body.
+    let bytes = std::fs::read(dir.join("clock.mcap")).expect("read");
+    let mut at = 8;
+    let cut = loop {
+        let length = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().expect("8 bytes"));
+        if bytes[at] == 0x06 {
+            break at + 9 + length as usize / 2;
+        }
+        at += 9 + length as usize;
+    };
+    std::fs::write(dir.join("cut.mcap"), &bytes[..cut]).expect("write");
+    let cut = rosi_bag::Bag::open_recovering(dir.join("cut.mcap")).expect("opens recovering");
+    assert!(
+        cut.messages().next().is_none(),
+        "the cut is inside the chunk"
+    );
+    let out = rosi_cli(&["bag", "recover", &file("cut.mcap"), &file("fixed.mcap")]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(
+        stderr.starts_with("rosi-cli: ") && stderr.contains("first chunk"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(!dir.join("fixed.mcap").exists(), "nothing written");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// A stall of the whole process longer than the bus timeout (10 s), as when the virtual machine
 /// is paused or the process gets SIGSTOP, does not end a lock-step run: it reports the same,
 /// byte for byte, as without.
