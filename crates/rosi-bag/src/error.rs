@@ -40,10 +40,11 @@ pub enum BagError {
         /// Its size, bytes.
         size: u64,
     },
-    /// An unfinished bag ends inside its first chunk: no message can be recovered from it.
+    /// An unfinished bag ends before its first chunk is complete: no message can be recovered
+    /// from it.
     #[error(
-        "{path}: the recording stopped inside its first chunk, so no message can be recovered \
-         (nothing written)"
+        "{path}: the recording stopped before its first chunk was complete, so no message can be \
+         recovered (nothing written)"
     )]
     NothingToRecover {
         /// The file.

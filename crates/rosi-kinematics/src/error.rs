@@ -71,7 +71,7 @@ pub struct DegenerateContacts {
     pub normal_norm: f64,
 }
 
-/// Invalid parameters of a posture regulator or a waypoint route.
+/// Invalid parameters of a posture regulator or a waypoint route, or a pose it cannot act on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ControlError {
     /// A gain violates the local stability conditions of eq. 3.39.
