@@ -424,25 +424,28 @@ fn a_truncated_file_is_refused_and_recovered_up_to_its_last_chunk() {
 }
 
 #[test]
-fn a_bag_cut_inside_its_first_chunk_has_nothing_to_recover() {
+fn a_bag_cut_before_its_first_chunk_is_complete_has_nothing_to_recover() {
     let (_dir, path) = bag_file(40, BIG);
     let bytes = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let first = &summary.chunk_indexes[0];
-    let cut = (first.chunk_start_offset + first.chunk_length / 2) as usize;
     let dir = tempfile::tempdir().unwrap();
     let (crashed, fixed) = (
         dir.path().join("crashed.mcap"),
         dir.path().join("fixed.mcap"),
     );
-    std::fs::write(&crashed, &bytes[..cut]).unwrap();
-    let err = rosi_bag::recover(&crashed, &fixed).unwrap_err();
-    assert!(
-        matches!(&err, BagError::NothingToRecover { path } if *path == crashed),
-        "{err}"
-    );
-    assert!(err.to_string().contains("first chunk"), "{err}");
-    assert!(!fixed.exists(), "no bag of nothing is written");
+    // Half way through the first chunk, and where it would have begun.
+    let start = first.chunk_start_offset;
+    for cut in [start + first.chunk_length / 2, start] {
+        std::fs::write(&crashed, &bytes[..cut as usize]).unwrap();
+        let err = rosi_bag::recover(&crashed, &fixed).unwrap_err();
+        assert!(
+            matches!(&err, BagError::NothingToRecover { path } if *path == crashed),
+            "cut at {cut}: {err}"
+        );
+        assert!(err.to_string().contains("first chunk"), "{err}");
+        assert!(!fixed.exists(), "no bag of nothing is written");
+    }
     // A finished bag of no messages is copied as it is.
     let empty = dir.path().join("empty.mcap");
     let mut writer = BagWriter::create(&empty).unwrap();
