@@ -9,6 +9,7 @@ use crate::basis::MAX_BASIS;
 use crate::compensation::MAX_DEGREE;
 use crate::error::ConfigError;
 use crate::model::Layout;
+use rosi_kinematics::{JointLimits, ModuleId};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -301,6 +302,28 @@ pub struct Creep {
     pub within: f64,
 }
 
+/// In C, the rear flippers turned to `angle_deg` once the robot has driven `after_m` since the
+/// nose rose at the edge (A to B), the lift law driving the front flippers alone, until C ends.
+///
+/// Some 0.9 m past the edge the rear flippers meet a rail's near corner with the face of
+/// their tracks that looks forward and down: at the rail table's lift, the arms at 60-70 deg,
+/// it slopes 50-56 deg (the contact normals in simulation). On a grippy rail the tracks climb
+/// it and the nose drops (C to D); on an oily one (friction 0.3) they slip, the robot stood
+/// there, the encoders counting on, and the latest descent then set the chassis on the rail.
+/// The rail preset turns them to 25 deg 1.0 m past the edge, a face shallow enough to climb,
+/// the pivots still high enough to carry the chassis over the rail head; where the nose
+/// drops first, nothing changes. From the wheel encoders, as `descend_after_m`; only for an
+/// edge the nose rose at (not a drop seen ahead).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RearClimb {
+    /// Distance since the nose rose at the edge, m (positive).
+    pub after_m: f64,
+    /// The rear flippers' angle, degrees, rosi-kinematics convention (positive: tip below the
+    /// pivot), within their joint limits (checked by [`Sequence::new`](crate::Sequence::new)).
+    pub angle_deg: f64,
+}
+
 /// The per-state parameters of states A to D.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -369,6 +392,10 @@ pub struct SequenceConfig {
     /// they climb. Not less than `descend_after_m`. From the wheel encoders, as that one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub descend_at_latest_m: Option<f64>,
+    /// The rear flippers turned to a shallower angle in C once the robot has driven that far
+    /// past the edge ([`RearClimb`]); `None` (the thesis): the lift law drives all four.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rear_climb: Option<RearClimb>,
     /// Per-state alpha and lift reference.
     pub states: StateTable,
 }
@@ -473,6 +500,15 @@ impl SequenceConfig {
                 ));
             }
         }
+        if let Some(climb) = self.rear_climb {
+            positive(&f("rear_climb.after_m"), climb.after_m)?;
+            if !(climb.angle_deg.is_finite() && climb.angle_deg.abs() < 90.0) {
+                return Err(ConfigError::invalid(
+                    f("rear_climb.angle_deg"),
+                    format!("must lie in (-90, 90), got {}", climb.angle_deg),
+                ));
+            }
+        }
         if !(self.flipper_down_angle_deg.is_finite() && self.flipper_down_angle_deg.abs() < 90.0) {
             return Err(ConfigError::invalid(
                 f("flipper_down_angle_deg"),
@@ -486,6 +522,37 @@ impl SequenceConfig {
             if let Some(c) = p.creep {
                 positive(&f(&format!("states.{name}.creep.speed")), c.speed)?;
                 positive(&f(&format!("states.{name}.creep.within")), c.within)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl SequenceConfig {
+    /// [`SequenceConfig::validate`], and the rear climb's angle within the rear flippers'
+    /// `limits` (module order, e.g. `FlipperKinematics::limits()`).
+    pub fn validate_with_limits(
+        &self,
+        section: &str,
+        limits: &[JointLimits; 4],
+    ) -> Result<(), ConfigError> {
+        self.validate(section)?;
+        let Some(climb) = self.rear_climb else {
+            return Ok(());
+        };
+        let angle = climb.angle_deg.to_radians();
+        for m in [ModuleId::RearRight, ModuleId::RearLeft] {
+            let l = &limits[m.index()];
+            if angle < l.lower || angle > l.upper {
+                return Err(ConfigError::invalid(
+                    format!("{section}.rear_climb.angle_deg"),
+                    format!(
+                        "{} deg is outside the {m:?} flipper's joint limits ({:.1}, {:.1}) deg",
+                        climb.angle_deg,
+                        l.lower.to_degrees(),
+                        l.upper.to_degrees()
+                    ),
+                ));
             }
         }
         Ok(())

@@ -35,9 +35,9 @@
 //!
 //! so the tables are shipped unchanged in this definition ([`SequenceConfig::thesis_step`],
 //! [`SequenceConfig::thesis_rail`], `presets/*.toml`; beyond them the presets add the creep,
-//! the rail's earliest descent and both presets' latest descent of [`sequence`]). In the
-//! paired layout the second output is the body pitch relative to the tip plane, REP 103
-//! (positive nose down), as [`rosi_kinematics::Mobility::pitch`].
+//! the rail's earliest descent, both presets' latest descent and the rail's rear climb of
+//! [`sequence`]). In the paired layout the second output is the body pitch relative to the
+//! tip plane, REP 103 (positive nose down), as [`rosi_kinematics::Mobility::pitch`].
 //!
 //! # Use from a node, every 0.05 s
 //!
@@ -105,8 +105,8 @@ pub mod sequence;
 
 pub use choice::{ObstacleClass, Sighting, TableChange, TableChoice};
 pub use config::{
-    ChoiceConfig, Config, Creep, DriveConfig, PfcConfig, QpConfig, SequenceConfig, StateParams,
-    StateTable,
+    ChoiceConfig, Config, Creep, DriveConfig, PfcConfig, QpConfig, RearClimb, SequenceConfig,
+    StateParams, StateTable,
 };
 pub use error::{ConfigError, StepError};
 pub use limits::{LimitFlags, Limiter};
@@ -115,5 +115,6 @@ pub use pfc::{Command, Pfc, Setpoint};
 pub use qp::{QpCommand, QpController, QpOutcome, SolverStatus};
 pub use reference::{alpha_from_response_time, reference_trajectory};
 pub use sequence::{
-    Cause, Decision, FaultCause, FlipperAction, Sequence, SequenceInput, State, Transition,
+    Cause, Decision, FaultCause, FlipperAction, REAR_CLIMB_GAIN, Sequence, SequenceInput, State,
+    Transition,
 };

@@ -43,6 +43,13 @@
 //! and with `descend_at_latest_m`, C goes to D once the robot has driven that far since A to B
 //! even if the nose has not dropped: the rear flippers' tracks are then slipping on the edge,
 //! and the rear wheels, set down on it, climb it.
+//!
+//! A fourth, the rear climb ([`RearClimb`](crate::RearClimb), the rail preset's): in C, once
+//! the robot has driven `rear_climb.after_m` since A to B, the decision asks for the rear
+//! flippers at `rear_climb.angle_deg` ([`Decision::rear_angle`],
+//! [`Decision::rear_climb_speed`]) and the lift law drives the front ones alone, until C ends.
+//! A node restarts the law's independent model at the measured angles every period of it
+//! (the model moves all four flippers by its input).
 
 use crate::choice::ObstacleClass;
 use crate::config::{SequenceConfig, StateParams};
@@ -212,6 +219,25 @@ pub struct Decision {
     pub traction_allowed: bool,
     /// Forward speed limit, m/s, while a state's [`Creep`](crate::Creep) lasts (`None`: no limit).
     pub speed_limit: Option<f64>,
+    /// The angle the rear flippers are to be turned to, rad, while the rear climb lasts
+    /// ([`RearClimb`](crate::RearClimb); `None`: they follow the flipper action like the front ones).
+    pub rear_angle: Option<f64>,
+}
+
+/// Gain of the rear climb's turn to its angle, 1/s: proportional to the angle still to go,
+/// saturated at the flipper speed limit (at 0.24 rad/s, the last 0.12 rad, 7 deg, slow down).
+pub const REAR_CLIMB_GAIN: f64 = 2.0;
+
+impl Decision {
+    /// The speed, rad/s, that turns a rear flipper now at `angle` (rad) to
+    /// [`Decision::rear_angle`]: `REAR_CLIMB_GAIN` times the angle to go, within
+    /// `+-max_speed` (rad/s, the lift law's limit); `None` without a rear climb. Positive
+    /// pushes the tip toward the ground, as every flipper speed.
+    pub fn rear_climb_speed(&self, angle: f64, max_speed: f64) -> Option<f64> {
+        let limit = max_speed.abs();
+        self.rear_angle
+            .map(|target| (REAR_CLIMB_GAIN * (target - angle)).clamp(-limit, limit))
+    }
 }
 
 /// The sequence state machine. Call [`Sequence::update`] every control period.
@@ -227,14 +253,17 @@ pub struct Sequence {
     lifted: bool,
     /// The edge of the obstacle being negotiated, from its A to B.
     edge: Option<Edge>,
+    /// Whether the rear climb has begun in this C.
+    rear_climbing: bool,
     transitions: Vec<Transition>,
 }
 
 impl Sequence {
     /// A sequence in state A with `config`, checking flipper angles against `limits`
     /// (module order, e.g. `FlipperKinematics::limits()`).
+    /// A rear climb's angle outside the rear flippers' `limits` is refused.
     pub fn new(config: SequenceConfig, limits: [JointLimits; 4]) -> Result<Self, ConfigError> {
-        config.validate("sequence")?;
+        config.validate_with_limits("sequence", &limits)?;
         Ok(Self {
             config,
             limits,
@@ -242,6 +271,7 @@ impl Sequence {
             pending: None,
             lifted: false,
             edge: None,
+            rear_climbing: false,
             transitions: Vec::new(),
         })
     }
@@ -262,7 +292,7 @@ impl Sequence {
     ///
     /// [`TableChoice`]: crate::TableChoice
     pub fn retune(&mut self, config: SequenceConfig) -> Result<(), ConfigError> {
-        config.validate("sequence")?;
+        config.validate_with_limits("sequence", &self.limits)?;
         self.config = config;
         Ok(())
     }
@@ -323,6 +353,11 @@ impl Sequence {
             flippers,
             traction_allowed: self.state != State::Fault,
             speed_limit: creep.filter(|_| !self.lifted).map(|c| c.speed),
+            rear_angle: self
+                .config
+                .rear_climb
+                .filter(|_| self.rear_climbing)
+                .map(|c| c.angle_deg.to_radians()),
         }
     }
 
@@ -370,7 +405,19 @@ impl Sequence {
         {
             self.lifted = true;
         }
+        if self.state == State::C && self.rear_climb_due(input.travelled) {
+            self.rear_climbing = true;
+        }
         self.decision()
+    }
+
+    /// Whether the rear climb is due: the robot has driven `rear_climb.after_m` since the nose
+    /// rose at the edge (never without that setting, or for a drop seen ahead).
+    fn rear_climb_due(&self, travelled: f64) -> bool {
+        match (self.config.rear_climb, self.edge) {
+            (Some(climb), Some(Edge::Touched(at))) => travelled - at >= climb.after_m,
+            _ => false,
+        }
     }
 
     /// Whether C may go to D: the robot has driven `descend_after_m` since the edge (always
@@ -469,5 +516,6 @@ impl Sequence {
         self.state = to;
         self.pending = None;
         self.lifted = false;
+        self.rear_climbing = false;
     }
 }

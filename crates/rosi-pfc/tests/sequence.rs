@@ -381,6 +381,112 @@ fn a_robot_held_level_at_the_edge_descends_at_the_latest_distance() {
     }
 }
 
+/// The rail preset's rear climb: from `rear_climb.after_m` past the edge in C, and only in C,
+/// the decision asks for the rear flippers at `rear_climb.angle_deg`, turned at the gain's
+/// speed within the speed limit; the step preset has none, and a drop seen ahead starts none.
+#[test]
+fn the_rail_preset_turns_the_rear_flippers_from_the_rear_climb_distance_in_c() {
+    let config = SequenceConfig::thesis_rail();
+    let climb = config.rear_climb.expect("the rail preset has a rear climb");
+    let target = climb.angle_deg.to_radians();
+    let lifted = config.states.c.lift;
+    let mut seq = sequence(config.clone());
+    let mut t = 0.0;
+    feed_rail(&mut seq, &mut t, 0.0, 0.3, 0.0);
+    feed_rail(&mut seq, &mut t, -6.0, lifted, 1.0);
+    assert_eq!(seq.state(), State::B);
+    assert_eq!(seq.decision().rear_angle, None);
+    feed_rail(&mut seq, &mut t, 0.0, lifted, 1.0 + climb.after_m - 0.01);
+    assert_eq!(seq.state(), State::C);
+    assert_eq!(seq.decision().rear_angle, None, "not yet driven");
+    assert_eq!(seq.decision().rear_climb_speed(1.1, 0.24), None);
+    feed_rail(&mut seq, &mut t, 0.0, lifted, 1.0 + climb.after_m + 0.01);
+    let decision = seq.decision();
+    assert_eq!(
+        (decision.state, decision.rear_angle),
+        (State::C, Some(target))
+    );
+    // At 63 deg the rear flippers raise at the limit; near the angle, proportionally.
+    assert_eq!(decision.rear_climb_speed(1.1, 0.24), Some(-0.24));
+    assert_eq!(decision.rear_climb_speed(target - 1.0, -0.24), Some(0.24));
+    let near = decision.rear_climb_speed(target + 0.05, 0.24).unwrap();
+    assert!(
+        (near + rosi_pfc::REAR_CLIMB_GAIN * 0.05).abs() < 1e-12,
+        "{near}"
+    );
+    assert_eq!(decision.rear_climb_speed(target, 0.24), Some(0.0));
+    // Latched through C (backing off a little does not end it), it ends with C.
+    feed_rail(&mut seq, &mut t, 0.0, lifted, 1.0 + climb.after_m - 0.05);
+    assert_eq!(seq.decision().rear_angle, Some(target));
+    feed_rail(
+        &mut seq,
+        &mut t,
+        6.0,
+        lifted,
+        1.0 + config.descend_after_m.unwrap() + 0.1,
+    );
+    assert_eq!(seq.state(), State::D);
+    assert_eq!(seq.decision().rear_angle, None);
+    assert!(SequenceConfig::thesis_step().rear_climb.is_none());
+    // A drop seen ahead: C however far past its edge, no rear climb.
+    let mut drop = SequenceConfig::drop_table();
+    drop.rear_climb = Some(climb);
+    let mut seq = sequence(drop);
+    feed_rail(&mut seq, &mut t, 0.0, 0.25, 0.0);
+    seq.expect_drop(ns(t), 0.0, 1.0);
+    feed_rail(&mut seq, &mut t, 0.0, 0.75, 0.1);
+    assert_eq!(seq.state(), State::C);
+    feed_rail(&mut seq, &mut t, 0.0, 0.75, 1.0 + climb.after_m * 0.5);
+    assert_eq!(seq.decision().rear_angle, None);
+}
+
+#[test]
+fn a_bad_rear_climb_is_refused_naming_the_field() {
+    let limits = *ProcessModel::rosi(Layout::Single).kinematics().limits();
+    let with = |after_m: f64, angle_deg: f64| {
+        let mut c = SequenceConfig::thesis_rail();
+        c.rear_climb = Some(rosi_pfc::RearClimb { after_m, angle_deg });
+        c
+    };
+    for (after, angle) in [
+        (0.0, 25.0),
+        (f64::NAN, 25.0),
+        (0.9, 90.0),
+        (0.9, f64::INFINITY),
+    ] {
+        let e = with(after, angle)
+            .validate("sequence")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sequence.rear_climb."),
+            "{after} m, {angle} deg: {e}"
+        );
+    }
+    // Valid alone, but beyond ROSI's +-70 deg: refused by the sequence and by a retune.
+    let beyond = with(0.9, 75.0);
+    beyond.validate("sequence").unwrap();
+    let e = Sequence::new(beyond.clone(), limits)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("sequence.rear_climb.angle_deg") && e.contains("75"),
+        "{e}"
+    );
+    let mut seq = sequence(SequenceConfig::thesis_rail());
+    let e = seq.retune(beyond.clone()).unwrap_err().to_string();
+    assert!(e.contains("joint limits"), "{e}");
+    assert_eq!(seq.config(), &SequenceConfig::thesis_rail());
+    let e = beyond
+        .validate_with_limits("choice.rail", &limits)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("choice.rail.rear_climb.angle_deg"), "{e}");
+    with(0.9, -70.0)
+        .validate_with_limits("sequence", &limits)
+        .unwrap();
+}
+
 #[test]
 fn bad_creep_and_descent_settings_are_rejected_naming_the_field() {
     let mut c = SequenceConfig::thesis_rail();

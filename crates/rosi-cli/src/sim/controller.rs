@@ -49,6 +49,14 @@ enum Law {
 }
 
 impl Law {
+    /// Restarts the law's independent model at the next measured angles.
+    fn reset(&mut self) {
+        match self {
+            Law::Pfc(pfc) => pfc.reset(),
+            Law::Qp(qp) => qp.reset(),
+        }
+    }
+
     fn step(
         &mut self,
         m: &rosi_pfc::Measurement,
@@ -119,6 +127,8 @@ pub struct ControllerLog {
     pub qp_fallbacks: u64,
     /// The changes of the sequence table, oldest first (with `[choice]`).
     pub tables: Vec<TableRecord>,
+    /// When a rear climb began (the table's `rear_climb`), ns.
+    pub rear_climbs: Vec<u64>,
     /// Laser scans on the approach (state A) the table choice could not profile (with
     /// `[choice]`).
     pub unreadable_scans: u64,
@@ -133,6 +143,10 @@ pub struct ControllerCore {
     drive: SkidSteer,
     mission: Mission,
     max_wheel_speed: f64,
+    /// The lift law's flipper speed limit, rad/s (also the rear climb's).
+    max_flipper_speed: f64,
+    /// Whether the last period drove the rear flippers to a rear climb's angle.
+    rear_climbing: bool,
     raising_tip_feedforward: bool,
     /// The table choice from the laser, with `[choice]`.
     choice: Option<LaserTableChoice>,
@@ -158,6 +172,15 @@ impl ControllerCore {
                 model.clone(),
             )?)),
         };
+        if let Some(c) = &config.choice {
+            for (section, table) in [
+                ("choice.step", &c.step),
+                ("choice.rail", &c.rail),
+                ("choice.drop", &c.drop),
+            ] {
+                table.validate_with_limits(section, &limits)?;
+            }
+        }
         let choice = config
             .choice
             .clone()
@@ -173,6 +196,8 @@ impl ControllerCore {
                 .iter()
                 .map(|m| m.wheel_velocity_limit)
                 .fold(f64::INFINITY, f64::min),
+            max_flipper_speed: config.pfc.max_speed,
+            rear_climbing: false,
             raising_tip_feedforward: config.drive.raising_tip_feedforward,
             model,
             mission,
@@ -258,7 +283,17 @@ impl ControllerCore {
                 travelled: self.travelled(&input.joints),
             },
         );
-        let (speeds, reference, predicted) = match decision.flippers {
+        // While the rear flippers turn on their own (and once more after), the law's model,
+        // which moves all four by its input, restarts from the measured angles every period.
+        let rear_climbing = decision.rear_angle.is_some();
+        if rear_climbing && !self.rear_climbing {
+            self.log.rear_climbs.push(input.now_ns);
+        }
+        if rear_climbing || self.rear_climbing {
+            self.law.reset();
+        }
+        self.rear_climbing = rear_climbing;
+        let (mut speeds, reference, predicted) = match decision.flippers {
             FlipperAction::Track(p) => {
                 let step =
                     measurement.and_then(|m| self.law.step(&m, &Setpoint::lift(p.lift, p.alpha)));
@@ -276,6 +311,12 @@ impl ControllerCore {
             }
             FlipperAction::Hold => ([0.0; 4], f64::NAN, f64::NAN),
         };
+        for m in [ModuleId::RearRight, ModuleId::RearLeft] {
+            let i = m.index();
+            if let Some(u) = decision.rear_climb_speed(angles[i], self.max_flipper_speed) {
+                speeds[i] = u;
+            }
+        }
         let (v, omega) = if decision.traction_allowed {
             let (v, omega) = self.mission.command(input.pose.as_ref(), decision.state);
             // A creeping state caps the forward speed; the turn rate scales with it, so the
@@ -463,6 +504,87 @@ mod tests {
     /// Whether every wheel turns at the same speed.
     fn equal(w: [f64; 4]) -> bool {
         w.iter().all(|&x| (x - w[0]).abs() < 1e-12)
+    }
+
+    /// The rail table's rear climb in the controller: in C, from `rear_climb.after_m` past the
+    /// edge by the wheel encoders, the rear flippers take the climb's speed toward its angle,
+    /// the front ones the lift law's, and the log says when it began.
+    #[test]
+    fn the_rear_climb_turns_the_rear_flippers_and_leaves_the_front_to_the_lift_law() {
+        let config = Config::with_sequence(SequenceConfig::thesis_rail());
+        let climb = config
+            .sequence
+            .rear_climb
+            .expect("the rail table has a rear climb");
+        let geometry = RobotGeometry::rosi();
+        let mut core = ControllerCore::new(
+            ControllerKind::Pfc,
+            &config,
+            &geometry,
+            Mission::Straight { speed: 0.1 },
+        )
+        .expect("a valid configuration");
+        // Wheel angle, rad, of a metre driven.
+        let per_metre = 1.0
+            / SkidSteer::from_geometry(&geometry)
+                .body_velocity(SideSpeeds {
+                    right: 1.0,
+                    left: 1.0,
+                })
+                .0;
+        let mut seq = 0;
+        // Half a second of periods at `pitch_deg`, every flipper at `angle` rad, `driven` m.
+        let mut feed = |pitch_deg: f64, angle: f64, driven: f64| {
+            let half = pitch_deg.to_radians() / 2.0;
+            let mut out = None;
+            for _ in 0..10 {
+                seq += 1;
+                let header = Header {
+                    stamp_ns: seq * 50_000_000,
+                    seq,
+                };
+                let mut joints = JointState {
+                    header,
+                    ..JointState::default()
+                };
+                joints.flippers.position = [angle; 4];
+                joints.wheels.position = [driven * per_metre; 4];
+                out = Some(core.update(&ControlInput {
+                    now_ns: header.stamp_ns,
+                    joints,
+                    imu: Imu {
+                        header,
+                        orientation: [0.0, half.sin(), 0.0, half.cos()],
+                        ..Imu::default()
+                    },
+                    pose: None,
+                }));
+            }
+            out.expect("ten periods")
+        };
+        // Approach, nose up at the edge (B), level on the flippers at 1.0 rad (C).
+        feed(0.0, -0.3, 0.0);
+        feed(-6.0, 1.0, 0.0);
+        let before = feed(0.0, 1.0, climb.after_m - 0.05);
+        assert_eq!(before.state, State::C);
+        let u = before.flipper_speeds;
+        assert!(
+            u.iter().all(|&x| x == u[0] && x > 0.0),
+            "the lift law lowers all: {u:?}"
+        );
+        let after = feed(0.0, 1.0, climb.after_m + 0.05);
+        assert_eq!(after.state, State::C);
+        let u = after.flipper_speeds;
+        let limit = config.pfc.max_speed;
+        for m in ModuleId::ALL {
+            let expected = if m.is_front() { u[0] } else { -limit };
+            assert_eq!(u[m.index()], expected, "module {}: {u:?}", m.number());
+        }
+        assert!(u[0] > 0.0, "the front still lowers: {u:?}");
+        let log = core.log();
+        assert_eq!(log.rear_climbs.len(), 1, "{log:?}");
+        let began = log.transitions.last().expect("C").at_ns;
+        assert!(log.rear_climbs[0] > began, "{log:?}");
     }
 
     #[test]

@@ -220,6 +220,7 @@ impl Evaluator {
             sim_time_s: last.map_or(0.0, |o| o.t),
             timeline: log.transitions.iter().map(TimelineEntry::from).collect(),
             tables: log.tables.iter().map(TableEntry::from).collect(),
+            rear_climbs_s: log.rear_climbs.iter().map(|&ns| secs(ns)).collect(),
             unreadable_scans: log.unreadable_scans,
             max_abs_pitch_deg: self.max_pitch.to_degrees(),
             max_abs_roll_deg: self.max_roll.to_degrees(),
@@ -475,6 +476,9 @@ pub struct Report {
     /// The changes of the sequence table (`--preset auto`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub tables: Vec<TableEntry>,
+    /// When the rear flippers began a rear climb in C (`rear_climb` of the table), s.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub rear_climbs_s: Vec<f64>,
     /// Laser scans on the approach (state A) the table choice could not profile
     /// (`--preset auto`).
     #[serde(skip_serializing_if = "is_zero")]
@@ -536,6 +540,14 @@ impl Report {
             out += &format!(", {} at {:.2} s ({})", e.to, e.t_s, e.cause);
         }
         out += "\n";
+        if !self.rear_climbs_s.is_empty() {
+            let at: Vec<String> = self
+                .rear_climbs_s
+                .iter()
+                .map(|t| format!("{t:.2} s"))
+                .collect();
+            out += &format!("  rear climb at {}\n", at.join(", "));
+        }
         if !self.tables.is_empty() {
             let tables: Vec<String> = self.tables.iter().map(ToString::to_string).collect();
             out += &format!("  tables: {}\n", tables.join(", "));
