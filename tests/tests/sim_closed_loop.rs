@@ -168,6 +168,49 @@ fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
     }
 }
 
+/// Oily rails of `sim --scenario rail --friction 0.3 --sweep 100` (seed 3: 0.196 m at
+/// 0.098 m/s; seed 9: 0.189 m at 0.097 m/s) on whose near corner the rear flippers' tracks
+/// slip, at the lift's 60-70 deg. The rail table's rear climb turns them to 25 deg, and they
+/// climb it, with either controller; without it the robot stood at the rail until the latest
+/// descent lowered the chassis onto it.
+#[test]
+fn an_oily_rail_the_rear_tracks_slip_on_is_climbed_with_the_rear_flippers_turned() {
+    use rosi_pfc::{Config, SequenceConfig};
+    let mut without = SequenceConfig::thesis_rail();
+    let climb = without
+        .rear_climb
+        .take()
+        .expect("the rail table has a rear climb");
+    for (seed, controller) in [(3, ControllerKind::Pfc), (9, ControllerKind::Qp)] {
+        let base = RunConfig {
+            friction: Some(0.3),
+            ..RunConfig::new(ScenarioKind::Rail, controller)
+        };
+        let varied = sweep::case(&base, seed);
+        let (report, _) = report_of(&varied);
+        assert_crossed(&report);
+        // The climb began in C, 1 m past the edge: after B began, before D.
+        let climbs = report["rear_climbs_s"].as_array().expect("a rear climb");
+        assert_eq!(climbs.len(), 1, "{report}");
+        let at = climbs[0].as_f64().expect("a time");
+        let timeline = report["timeline"].as_array().expect("a timeline");
+        let b = number(&timeline[0], "t_s");
+        let d = number(&timeline[2], "t_s");
+        assert_eq!(timeline[2]["to"], "D", "{report}");
+        assert!(b < at && at < d, "{report}");
+        let speed = number(&report, "speed_m_s");
+        assert!(at - b > 0.8 * climb.after_m / speed, "{report}");
+        let stood = RunConfig {
+            config: Some(Config::with_sequence(without.clone())),
+            ..varied
+        };
+        let (failed, _) = report_of(&stood);
+        assert_eq!(failed["success"], Value::Bool(false), "{failed}");
+        assert!(!failed["first_contact_s"].is_null(), "{failed}");
+        assert!(failed.get("rear_climbs_s").is_none(), "{failed}");
+    }
+}
+
 /// `--preset auto`: the controller chooses the step's or the rail's table from the 2D laser's
 /// profile of the obstacle ahead. Cases of `sim --sweep 100` that the other obstacle's table
 /// fails (checked here too): rail seed 52 (0.198 m) with the step table lowers the chassis onto
