@@ -474,31 +474,38 @@ mod tests {
             Mission::Straight { speed: 0.1 },
         )
         .expect("a valid configuration");
-        let half = pitch_deg.to_radians() / 2.0;
         let periods = (seconds / 0.05).round() as u64;
         let mut out = None;
         for seq in 1..=periods {
-            let header = Header {
-                stamp_ns: seq * 50_000_000,
-                seq,
-            };
-            let mut joints = JointState {
-                header,
-                ..JointState::default()
-            };
-            joints.flippers.position = [angle; 4];
-            out = Some(core.update(&ControlInput {
-                now_ns: header.stamp_ns,
-                joints,
-                imu: Imu {
-                    header,
-                    orientation: [0.0, half.sin(), 0.0, half.cos()],
-                    ..Imu::default()
-                },
-                pose: None,
-            }));
+            out = Some(core.update(&period(seq, pitch_deg, angle, 0.0)));
         }
         out.expect("at least one period")
+    }
+
+    /// The input of control period `seq` (0.05 s each): the body pitched `pitch_deg`
+    /// (REP 103), every flipper at `angle` rad, every wheel at `wheel` rad.
+    fn period(seq: u64, pitch_deg: f64, angle: f64, wheel: f64) -> ControlInput {
+        let half = pitch_deg.to_radians() / 2.0;
+        let header = Header {
+            stamp_ns: seq * 50_000_000,
+            seq,
+        };
+        let mut joints = JointState {
+            header,
+            ..JointState::default()
+        };
+        joints.flippers.position = [angle; 4];
+        joints.wheels.position = [wheel; 4];
+        ControlInput {
+            now_ns: header.stamp_ns,
+            joints,
+            imu: Imu {
+                header,
+                orientation: [0.0, half.sin(), 0.0, half.cos()],
+                ..Imu::default()
+            },
+            pose: None,
+        }
     }
 
     /// Whether every wheel turns at the same speed.
@@ -535,30 +542,10 @@ mod tests {
         let mut seq = 0;
         // Half a second of periods at `pitch_deg`, every flipper at `angle` rad, `driven` m.
         let mut feed = |pitch_deg: f64, angle: f64, driven: f64| {
-            let half = pitch_deg.to_radians() / 2.0;
             let mut out = None;
             for _ in 0..10 {
                 seq += 1;
-                let header = Header {
-                    stamp_ns: seq * 50_000_000,
-                    seq,
-                };
-                let mut joints = JointState {
-                    header,
-                    ..JointState::default()
-                };
-                joints.flippers.position = [angle; 4];
-                joints.wheels.position = [driven * per_metre; 4];
-                out = Some(core.update(&ControlInput {
-                    now_ns: header.stamp_ns,
-                    joints,
-                    imu: Imu {
-                        header,
-                        orientation: [0.0, half.sin(), 0.0, half.cos()],
-                        ..Imu::default()
-                    },
-                    pose: None,
-                }));
+                out = Some(core.update(&period(seq, pitch_deg, angle, driven * per_metre)));
             }
             out.expect("ten periods")
         };
