@@ -526,9 +526,7 @@ impl SequenceConfig {
         }
         Ok(())
     }
-}
 
-impl SequenceConfig {
     /// [`SequenceConfig::validate`], and the rear climb's angle within the rear flippers'
     /// `limits` (module order, e.g. `FlipperKinematics::limits()`).
     pub fn validate_with_limits(
