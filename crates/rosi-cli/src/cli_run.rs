@@ -104,12 +104,14 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
     let c = summary.controller;
     println!("{}", summary.driver);
     println!(
-        "controller: {} periods, {} held for telemetry, {} overruns, {} step errors, {} transitions",
+        "controller: {} periods, {} held for telemetry, {} overruns, {} step errors, {} transitions, \
+         {} rear climbs",
         c.periods,
         c.held,
         c.overruns,
         summary.log.step_errors,
-        summary.log.transitions.len()
+        summary.log.transitions.len(),
+        summary.log.rear_climbs.len()
     );
     for record in &summary.log.tables {
         println!("sequence table: {}", TableEntry::from(record));
