@@ -102,6 +102,11 @@ impl FreeRunning {
         self.core.tables()
     }
 
+    /// When each rear climb so far began, ns (monotonic clock), oldest first.
+    pub fn rear_climbs(&self) -> &[u64] {
+        self.core.rear_climbs()
+    }
+
     /// The controller's log so far.
     pub fn log(&self) -> ControllerLog {
         self.core.log()
@@ -131,6 +136,7 @@ pub fn run_node(
     let mut imu_in = bus.subscriber::<Imu>()?;
     let mut scans_in = ScanInput::new(bus, controller.reads_laser())?;
     let mut tables_logged = 0;
+    let mut climbs_logged = 0;
     let mut flippers_out = bus.publisher::<FlipperCommand>()?;
     let mut traction_out = bus.publisher::<TractionCommand>()?;
     let mut status_out = bus.publisher::<ControllerStatus>()?;
@@ -153,6 +159,10 @@ pub fn run_node(
             log::info!("sequence table: {}", TableEntry::from(record));
         }
         tables_logged = controller.tables().len();
+        if controller.rear_climbs().len() > climbs_logged {
+            climbs_logged = controller.rear_climbs().len();
+            log::info!("rear climb: the rear flippers turn to the table's rear_climb angle");
+        }
         stats.periods += 1;
         let header = Header::at(now_ns);
         let (flipper, wheel) = match &out {

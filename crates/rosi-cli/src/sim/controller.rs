@@ -223,6 +223,11 @@ impl ControllerCore {
         &self.log.tables
     }
 
+    /// When each rear climb so far began, ns, oldest first.
+    pub fn rear_climbs(&self) -> &[u64] {
+        &self.log.rear_climbs
+    }
+
     /// One control period.
     pub fn update(&mut self, input: &ControlInput) -> ControlOutput {
         let angles = FlipperAngles::from(input.joints.flippers.position);
