@@ -535,6 +535,15 @@ impl SequenceConfig {
         limits: &[JointLimits; 4],
     ) -> Result<(), ConfigError> {
         self.validate(section)?;
+        self.rear_climb_within(section, limits)
+    }
+
+    /// Whether the rear climb's angle, if any, lies within the rear flippers' `limits`.
+    fn rear_climb_within(
+        &self,
+        section: &str,
+        limits: &[JointLimits; 4],
+    ) -> Result<(), ConfigError> {
         let Some(climb) = self.rear_climb else {
             return Ok(());
         };
@@ -698,9 +707,9 @@ impl ChoiceConfig {
         positive(&f("max_step_m"), self.max_step_m)?;
         positive(&f("max_rail_m"), self.max_rail_m)?;
         positive(&f("max_drop_m"), self.max_drop_m)?;
-        self.step.validate(&f("step"))?;
-        self.rail.validate(&f("rail"))?;
-        self.drop.validate(&f("drop"))?;
+        for (name, table) in self.tables() {
+            table.validate(&f(name))?;
+        }
         if self.drop.descend_after_m.is_none() {
             return Err(ConfigError::invalid(
                 f("drop.descend_after_m"),
@@ -708,6 +717,30 @@ impl ChoiceConfig {
             ));
         }
         Ok(())
+    }
+
+    /// [`ChoiceConfig::validate`], and each table's rear climb within the rear flippers'
+    /// `limits` (module order), as [`SequenceConfig::validate_with_limits`]: a table the
+    /// sequence is retuned to mid-run must not fail then.
+    pub fn validate_with_limits(
+        &self,
+        section: &str,
+        limits: &[JointLimits; 4],
+    ) -> Result<(), ConfigError> {
+        self.validate(section)?;
+        for (name, table) in self.tables() {
+            table.rear_climb_within(&format!("{section}.{name}"), limits)?;
+        }
+        Ok(())
+    }
+
+    /// The tables with their field names.
+    fn tables(&self) -> [(&'static str, &SequenceConfig); 3] {
+        [
+            ("step", &self.step),
+            ("rail", &self.rail),
+            ("drop", &self.drop),
+        ]
     }
 }
 

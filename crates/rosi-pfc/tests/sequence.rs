@@ -482,6 +482,20 @@ fn a_bad_rear_climb_is_refused_naming_the_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("choice.rail.rear_climb.angle_deg"), "{e}");
+    // The same table chosen from the laser: the choice's tables are checked the same way.
+    let choosing = rosi_pfc::ChoiceConfig {
+        rail: beyond.clone(),
+        ..rosi_pfc::ChoiceConfig::default()
+    };
+    choosing.validate("choice").unwrap();
+    let e = choosing
+        .validate_with_limits("choice", &limits)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("choice.rail.rear_climb.angle_deg"), "{e}");
+    rosi_pfc::ChoiceConfig::default()
+        .validate_with_limits("choice", &limits)
+        .unwrap();
     with(0.9, -70.0)
         .validate_with_limits("sequence", &limits)
         .unwrap();

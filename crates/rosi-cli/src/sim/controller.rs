@@ -173,13 +173,7 @@ impl ControllerCore {
             )?)),
         };
         if let Some(c) = &config.choice {
-            for (section, table) in [
-                ("choice.step", &c.step),
-                ("choice.rail", &c.rail),
-                ("choice.drop", &c.drop),
-            ] {
-                table.validate_with_limits(section, &limits)?;
-            }
+            c.validate_with_limits("choice", &limits)?;
         }
         let choice = config
             .choice
