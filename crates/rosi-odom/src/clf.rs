@@ -194,11 +194,13 @@ fn parse_flaser(values: &[&str]) -> Result<LaserScan2, String> {
         .ok_or("FLASER without a beam count")?
         .parse()
         .map_err(|_| "FLASER beam count is not an integer".to_string())?;
-    // n ranges, 6 pose values, ipc timestamp, hostname, logger timestamp.
-    let expected = 1 + n + 6 + 3;
-    if values.len() != expected {
+    // n ranges, 6 pose values, ipc timestamp, hostname, logger timestamp (a count too large
+    // for any line, near usize::MAX, must not wrap around to a short one).
+    let expected = n.checked_add(1 + 6 + 3);
+    if expected != Some(values.len()) {
         return Err(format!(
-            "FLASER with {n} beams needs {expected} fields after the tag, found {}",
+            "FLASER with {n} beams needs {} fields after the tag, found {}",
+            expected.map_or_else(|| "more".to_owned(), |e| e.to_string()),
             values.len()
         ));
     }
@@ -345,6 +347,25 @@ FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
                 assert!(reason.contains("x1.0"), "{reason}");
             }
             other => panic!("expected a parse error, got {other:?}"),
+        }
+    }
+
+    /// A beam count too large for any line is refused, not added up past `usize::MAX`: 8 below
+    /// it, the count of fields had wrapped around to 1 in release builds (a debug build
+    /// panicked), and a line of the count alone then had its ranges sliced out of it.
+    #[test]
+    fn a_huge_beam_count_is_an_error() {
+        for n in [usize::MAX, usize::MAX - 8, usize::MAX - 9] {
+            for tail in ["", " 1.0 2.0 0 0 0 1 2 3 70.3 nohost 0.2"] {
+                let bad = format!("{LOG}FLASER {n}{tail}\n");
+                match parse_clf(bad.as_bytes()) {
+                    Err(OdomError::Parse { line, reason, .. }) => {
+                        assert_eq!(line, 5);
+                        assert!(reason.contains("needs more fields"), "{reason}");
+                    }
+                    other => panic!("expected a parse error, got {other:?}"),
+                }
+            }
         }
     }
 }
