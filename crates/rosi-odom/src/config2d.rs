@@ -26,7 +26,7 @@ use std::f64::consts::PI;
 use crate::config::{
     OdomConfigError, Parameters, count, non_negative, positive, range_limits, require,
 };
-use crate::correlative::{MAX_HEADINGS, SearchWindow};
+use crate::correlative::{MAX_HEADINGS, MAX_SIDE, SearchWindow};
 use crate::icp2d::PriorSigma2;
 use crate::odom2d::Odometry2dConfig;
 
@@ -55,7 +55,9 @@ impl Parameters for Odometry2dConfig {
     /// correspondence distances and the ranges ordered, at least 3 correspondences (one per
     /// degree of freedom) and 3 neighbours of a normal, at most a half turn of heading window,
     /// heading steps that make at most [`MAX_HEADINGS`] headings a search (the gap search's
-    /// reaching a half turn either way), a finite laser offset.
+    /// reaching a half turn either way), a likelihood cell no wider than the likelihood's
+    /// `max_distance` and of which [`MAX_SIDE`] span `2 max_range` and the window's
+    /// translations, a finite laser offset.
     fn validate(&self) -> Result<(), OdomConfigError> {
         let icp = &self.icp;
         positive(
@@ -149,6 +151,29 @@ impl Parameters for Odometry2dConfig {
         positive("max_speed", self.max_speed)?;
         positive("max_turn_rate", self.max_turn_rate)?;
         range_limits(self.min_range, self.max_range)?;
+        let reach = l.max_distance;
+        require(
+            "likelihood.cell",
+            l.cell,
+            |v| v <= reach,
+            "must not exceed likelihood.max_distance (a wider cell samples the likelihood \
+             nowhere near a point)",
+        )?;
+        // The grid is at most MAX_SIDE cells a side, and the window's translations are cells.
+        let sides = |extent: f64| move |v: f64| extent / v <= MAX_SIDE as f64;
+        require(
+            "likelihood.cell",
+            l.cell,
+            sides(2.0 * self.max_range),
+            "must be at least 2 max_range / correlative::MAX_SIDE (4000): the grid must span \
+             a scan",
+        )?;
+        require(
+            "laser_only_window.half_translation",
+            w.half_translation,
+            |v| sides(2.0 * v)(l.cell),
+            "makes more than correlative::MAX_SIDE (4000) translations a side of likelihood.cell",
+        )?;
         non_negative("keyframe_distance", self.keyframe_distance)?;
         non_negative("keyframe_angle", self.keyframe_angle)?;
         count("keyframes", self.keyframes)?;
@@ -238,6 +263,14 @@ mod tests {
             (
                 "[likelihood]\nmax_distance = 0.0",
                 "likelihood.max_distance",
+            ),
+            ("[likelihood]\ncell = 1e308", "likelihood.cell"),
+            ("[likelihood]\ncell = 0.2", "likelihood.cell"),
+            ("[likelihood]\ncell = 0.01", "likelihood.cell"),
+            (
+                "max_range = 1.0\n[likelihood]\ncell = 0.001\n[laser_only_window]\n\
+                 half_translation = 2.5\nhalf_heading = 0.4\nheading_step = 0.01",
+                "laser_only_window.half_translation",
             ),
         ] {
             match Odometry2dConfig::from_toml_str(text) {

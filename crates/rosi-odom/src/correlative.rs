@@ -113,7 +113,7 @@ const MAX_LEVEL: u32 = 4;
 
 /// Largest grid side, cells: 4000 cells of 5 cm are 200 m (a 40 m range scanner's map is at
 /// most 80 m across); a map wider than this is not gridded.
-const MAX_SIDE: usize = 4000;
+pub const MAX_SIDE: usize = 4000;
 
 /// Most headings [`LikelihoodGrid::search`] tries: 16384, a full turn every 0.022 degree. The
 /// cells of a 180-point scan at that many headings take 24 MB.
@@ -151,17 +151,24 @@ impl LikelihoodGrid {
             lo = lo.inf(&p.coords);
             hi = hi.sup(&p.coords);
         }
-        let reach = (max_distance / cell).ceil() as usize;
-        let margin = Vector2::repeat((reach + 1) as f64 * cell);
+        // Sizes in cells are checked as floats, before they become indices: a cell of
+        // 1e308 m makes the margin infinite, one of 1e-300 m the reach.
+        let within = |cells: f64| cells <= MAX_SIDE as f64;
+        let reach = (max_distance / cell).ceil();
+        if !within(reach) {
+            return None;
+        }
+        let margin = Vector2::repeat((reach + 1.0) * cell);
         let origin = Point2::from(lo - margin);
         let extent = hi + margin - origin.coords;
         let (width, height) = (
-            (extent.x / cell).ceil() as usize + 1,
-            (extent.y / cell).ceil() as usize + 1,
+            (extent.x / cell).ceil() + 1.0,
+            (extent.y / cell).ceil() + 1.0,
         );
-        if width > MAX_SIDE || height > MAX_SIDE {
+        if !(within(width) && within(height)) {
             return None;
         }
+        let (reach, width, height) = (reach as usize, width as usize, height as usize);
         let scale = 1.0 / (2.0 * sigma * sigma);
         let floor = -(max_distance * max_distance * scale) as f32;
         let (mut values, mut levels, mut scratch) = previous.map_or_else(Default::default, |g| {
@@ -616,6 +623,12 @@ mod tests {
         assert!(LikelihoodGrid::new(&wide, model).is_none());
         let zero = LikelihoodModel { cell: 0.0, ..model };
         assert!(LikelihoodGrid::new(&scene(), zero).is_none());
+        // Cells so large the margin is infinite, or so small the reach is: too many cells, not
+        // indices wrapped around (a debug build had overflowed, a release one sliced by 0).
+        for cell in [1e308, 1e-300, f64::MIN_POSITIVE] {
+            let extreme = LikelihoodModel { cell, ..model };
+            assert!(LikelihoodGrid::new(&scene(), extreme).is_none(), "{cell}");
+        }
         let grid = LikelihoodGrid::new(&scene(), model).expect("grid");
         let window = SearchWindow {
             half_translation: 0.1,
