@@ -27,8 +27,8 @@ use crate::odom3d::Odometry3dConfig;
 
 impl Parameters for Odometry3dConfig {
     /// Checks every field: sizes, distances and deviations positive (or at least 0 where 0
-    /// switches something off), `min_range < max_range`, `min_sigma <= max_sigma`, ratios in
-    /// `[0, 1)`, the wheel scale's limits around 1.
+    /// switches something off), `min_range < max_range`, `min_sigma <= max_sigma <=
+    /// voxel_size`, ratios in `[0, 1)`, the wheel scale's limits around 1.
     fn validate(&self) -> Result<(), OdomConfigError> {
         positive("voxel_size", self.voxel_size)?;
         positive("registration_voxel", self.registration_voxel)?;
@@ -45,6 +45,16 @@ impl Parameters for Odometry3dConfig {
             self.max_sigma,
             not_below,
             "must be at least min_sigma",
+        )?;
+        // The correspondence search visits every map voxel within 3 sigma of a point: with
+        // voxels at least max_sigma wide, at most 8 a side (the default 1 m voxels, 2).
+        let max_sigma = self.max_sigma;
+        require(
+            "voxel_size",
+            self.voxel_size,
+            |v| v >= max_sigma,
+            "must be at least max_sigma (the correspondence search visits every voxel within \
+             3 max_sigma of a point)",
         )?;
         non_negative("min_motion", self.min_motion)?;
         count("min_points", self.min_points)?;
@@ -117,6 +127,8 @@ mod tests {
     fn a_bad_value_or_an_unknown_key_is_named() {
         for (text, field) in [
             ("voxel_size = 0.0", "voxel_size"),
+            ("voxel_size = 0.1", "voxel_size"),
+            ("voxel_size = 1e-6", "voxel_size"),
             ("min_range = 70.0", "max_range"),
             ("max_sigma = 0.01", "max_sigma"),
             ("imu_sigma = nan", "imu_sigma"),
