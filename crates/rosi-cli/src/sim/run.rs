@@ -149,6 +149,17 @@ pub enum RunError {
     /// The run behind ROS 2 failed.
     #[error(transparent)]
     Ros2(#[from] crate::sim::ros2::Ros2Error),
+    /// A sweep's seeds would run past the largest seed, `u64::MAX`.
+    #[error(
+        "a sweep of {runs} runs from seed {seed} would run past the largest seed, {}",
+        u64::MAX
+    )]
+    SweepSeeds {
+        /// The first seed.
+        seed: u64,
+        /// The runs asked for.
+        runs: usize,
+    },
 }
 
 impl RunError {

@@ -306,13 +306,23 @@ fn once_more_after_a_stall<T>(
 }
 
 /// Runs `n` variations of `base` (seeds `base.seed ..`) on `threads` threads; `progress` gets
-/// the number of finished runs.
+/// the number of finished runs. Seeds that would run past `u64::MAX` are refused before any
+/// run ([`RunError::SweepSeeds`]), not wrapped around to 0.
 pub fn sweep(
     base: &RunConfig,
     n: usize,
     threads: usize,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SweepReport, RunError> {
+    let last = u64::try_from(n.saturating_sub(1))
+        .ok()
+        .and_then(|k| base.seed.checked_add(k));
+    if last.is_none() {
+        return Err(RunError::SweepSeeds {
+            seed: base.seed,
+            runs: n,
+        });
+    }
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<(u64, Variation, Report)>> = Mutex::new(Vec::with_capacity(n));
@@ -439,6 +449,25 @@ mod tests {
         );
         let free = RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc);
         assert_eq!(Variation::for_run(7, &free), drawn);
+    }
+
+    #[test]
+    fn seeds_past_the_largest_are_refused_before_any_run() {
+        let base = RunConfig {
+            seed: u64::MAX - 1,
+            ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
+        };
+        let ran = AtomicUsize::new(0);
+        let count = |_| {
+            ran.fetch_add(1, Ordering::Relaxed);
+        };
+        match sweep(&base, 3, 1, &count) {
+            Err(RunError::SweepSeeds { seed, runs }) => assert_eq!((seed, runs), (base.seed, 3)),
+            other => panic!("expected the seeds refused, got {other:?}"),
+        }
+        assert_eq!(ran.load(Ordering::Relaxed), 0);
+        let message = RunError::SweepSeeds { seed: 5, runs: 2 }.to_string();
+        assert!(message.contains("seed 5"), "{message}");
     }
 
     #[test]
