@@ -102,8 +102,10 @@ impl VoxelMap {
         let d2 = self.min_point_distance * self.min_point_distance;
         for p in points {
             let key = voxel_key(p, self.voxel_size);
+            // The points grow as they come: `max_points_per_voxel` may be far more than a
+            // voxel ever holds (4294967295 had been reserved for each, 100 GB).
             let voxel = self.voxels.entry(key).or_insert_with(|| Voxel {
-                points: Vec::with_capacity(self.max_points_per_voxel),
+                points: Vec::new(),
                 shape: VoxelShape::Unknown,
                 touched: false,
             });
@@ -246,5 +248,17 @@ mod tests {
         assert!(map.nearest(&Point3::new(10.0, 0.0, 0.0), 0.5).is_none());
         map.remove_far(&Point3::origin(), 2.0);
         assert_eq!(map.len(), plane.len());
+    }
+
+    /// A limit of points per voxel far above what any voxel holds is no limit, not memory
+    /// reserved for each voxel (the process had aborted, unable to allocate 100 GB).
+    #[test]
+    fn a_huge_point_limit_reserves_nothing() {
+        let mut map = VoxelMap::new(1.0, u32::MAX as usize, 0.01);
+        let points: Vec<Point3<f64>> = (0..30)
+            .map(|i| Point3::new(0.5 * i as f64, 0.2, 0.3))
+            .collect();
+        map.add(&points);
+        assert_eq!(map.len(), points.len());
     }
 }
