@@ -325,7 +325,8 @@ pub fn sweep(
     }
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<(u64, Variation, Report)>> = Mutex::new(Vec::with_capacity(n));
+    // Not reserved for `n`: `--sweep` takes any count, and the results grow as runs end.
+    let results: Mutex<Vec<(u64, Variation, Report)>> = Mutex::new(Vec::new());
     let first_error: Mutex<Option<RunError>> = Mutex::new(None);
     let rerun: Mutex<Vec<Rerun>> = Mutex::new(Vec::new());
     std::thread::scope(|scope| {
