@@ -626,4 +626,80 @@ mod tests {
         assert!(out.flipper_speeds.iter().all(|&u| u > 0.0), "{out:?}");
         assert!(equal(out.wheel_speeds), "{:?}", out.wheel_speeds);
     }
+
+    /// Telemetry as bad as a broken sensor or driver gives it (NaN, infinities, angles and
+    /// wheel turns far out of range, a zero or non-unit quaternion), now and then among good
+    /// readings of a climb (nose up, then level, past the rear climb's distance), never
+    /// becomes a command that is not finite or exceeds its limit: both laws, the rail table
+    /// and the laser's table choice, 120 runs of 150 periods.
+    #[test]
+    fn bad_telemetry_never_becomes_a_bad_command() {
+        let wild = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e300,
+            -1e9,
+            3.0,
+            -3.0,
+        ];
+        let mut state = 0x1234_5678_9abc_def1_u64;
+        let mut draw = move |n: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % n as u64) as usize
+        };
+        let geometry = RobotGeometry::rosi();
+        let wheel_limit = geometry.modules[0].wheel_velocity_limit;
+        let mut deep = 0;
+        for case in 0..120 {
+            let kind = [ControllerKind::Pfc, ControllerKind::Qp][case % 2];
+            let config = if case % 3 == 0 {
+                Config::choosing()
+            } else {
+                Config::with_sequence(SequenceConfig::thesis_rail())
+            };
+            let mission = Mission::Straight { speed: 0.1 };
+            let mut core =
+                ControllerCore::new(kind, &config, &geometry, mission).expect("a valid config");
+            // From one bad reading in 20 to one in 2000, so that some runs get far.
+            let rarity = [20, 200, 2000][case % 3];
+            let mut reached_d = false;
+            for seq in 1..=150 {
+                let mut bad = || (draw(rarity) == 0).then(|| wild[draw(wild.len())]);
+                // Nose up (B), then level (C), driving 0.1 m a period by the encoders.
+                let pitch = bad().unwrap_or(if seq < 60 { -6.0 } else { 0.0 });
+                let angle = bad().unwrap_or(0.5);
+                let wheel = bad().unwrap_or(seq as f64);
+                let mut input = period(seq, pitch, angle, wheel);
+                if let Some(v) = bad() {
+                    input.joints.flippers.position[draw(4)] = v;
+                }
+                match draw(24) {
+                    0 => input.imu.orientation = [0.0; 4],
+                    1 => input.imu.orientation[draw(4)] = wild[draw(wild.len())],
+                    _ => {}
+                }
+                let out = core.update(&input);
+                reached_d |= out.state == State::D;
+                let flippers_ok = out
+                    .flipper_speeds
+                    .iter()
+                    .all(|u| u.abs() <= config.pfc.max_speed + 1e-9);
+                let wheels_ok = out
+                    .wheel_speeds
+                    .iter()
+                    .all(|w| w.abs() <= wheel_limit + 1e-9);
+                assert!(
+                    flippers_ok && wheels_ok,
+                    "case {case} period {seq}: {out:?} from {input:?}"
+                );
+            }
+            deep += usize::from(reached_d && !core.rear_climbs().is_empty());
+        }
+        // The law, the rear climb and D ran in many of them (60 of 120), not only a fault
+        // latched at the first bad reading.
+        assert!(deep >= 30, "{deep} runs reached the rear climb and D");
+    }
 }
