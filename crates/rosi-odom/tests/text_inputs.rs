@@ -79,32 +79,31 @@ fn error_line(e: OdomError) -> usize {
     }
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 2048, ..ProptestConfig::default() })]
-
-    #[test]
-    fn a_log_with_one_field_changed_parses_or_names_its_line(
-        line in any::<usize>(),
-        which in any::<usize>(),
-        value in field(),
-        keep in any::<usize>(),
-    ) {
-        let (text, changed) = replaced(&LOG, line, which, &value, keep);
-        if let Err(e) = parse_clf(text.as_bytes()) {
-            prop_assert_eq!(error_line(e), changed, "{}", text);
-        }
+/// The line of the error of each reader on `text`, `None` where it parses.
+fn error_of(reader: usize, text: &str) -> Option<usize> {
+    match reader {
+        0 => parse_clf(text.as_bytes()).err(),
+        _ => parse_relations(text.as_bytes()).err(),
     }
+    .map(error_line)
+}
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
+
+    /// Reader 0 on the log, reader 1 on the relations.
     #[test]
-    fn relations_with_one_field_changed_parse_or_name_their_line(
+    fn a_text_with_one_field_changed_parses_or_names_its_line(
+        reader in 0usize..2,
         line in any::<usize>(),
         which in any::<usize>(),
         value in field(),
         keep in any::<usize>(),
     ) {
-        let (text, changed) = replaced(&RELATIONS, line, which, &value, keep);
-        if let Err(e) = parse_relations(text.as_bytes()) {
-            prop_assert_eq!(error_line(e), changed, "{}", text);
+        let lines: &[&str] = if reader == 0 { &LOG } else { &RELATIONS };
+        let (text, changed) = replaced(lines, line, which, &value, keep);
+        if let Some(named) = error_of(reader, &text) {
+            prop_assert_eq!(named, changed, "{}", text);
         }
     }
 }
