@@ -34,6 +34,16 @@ fn number(report: &Value, field: &str) -> f64 {
 
 /// The obstacle criteria: 1 m beyond the obstacle within 60 s, no chassis contact, |roll| < 20
 /// deg, |pitch| < 45 deg.
+/// The states a run's sequence went to, in order.
+fn states_of(report: &Value) -> Vec<&str> {
+    report["timeline"]
+        .as_array()
+        .expect("a timeline")
+        .iter()
+        .filter_map(|e| e["to"].as_str())
+        .collect()
+}
+
 fn assert_crossed(report: &Value) {
     assert_eq!(report["success"], Value::Bool(true), "{report}");
     assert_eq!(report["failures"], Value::Array(vec![]), "{report}");
@@ -43,12 +53,7 @@ fn assert_crossed(report: &Value) {
     assert!(number(report, "max_abs_roll_deg") < 20.0, "{report}");
     assert!(number(report, "max_abs_pitch_deg") < 45.0, "{report}");
     // The sequence went through B, C and D: it really negotiated the obstacle.
-    let states: Vec<&str> = report["timeline"]
-        .as_array()
-        .expect("a timeline")
-        .iter()
-        .filter_map(|e| e["to"].as_str())
-        .collect();
+    let states = states_of(report);
     for state in ["B", "C", "D"] {
         assert!(states.contains(&state), "no state {state} in {report}");
     }
@@ -287,25 +292,24 @@ fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
     }
 }
 
-/// `--preset auto` on a rail higher than the rail table is made for (0.30 m, above its
-/// 0.24 m): refused on the approach, the robot stopped before it, untouched, where the rail
-/// table drives the chassis into it (the test above the one before).
-#[test]
-fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
+/// `--preset auto` on an obstacle of `scenario` `height` m high, above the `limit` m of the
+/// table the laser would choose: refused on the approach, the robot stopped before it
+/// (Fault), untouched, within 2 s. The report.
+fn refused_on_the_approach(scenario: ScenarioKind, height: f64, limit: f64) -> Value {
     use rosi_cli::live::Preset;
     let config = RunConfig {
-        height: Some(0.30),
+        height: Some(height),
         config: Some(Preset::Auto.config()),
-        ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
+        ..RunConfig::new(scenario, ControllerKind::Pfc)
     };
     let (report, _) = report_of(&config);
     assert_eq!(report["success"], Value::Bool(false), "{report}");
     let tables = report["tables"].as_array().expect("table changes");
     assert_eq!(tables.len(), 1, "{report}");
     assert_eq!(tables[0]["table"], "refused", "{report}");
-    assert_eq!(number(&tables[0], "limit_m"), 0.24, "{report}");
+    assert_eq!(number(&tables[0], "limit_m"), limit, "{report}");
     assert!(
-        (number(&tables[0]["obstacle"], "height_m") - 0.30).abs() < 0.01,
+        (number(&tables[0]["obstacle"], "height_m") - height).abs() < 0.01,
         "{report}"
     );
     let failures = report["failures"].as_array().expect("failures");
@@ -315,13 +319,68 @@ fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
             .any(|f| f.as_str().is_some_and(|f| f.contains("stopped before it"))),
         "{report}"
     );
-    // Stopped on the approach: untouched, the chassis front short of the rail's foot.
     assert!(report["first_contact_s"].is_null(), "{report}");
-    assert!(number(&report, "min_clearance_m") > 0.3, "{report}");
     assert!(number(&report, "sim_time_s") < 2.0, "{report}");
     let timeline = report["timeline"].as_array().expect("a timeline");
     assert_eq!(timeline.len(), 1, "{report}");
     assert_eq!(timeline[0]["to"], "Fault", "{report}");
+    report
+}
+
+/// `--preset auto` on a rail higher than the rail table is made for (0.30 m, above its
+/// 0.24 m): refused on the approach, the robot stopped before it, untouched, where the rail
+/// table drives the chassis into it (the test above the one before).
+#[test]
+fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
+    let report = refused_on_the_approach(ScenarioKind::Rail, 0.30, 0.24);
+    // Stopped on the approach: the chassis front short of the rail's foot.
+    assert!(number(&report, "min_clearance_m") > 0.3, "{report}");
+}
+
+/// `--preset auto` on steps higher than the step table is made for: a 0.26 m step (seed 0 of
+/// the sweep: 0.127 m/s, friction 0.61), on whose face the step table leaves the robot nose
+/// up, untouched but stuck, is climbed with the high-step table chosen from the laser: its
+/// rear climb begins in B, the rear flippers then rejoin the front ones, and the body levels
+/// for C and D. A 0.30 m step, above that table's 0.28 m, is refused before it.
+#[test]
+fn a_step_too_high_for_the_step_table_is_climbed_with_the_high_step_table() {
+    use rosi_cli::live::Preset;
+    let base = RunConfig {
+        height: Some(0.26),
+        ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
+    };
+    let varied = sweep::case(&base, 0);
+    let stuck = RunConfig {
+        config: Some(Preset::Step.config()),
+        ..varied.clone()
+    };
+    let (failed, _) = report_of(&stuck);
+    assert_eq!(failed["success"], Value::Bool(false), "{failed}");
+    assert!(failed["first_contact_s"].is_null(), "{failed}");
+    assert_eq!(states_of(&failed), ["B"], "left nose up: {failed}");
+    let auto = RunConfig {
+        config: Some(Preset::Auto.config()),
+        ..varied
+    };
+    let (report, _) = report_of(&auto);
+    assert_crossed(&report);
+    let tables = report["tables"].as_array().expect("table changes");
+    assert_eq!(tables[0]["table"], "high-step", "{report}");
+    assert!(
+        (number(&tables[0]["obstacle"], "height_m") - 0.26).abs() < 0.01,
+        "{report}"
+    );
+    let timeline = report["timeline"].as_array().expect("a timeline");
+    let (b, c) = (number(&timeline[0], "t_s"), number(&timeline[1], "t_s"));
+    assert_eq!(
+        (&timeline[0]["to"], &timeline[1]["to"]),
+        (&Value::from("B"), &Value::from("C"))
+    );
+    let climbs = report["rear_climbs_s"].as_array().expect("a rear climb");
+    assert_eq!(climbs.len(), 1, "{report}");
+    let at = climbs[0].as_f64().expect("a time");
+    assert!(b < at && at < c, "the climb began in B: {report}");
+    refused_on_the_approach(ScenarioKind::Step, 0.30, 0.28);
 }
 
 /// The `drop` scenario (a platform's 0.14 m edge across the route; `sim --scenario drop`

@@ -64,8 +64,11 @@ pub enum PresetArg {
     Step,
     /// The 0.18 m AS68 rail's table.
     Rail,
-    /// The step's, the rail's or the drop's table, chosen from the 2D laser's profile of the
-    /// obstacle ahead (the rail's until then).
+    /// The table for steps of 0.22-0.28 m: the step's with the rear flippers turned to climb
+    /// the face.
+    HighStep,
+    /// The step's, the high step's, the rail's or the drop's table, chosen from the 2D laser's
+    /// profile of the obstacle ahead (the rail's until then).
     Auto,
 }
 
@@ -74,6 +77,7 @@ impl From<PresetArg> for Preset {
         match p {
             PresetArg::Step => Preset::Step,
             PresetArg::Rail => Preset::Rail,
+            PresetArg::HighStep => Preset::HighStep,
             PresetArg::Auto => Preset::Auto,
         }
     }

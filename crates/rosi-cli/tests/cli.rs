@@ -55,7 +55,9 @@ fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() 
     assert_eq!(out.status.code(), Some(0), "{out:?}");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
-        stdout.contains("first table of each run: step 0, rail 3, drop 0, refused 0, none 0;"),
+        stdout.contains(
+            "first table of each run: step 0, high step 0, rail 3, drop 0, refused 0, none 0;"
+        ),
         "{stdout}"
     );
     // How near the chassis came, where it did not touch.

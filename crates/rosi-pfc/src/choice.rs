@@ -4,7 +4,8 @@
 //!
 //! When the sightings agree on a kind, the mean height (a drop's depth) they measured is
 //! checked against what that kind's table is made for (`max_step_m`, `max_rail_m`,
-//! `max_drop_m`): above it the obstacle is refused ([`TableChange::Refused`]), and the caller
+//! `max_drop_m`; a step above `max_step_m` is a high step, for the high-step table up to
+//! `max_high_step_m`): above it the obstacle is refused ([`TableChange::Refused`]), and the caller
 //! stops the robot before it (the controller of `rosi-cli` latches the sequence's Fault with
 //! [`FaultCause::ObstacleTooHigh`](crate::FaultCause::ObstacleTooHigh)). A drop chosen is
 //! also where the sequence must start: the caller then calls
@@ -40,10 +41,14 @@ use serde::Serialize;
 /// The kinds of obstacle the choice tells apart, each with its table (serialised as its
 /// [`ObstacleClass::name`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum ObstacleClass {
     /// The terrain rises and stays up.
     Step,
+    /// A step higher than the step table is made for ([`ChoiceConfig::max_step_m`]), for the
+    /// high-step table: a sighting is a [`ObstacleClass::Step`], and the agreeing sightings'
+    /// mean height makes the choice this.
+    HighStep,
     /// The terrain rises and comes back down within a short width (a rail).
     Rail,
     /// The terrain drops and stays down (a step down, the edge of a platform).
@@ -55,6 +60,7 @@ impl ObstacleClass {
     pub fn name(self) -> &'static str {
         match self {
             ObstacleClass::Step => "step",
+            ObstacleClass::HighStep => "high-step",
             ObstacleClass::Rail => "rail",
             ObstacleClass::Drop => "drop",
         }
@@ -142,6 +148,7 @@ impl TableChoice {
         match self.chosen() {
             None => &self.default,
             Some(ObstacleClass::Step) => &self.config.step,
+            Some(ObstacleClass::HighStep) => &self.config.high_step,
             Some(ObstacleClass::Rail) => &self.config.rail,
             Some(ObstacleClass::Drop) => &self.config.drop,
         }
@@ -175,21 +182,26 @@ impl TableChoice {
             self.phase = Phase::Looking(Some((s.class, count, heights)));
             return None;
         }
-        let sighting = Sighting {
-            height: heights / f64::from(count),
-            ..s
+        let height = heights / f64::from(count);
+        let c = &self.config;
+        // A step above the step table's limit is a high step.
+        let class = match s.class {
+            ObstacleClass::Step if height > c.max_step_m => ObstacleClass::HighStep,
+            class => class,
         };
-        let limit = match s.class {
-            ObstacleClass::Step => self.config.max_step_m,
-            ObstacleClass::Rail => self.config.max_rail_m,
-            ObstacleClass::Drop => self.config.max_drop_m,
+        let sighting = Sighting { class, height, ..s };
+        let limit = match class {
+            ObstacleClass::Step => c.max_step_m,
+            ObstacleClass::HighStep => c.max_high_step_m,
+            ObstacleClass::Rail => c.max_rail_m,
+            ObstacleClass::Drop => c.max_drop_m,
         };
         // A height that is not a number is refused too.
         if sighting.height > limit || sighting.height.is_nan() {
             self.phase = Phase::Refused;
             Some(TableChange::Refused { sighting, limit })
         } else {
-            self.phase = Phase::Chosen(s.class);
+            self.phase = Phase::Chosen(class);
             Some(TableChange::Chose(sighting))
         }
     }
@@ -354,6 +366,68 @@ mod tests {
         assert_eq!(c.chosen(), Some(ObstacleClass::Step));
     }
 
+    /// A step whose sightings' mean is above the step table's limit gets the high-step table
+    /// up to its own limit (the sightings themselves are steps), and is refused above it.
+    #[test]
+    fn a_step_above_the_step_tables_limit_is_a_high_step_up_to_its_own() {
+        let step = |height| {
+            Some(Sighting {
+                class: ObstacleClass::Step,
+                distance: 1.2,
+                height,
+            })
+        };
+        let config = ChoiceConfig::default();
+        for (heights, want) in [
+            (
+                [0.22, 0.22, 0.23, 0.22, 0.22],
+                Some(ObstacleClass::HighStep),
+            ),
+            ([0.26; 5], Some(ObstacleClass::HighStep)),
+            ([0.28; 5], Some(ObstacleClass::HighStep)),
+            ([0.27, 0.28, 0.29, 0.29, 0.29], None),
+        ] {
+            let mut c = choice();
+            let changes: Vec<_> = heights.map(|h| c.update(State::A, step(h))).into();
+            assert_eq!(c.chosen(), want, "{heights:?}");
+            match (changes[4], want) {
+                (Some(TableChange::Chose(s)), Some(ObstacleClass::HighStep)) => {
+                    assert_eq!(s.class, ObstacleClass::HighStep);
+                    assert_eq!(c.table(), &SequenceConfig::high_step());
+                }
+                (Some(TableChange::Refused { sighting, limit }), None) => {
+                    assert_eq!(sighting.class, ObstacleClass::HighStep);
+                    assert!((sighting.height - 0.284).abs() < 1e-12, "{sighting:?}");
+                    assert_eq!(limit, config.max_high_step_m);
+                }
+                other => panic!("{heights:?}: {other:?}"),
+            }
+        }
+        // Past the obstacle the default is back, and the next one is chosen afresh.
+        let mut c = choice();
+        for _ in 0..5 {
+            c.update(State::A, step(0.25));
+        }
+        assert_eq!(c.update(State::B, None), None);
+        assert_eq!(c.table(), &SequenceConfig::high_step());
+        assert_eq!(c.update(State::A, None), Some(TableChange::Released));
+        assert_eq!(c.table(), &SequenceConfig::thesis_rail());
+        // With the high step's limit at the step's, a higher step is refused at the step's.
+        let none = ChoiceConfig {
+            max_high_step_m: config.max_step_m,
+            ..ChoiceConfig::default()
+        };
+        let mut c = TableChoice::new(SequenceConfig::thesis_rail(), none).unwrap();
+        let last = (0..5)
+            .map(|_| c.update(State::A, step(0.25)))
+            .last()
+            .flatten();
+        assert!(
+            matches!(last, Some(TableChange::Refused { limit, .. }) if limit == config.max_step_m),
+            "{last:?}"
+        );
+    }
+
     #[test]
     fn drops_choose_the_drop_table_and_one_too_deep_is_refused() {
         let drop = |height| {
@@ -418,5 +492,13 @@ mod tests {
             ..ChoiceConfig::default()
         };
         assert_eq!(bad(deep), "choice.max_drop_m");
+        let below = ChoiceConfig {
+            max_high_step_m: 0.2,
+            ..ChoiceConfig::default()
+        };
+        assert_eq!(bad(below), "choice.max_high_step_m");
+        let mut table = ChoiceConfig::default();
+        table.high_step.debounce = f64::NAN;
+        assert_eq!(bad(table), "choice.high_step.debounce");
     }
 }

@@ -302,8 +302,9 @@ pub struct Creep {
     pub within: f64,
 }
 
-/// In C, the rear flippers turned to `angle_deg` once the robot has driven `after_m` since the
-/// nose rose at the edge (A to B), the lift law driving the front flippers alone, until C ends.
+/// In C (and in B with `in_b`), the rear flippers turned to `angle_deg` once the robot has
+/// driven `after_m` since the nose rose at the edge (A to B), the lift law driving the front
+/// flippers alone, until C ends (or `for_m` more).
 ///
 /// Some 0.9 m past the edge the rear flippers meet a rail's near corner with the face of
 /// their tracks that looks forward and down: at the rail table's lift, the arms at 60-70 deg,
@@ -312,8 +313,20 @@ pub struct Creep {
 /// there, the encoders counting on, and the latest descent then set the chassis on the rail.
 /// The rail preset turns them to 25 deg 1.0 m past the edge, a face shallow enough to climb,
 /// the pivots still high enough to carry the chassis over the rail head; where the nose
-/// drops first, nothing changes. From the wheel encoders, as `descend_after_m`; only for an
-/// edge the nose rose at (not a drop seen ahead).
+/// drops first, nothing changes.
+///
+/// On a step higher than the step table is made for (0.24-0.30 m), the robot is still nose up
+/// (B) there: the front on the step, the rear flippers' tips against its face, and it stays
+/// so. The high-step preset turns them the same way from B (`in_b`), and the rear climbs onto
+/// the step ([`SequenceConfig::high_step`]). On a lower step at low friction the same turn
+/// leaves the robot nose up on it (at friction 0.3, 34 of 100 steps of 0.10-0.20 m cleared
+/// against 99 with the step table), so the step table has none; and the rail table's climb
+/// begins in C only: from B too, the rail table, which negotiates a step where no table was
+/// chosen, cleared 100, 100, 79 and 0 of 100 steps at the varied friction and at 0.5, 0.4
+/// and 0.3, against 92, 53, 62 and 79 (with `for_m` 0.6 too: 100, 100, 70 and 25).
+///
+/// From the wheel encoders, as `descend_after_m`; only for an edge the nose rose at (not a
+/// drop seen ahead).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RearClimb {
@@ -322,6 +335,19 @@ pub struct RearClimb {
     /// The rear flippers' angle, degrees, rosi-kinematics convention (positive: tip below the
     /// pivot), within their joint limits (checked by [`Sequence::new`](crate::Sequence::new)).
     pub angle_deg: f64,
+    /// Distance beyond `after_m`, m (positive), after which the rear flippers turn back to the
+    /// front ones' mean angle and, within
+    /// [`REAR_REJOIN_TOLERANCE_DEG`](crate::REAR_REJOIN_TOLERANCE_DEG) of it, follow the
+    /// flipper action again. Absent (the rail's): they hold `angle_deg` until C ends, and D
+    /// moves all four on. The high-step table needs it: the lift law moves the four flippers
+    /// by one input, so the angle between front and rear would stay, the body on the step's
+    /// top pitched nose up by it (about 10 deg), and B never level enough for C.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub for_m: Option<f64>,
+    /// Whether the climb may begin in B, where the nose is still up (default false: in C
+    /// only). Begun in B, it runs on into C.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub in_b: bool,
 }
 
 /// The per-state parameters of states A to D.
@@ -422,6 +448,9 @@ pub const STEP_PRESET: &str = include_str!("../presets/step.toml");
 pub const RAIL_PRESET: &str = include_str!("../presets/rail.toml");
 /// The drop preset (beyond the thesis: a step down seen ahead by the laser), TOML.
 pub const DROP_PRESET: &str = include_str!("../presets/drop.toml");
+/// The high-step preset (beyond the thesis: a step higher than the step preset is made for),
+/// TOML.
+pub const HIGH_STEP_PRESET: &str = include_str!("../presets/high_step.toml");
 
 impl SequenceConfig {
     /// Parses and validates a sequence table given as the whole text.
@@ -444,6 +473,13 @@ impl SequenceConfig {
     /// The thesis' rail task (AS68 rail, 0.18 m), lift references mapped per the crate docs.
     pub fn thesis_rail() -> Self {
         Self::preset(RAIL_PRESET)
+    }
+
+    /// A step higher than the step task is made for (beyond the thesis; 0.22-0.28 m): the
+    /// step table with the rail's rear climb ([`RearClimb`]), which turns the rear flippers,
+    /// left against the step's face while the nose is still up, so that the rear climbs it.
+    pub fn high_step() -> Self {
+        Self::preset(HIGH_STEP_PRESET)
     }
 
     /// A drop seen ahead by the laser (beyond the thesis): the step table's lifts, with the
@@ -502,6 +538,9 @@ impl SequenceConfig {
         }
         if let Some(climb) = self.rear_climb {
             positive(&f("rear_climb.after_m"), climb.after_m)?;
+            if let Some(for_m) = climb.for_m {
+                positive(&f("rear_climb.for_m"), for_m)?;
+            }
             if !(climb.angle_deg.is_finite() && climb.angle_deg.abs() < 90.0) {
                 return Err(ConfigError::invalid(
                     f("rear_climb.angle_deg"),
@@ -593,8 +632,9 @@ impl Default for DriveConfig {
 /// `within_m` to `beyond_m` ahead vote for the step, the rail or the drop table, and `agree`
 /// sightings of one kind in a row, with none of another between them, switch the sequence to
 /// that kind's table, or refuse the obstacle if their mean height (a drop's depth) is above
-/// what that table is made for (`max_step_m`, `max_rail_m`, `max_drop_m`). Until then, and
-/// again once the robot is past the obstacle (D to A), the sequence runs [`Config::sequence`].
+/// what that table is made for (`max_step_m`, `max_rail_m`, `max_drop_m`). A step above
+/// `max_step_m` gets the high-step table, up to `max_high_step_m`. Until then, and again once
+/// the robot is past the obstacle (D to A), the sequence runs [`Config::sequence`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ChoiceConfig {
@@ -626,6 +666,17 @@ pub struct ChoiceConfig {
     /// none touched).
     #[serde(default = "default_max_step")]
     pub max_step_m: f64,
+    /// The highest step the high-step table is made for, m: a step above `max_step_m` and
+    /// at most this high gets that table ([`SequenceConfig::high_step`]), a higher one is
+    /// refused. Default 0.28, by the rule of `max_step_m` kept with its margin: with
+    /// `rosi-cli sim --scenario step --sweep 20 --height H` and the high-step table
+    /// (2026-12-24, session 29), 0.24-0.30 m 20 of 20, the chassis at the least 3.3 cm from
+    /// the step (3.9 cm at 0.28 m), 0.31 m 19, 0.32 m 17, 0.34 m 15; over 40 runs 0.28 m 40
+    /// and 0.30 m 39. Those frictions are 0.6-1.0; at 0.5 the table clears 0.22-0.26 m (40 of
+    /// 40 each) and no 0.28 m step, at 0.4 no step above 0.22 m, every failure left on the
+    /// edge (as the step table's on these heights).
+    #[serde(default = "default_max_high_step")]
+    pub max_high_step_m: f64,
     /// The highest rail the rail table is made for, m (default 0.24; see `max_step_m`).
     #[serde(default = "default_max_rail")]
     pub max_rail_m: f64,
@@ -640,6 +691,9 @@ pub struct ChoiceConfig {
     /// The table for a step up (the step preset if absent).
     #[serde(default = "SequenceConfig::thesis_step")]
     pub step: SequenceConfig,
+    /// The table for a step up higher than `max_step_m` (the high-step preset if absent).
+    #[serde(default = "SequenceConfig::high_step")]
+    pub high_step: SequenceConfig,
     /// The table for a bump such as a rail (the rail preset if absent).
     #[serde(default = "SequenceConfig::thesis_rail")]
     pub rail: SequenceConfig,
@@ -663,6 +717,9 @@ fn default_agree() -> u32 {
 fn default_max_step() -> f64 {
     0.22
 }
+fn default_max_high_step() -> f64 {
+    0.28
+}
 fn default_max_rail() -> f64 {
     0.24
 }
@@ -677,9 +734,11 @@ impl Default for ChoiceConfig {
             beyond_m: default_beyond(),
             agree: default_agree(),
             max_step_m: default_max_step(),
+            max_high_step_m: default_max_high_step(),
             max_rail_m: default_max_rail(),
             max_drop_m: default_max_drop(),
             step: SequenceConfig::thesis_step(),
+            high_step: SequenceConfig::high_step(),
             rail: SequenceConfig::thesis_rail(),
             drop: SequenceConfig::drop_table(),
         }
@@ -705,6 +764,16 @@ impl ChoiceConfig {
             return Err(ConfigError::invalid(f("agree"), "must be at least 1"));
         }
         positive(&f("max_step_m"), self.max_step_m)?;
+        positive(&f("max_high_step_m"), self.max_high_step_m)?;
+        if self.max_high_step_m < self.max_step_m {
+            return Err(ConfigError::invalid(
+                f("max_high_step_m"),
+                format!(
+                    "must be at least max_step_m ({}; equal: no high steps), got {}",
+                    self.max_step_m, self.max_high_step_m
+                ),
+            ));
+        }
         positive(&f("max_rail_m"), self.max_rail_m)?;
         positive(&f("max_drop_m"), self.max_drop_m)?;
         for (name, table) in self.tables() {
@@ -735,9 +804,10 @@ impl ChoiceConfig {
     }
 
     /// The tables with their field names.
-    fn tables(&self) -> [(&'static str, &SequenceConfig); 3] {
+    fn tables(&self) -> [(&'static str, &SequenceConfig); 4] {
         [
             ("step", &self.step),
+            ("high_step", &self.high_step),
             ("rail", &self.rail),
             ("drop", &self.drop),
         ]

@@ -79,9 +79,9 @@
 //! # Choosing the table from the obstacle ahead
 //!
 //! With a [`ChoiceConfig`] ([`Config::choice`], `[choice]` in a file), a [`TableChoice`] picks
-//! the step, the rail or the drop table from the laser profile of the obstacle ahead while the
-//! robot approaches in A, and puts it in force through [`Sequence::retune`] ([`choice`]); a
-//! drop also starts the sequence before its edge ([`Sequence::expect_drop`]).
+//! the step, the high-step, the rail or the drop table from the laser profile of the obstacle
+//! ahead while the robot approaches in A, and puts it in force through [`Sequence::retune`]
+//! ([`choice`]); a drop also starts the sequence before its edge ([`Sequence::expect_drop`]).
 //!
 //! # Limits
 //!
@@ -115,6 +115,6 @@ pub use pfc::{Command, Pfc, Setpoint};
 pub use qp::{QpCommand, QpController, QpOutcome, SolverStatus};
 pub use reference::{alpha_from_response_time, reference_trajectory};
 pub use sequence::{
-    Cause, Decision, FaultCause, FlipperAction, REAR_CLIMB_GAIN, Sequence, SequenceInput, State,
-    Transition,
+    Cause, Decision, FaultCause, FlipperAction, REAR_CLIMB_GAIN, REAR_REJOIN_TOLERANCE_DEG,
+    Sequence, SequenceInput, State, Transition,
 };

@@ -44,12 +44,17 @@
 //! even if the nose has not dropped: the rear flippers' tracks are then slipping on the edge,
 //! and the rear wheels, set down on it, climb it.
 //!
-//! A fourth, the rear climb ([`RearClimb`](crate::RearClimb), the rail preset's): in C, once
-//! the robot has driven `rear_climb.after_m` since A to B, the decision asks for the rear
-//! flippers at `rear_climb.angle_deg` ([`Decision::rear_angle`],
-//! [`Decision::rear_climb_speed`]) and the lift law drives the front ones alone, until C ends.
-//! A node restarts the law's independent model at the measured angles every period of it
-//! (the model moves all four flippers by its input).
+//! A fourth, the rear climb ([`RearClimb`](crate::RearClimb), the rail and high-step
+//! presets'): in C (and B with `rear_climb.in_b`, the high step's), once the robot has driven
+//! `rear_climb.after_m` since A to B, the decision asks for the rear flippers at
+//! `rear_climb.angle_deg` ([`Decision::rear_angle`],
+//! [`Decision::rear_speed`]) and the lift law drives the front ones alone, until C ends (from
+//! B it runs on into C), or with `rear_climb.for_m` until the robot has driven that much
+//! farther, when the rear flippers turn back to the front ones ([`Decision::rear_rejoining`])
+//! and follow the law again. A node restarts the law's independent model at the measured
+//! angles every period of it (the model moves all four flippers by its input). On a rail the
+//! robot is level (C) by then; on a step higher than the step table is made for it is still
+//! nose up (B), its rear flippers on the step's face, and stays so unless they turn.
 
 use crate::choice::ObstacleClass;
 use crate::config::{SequenceConfig, StateParams};
@@ -222,22 +227,48 @@ pub struct Decision {
     /// The angle the rear flippers are to be turned to, rad, while the rear climb lasts
     /// ([`RearClimb`](crate::RearClimb); `None`: they follow the flipper action like the front ones).
     pub rear_angle: Option<f64>,
+    /// Whether the rear flippers are turning back to the front ones (the rear climb's
+    /// `for_m` is past): [`Decision::rear_angle`] is then the front flippers' mean angle.
+    pub rear_rejoining: bool,
 }
 
 /// Gain of the rear climb's turn to its angle, 1/s: proportional to the angle still to go,
 /// saturated at the flipper speed limit (at 0.24 rad/s, the last 0.12 rad, 7 deg, slow down).
 pub const REAR_CLIMB_GAIN: f64 = 2.0;
 
+/// The rear flippers have rejoined the front ones when their mean angles are this close, deg.
+pub const REAR_REJOIN_TOLERANCE_DEG: f64 = 1.0;
+
 impl Decision {
     /// The speed, rad/s, that turns a rear flipper now at `angle` (rad) to
-    /// [`Decision::rear_angle`]: `REAR_CLIMB_GAIN` times the angle to go, within
-    /// `+-max_speed` (rad/s, the lift law's limit); `None` without a rear climb. Positive
-    /// pushes the tip toward the ground, as every flipper speed.
-    pub fn rear_climb_speed(&self, angle: f64, max_speed: f64) -> Option<f64> {
+    /// [`Decision::rear_angle`]: `REAR_CLIMB_GAIN` times the angle to go, and while it
+    /// rejoins the front flippers ([`Decision::rear_rejoining`]) their speed `front_speed`
+    /// (rad/s) on top, so that it catches up with them as they move; within `+-max_speed`
+    /// (rad/s, the lift law's limit). `None` outside the rear climb. Positive pushes the tip
+    /// toward the ground, as every flipper speed.
+    pub fn rear_speed(&self, angle: f64, front_speed: f64, max_speed: f64) -> Option<f64> {
         let limit = max_speed.abs();
+        let along = if self.rear_rejoining {
+            front_speed
+        } else {
+            0.0
+        };
         self.rear_angle
-            .map(|target| (REAR_CLIMB_GAIN * (target - angle)).clamp(-limit, limit))
+            .map(|target| (along + REAR_CLIMB_GAIN * (target - angle)).clamp(-limit, limit))
     }
+}
+
+/// Where the rear flippers are in a rear climb ([`RearClimb`](crate::RearClimb)), in B and C.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum RearPhase {
+    /// Following the flipper action, as the front ones: the climb is not due yet.
+    Follow,
+    /// Turned to the climb's angle.
+    Climb,
+    /// Turning back to the front flippers, whose mean angle was this at the last update, rad.
+    Rejoin(f64),
+    /// Back with the front flippers, following the flipper action until C ends.
+    Rejoined,
 }
 
 /// The sequence state machine. Call [`Sequence::update`] every control period.
@@ -253,8 +284,8 @@ pub struct Sequence {
     lifted: bool,
     /// The edge of the obstacle being negotiated, from its A to B.
     edge: Option<Edge>,
-    /// Whether the rear climb has begun in this C.
-    rear_climbing: bool,
+    /// The rear climb's phase in this B and C.
+    rear: RearPhase,
     transitions: Vec<Transition>,
 }
 
@@ -271,7 +302,7 @@ impl Sequence {
             pending: None,
             lifted: false,
             edge: None,
-            rear_climbing: false,
+            rear: RearPhase::Follow,
             transitions: Vec::new(),
         })
     }
@@ -353,11 +384,12 @@ impl Sequence {
             flippers,
             traction_allowed: self.state != State::Fault,
             speed_limit: creep.filter(|_| !self.lifted).map(|c| c.speed),
-            rear_angle: self
-                .config
-                .rear_climb
-                .filter(|_| self.rear_climbing)
-                .map(|c| c.angle_deg.to_radians()),
+            rear_angle: match (self.rear, self.config.rear_climb) {
+                (RearPhase::Climb, Some(c)) => Some(c.angle_deg.to_radians()),
+                (RearPhase::Rejoin(front), _) => Some(front),
+                _ => None,
+            },
+            rear_rejoining: matches!(self.rear, RearPhase::Rejoin(_)),
         }
     }
 
@@ -405,18 +437,37 @@ impl Sequence {
         {
             self.lifted = true;
         }
-        if self.state == State::C && self.rear_climb_due(input.travelled) {
-            self.rear_climbing = true;
-        }
+        self.rear = self.next_rear(input);
         self.decision()
     }
 
-    /// Whether the rear climb is due: the robot has driven `rear_climb.after_m` since the nose
-    /// rose at the edge (never without that setting, or for a drop seen ahead).
-    fn rear_climb_due(&self, travelled: f64) -> bool {
-        match (self.config.rear_climb, self.edge) {
-            (Some(climb), Some(Edge::Touched(at))) => travelled - at >= climb.after_m,
-            _ => false,
+    /// The rear climb's next phase: in C (or B, with `rear_climb.in_b`), due once the robot
+    /// has driven `rear_climb.after_m` since the nose rose at the edge (never without that
+    /// setting, or for a drop seen ahead), rejoining the front flippers `for_m` later,
+    /// rejoined within [`REAR_REJOIN_TOLERANCE_DEG`] of them; begun in B, it runs on in C.
+    fn next_rear(&self, input: &SequenceInput) -> RearPhase {
+        let (Some(climb), Some(Edge::Touched(at)), State::B | State::C) =
+            (self.config.rear_climb, self.edge, self.state)
+        else {
+            return RearPhase::Follow;
+        };
+        let driven = input.travelled - at;
+        let a = &input.angles;
+        let mean = |x: ModuleId, y: ModuleId| (a[x.index()] + a[y.index()]) / 2.0;
+        let front = mean(ModuleId::FrontRight, ModuleId::FrontLeft);
+        let rear = mean(ModuleId::RearRight, ModuleId::RearLeft);
+        let rejoin_at = climb.for_m.map(|f| climb.after_m + f);
+        let may_begin = self.state == State::C || climb.in_b;
+        match self.rear {
+            RearPhase::Follow if may_begin && driven >= climb.after_m => RearPhase::Climb,
+            RearPhase::Climb if rejoin_at.is_some_and(|d| driven >= d) => RearPhase::Rejoin(front),
+            RearPhase::Rejoin(_)
+                if (rear - front).abs() <= REAR_REJOIN_TOLERANCE_DEG.to_radians() =>
+            {
+                RearPhase::Rejoined
+            }
+            RearPhase::Rejoin(_) => RearPhase::Rejoin(front),
+            phase => phase,
         }
     }
 
@@ -516,6 +567,9 @@ impl Sequence {
         self.state = to;
         self.pending = None;
         self.lifted = false;
-        self.rear_climbing = false;
+        // The rear climb runs on from B into C; it ends with them.
+        if !matches!(to, State::B | State::C) {
+            self.rear = RearPhase::Follow;
+        }
     }
 }

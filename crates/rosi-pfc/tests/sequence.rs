@@ -381,9 +381,10 @@ fn a_robot_held_level_at_the_edge_descends_at_the_latest_distance() {
     }
 }
 
-/// The rail preset's rear climb: from `rear_climb.after_m` past the edge in C, and only in C,
-/// the decision asks for the rear flippers at `rear_climb.angle_deg`, turned at the gain's
-/// speed within the speed limit; the step preset has none, and a drop seen ahead starts none.
+/// The rail preset's rear climb: from `rear_climb.after_m` past the edge (here in C, the
+/// robot level on the rail by then) the decision asks for the rear flippers at
+/// `rear_climb.angle_deg`, turned at the gain's speed within the speed limit, until C ends (no
+/// `for_m`); the step preset has none, and a drop seen ahead starts none.
 #[test]
 fn the_rail_preset_turns_the_rear_flippers_from_the_rear_climb_distance_in_c() {
     let config = SequenceConfig::thesis_rail();
@@ -399,7 +400,7 @@ fn the_rail_preset_turns_the_rear_flippers_from_the_rear_climb_distance_in_c() {
     feed_rail(&mut seq, &mut t, 0.0, lifted, 1.0 + climb.after_m - 0.01);
     assert_eq!(seq.state(), State::C);
     assert_eq!(seq.decision().rear_angle, None, "not yet driven");
-    assert_eq!(seq.decision().rear_climb_speed(1.1, 0.24), None);
+    assert_eq!(seq.decision().rear_speed(1.1, 0.1, 0.24), None);
     feed_rail(&mut seq, &mut t, 0.0, lifted, 1.0 + climb.after_m + 0.01);
     let decision = seq.decision();
     assert_eq!(
@@ -407,14 +408,14 @@ fn the_rail_preset_turns_the_rear_flippers_from_the_rear_climb_distance_in_c() {
         (State::C, Some(target))
     );
     // At 63 deg the rear flippers raise at the limit; near the angle, proportionally.
-    assert_eq!(decision.rear_climb_speed(1.1, 0.24), Some(-0.24));
-    assert_eq!(decision.rear_climb_speed(target - 1.0, -0.24), Some(0.24));
-    let near = decision.rear_climb_speed(target + 0.05, 0.24).unwrap();
+    assert_eq!(decision.rear_speed(1.1, 0.1, 0.24), Some(-0.24));
+    assert_eq!(decision.rear_speed(target - 1.0, 0.1, -0.24), Some(0.24));
+    let near = decision.rear_speed(target + 0.05, 0.1, 0.24).unwrap();
     assert!(
         (near + rosi_pfc::REAR_CLIMB_GAIN * 0.05).abs() < 1e-12,
         "{near}"
     );
-    assert_eq!(decision.rear_climb_speed(target, 0.24), Some(0.0));
+    assert_eq!(decision.rear_speed(target, 0.1, 0.24), Some(0.0));
     // Latched through C (backing off a little does not end it), it ends with C.
     feed_rail(&mut seq, &mut t, 0.0, lifted, 1.0 + climb.after_m - 0.05);
     assert_eq!(seq.decision().rear_angle, Some(target));
@@ -440,14 +441,132 @@ fn the_rail_preset_turns_the_rear_flippers_from_the_rear_climb_distance_in_c() {
     assert_eq!(seq.decision().rear_angle, None);
 }
 
+/// Feeds ten periods of `pitch_deg` (REP 103) and `travelled` (m) with the front flippers at
+/// `front` and the rear ones at `rear` (rad), the lift at the reference of the state.
+fn feed_angles(
+    seq: &mut Sequence,
+    t: &mut f64,
+    pitch_deg: f64,
+    travelled: f64,
+    front: f64,
+    rear: f64,
+) {
+    for _ in 0..10 {
+        *t += DT;
+        let lift = seq.config().states.b.lift;
+        seq.update(
+            ns(*t),
+            &SequenceInput {
+                stamp_ns: ns(*t),
+                pitch: pitch_deg.to_radians(),
+                angles: FlipperAngles::from([front, rear, front, rear]),
+                valid: true,
+                lift,
+                travelled,
+            },
+        );
+    }
+}
+
+/// The high-step preset's rear climb: it begins in B (`in_b`), where the robot on a step too
+/// high for the step table is still nose up at `after_m`; `for_m` later the rear flippers turn back
+/// to the front ones (on top of their speed), and within the tolerance they follow the
+/// flipper action again, until C ends, the climb not begun again.
+#[test]
+fn the_high_step_preset_climbs_in_b_and_then_rejoins_the_front_flippers() {
+    let config = SequenceConfig::high_step();
+    let climb = config
+        .rear_climb
+        .expect("the high-step preset has a rear climb");
+    let for_m = climb
+        .for_m
+        .expect("and its rear flippers rejoin the front ones");
+    let target = climb.angle_deg.to_radians();
+    let mut seq = sequence(config);
+    let mut t = 0.0;
+    feed_angles(&mut seq, &mut t, 0.0, 0.0, -0.4, -0.4);
+    feed_angles(&mut seq, &mut t, -6.0, 1.0, 0.9, 0.9);
+    assert_eq!(seq.state(), State::B);
+    feed_angles(&mut seq, &mut t, -6.0, 1.0 + climb.after_m - 0.01, 0.9, 0.9);
+    assert_eq!(seq.decision().rear_angle, None);
+    feed_angles(&mut seq, &mut t, -6.0, 1.0 + climb.after_m + 0.01, 0.9, 0.9);
+    let d = seq.decision();
+    assert_eq!(
+        (d.state, d.rear_angle, d.rear_rejoining),
+        (State::B, Some(target), false)
+    );
+    // The front flippers' speed does not move the climbing rear ones.
+    assert_eq!(d.rear_speed(target, 0.2, 0.24), Some(0.0));
+    let rear_at = 1.0 + climb.after_m + for_m;
+    feed_angles(&mut seq, &mut t, -6.0, rear_at - 0.01, 0.95, target);
+    assert_eq!(seq.decision().rear_angle, Some(target));
+    // Rejoining: toward the front's mean angle, on top of the front's speed.
+    feed_angles(&mut seq, &mut t, -9.0, rear_at + 0.01, 0.95, target);
+    let d = seq.decision();
+    assert_eq!(
+        (d.state, d.rear_angle, d.rear_rejoining),
+        (State::B, Some(0.95), true)
+    );
+    assert_eq!(d.rear_speed(target, 0.05, 0.24), Some(0.24));
+    let near = d.rear_speed(0.94, 0.05, 0.24).unwrap();
+    assert!(
+        (near - (0.05 + rosi_pfc::REAR_CLIMB_GAIN * 0.01)).abs() < 1e-12,
+        "{near}"
+    );
+    // The front has moved on: the target follows it.
+    feed_angles(&mut seq, &mut t, -9.0, rear_at + 0.1, 0.97, 0.9);
+    assert_eq!(seq.decision().rear_angle, Some(0.97));
+    // Within the tolerance: rejoined, following the action again, however far it drives.
+    let within = 0.9 * rosi_pfc::REAR_REJOIN_TOLERANCE_DEG.to_radians();
+    feed_angles(&mut seq, &mut t, -9.0, rear_at + 0.2, 0.97, 0.97 - within);
+    let d = seq.decision();
+    assert_eq!(
+        (d.state, d.rear_angle, d.rear_rejoining),
+        (State::B, None, false)
+    );
+    assert_eq!(d.rear_speed(0.9, 0.05, 0.24), None);
+    // Level with the four together: C, and at once D (past the latest descent's 1.2 m).
+    feed_angles(&mut seq, &mut t, 0.0, rear_at + 0.3, 0.97, 0.97);
+    let path: Vec<(State, State)> = seq.transitions().iter().map(|x| (x.from, x.to)).collect();
+    assert_eq!(
+        path,
+        [
+            (State::A, State::B),
+            (State::B, State::C),
+            (State::C, State::D)
+        ]
+    );
+    assert_eq!(seq.decision().rear_angle, None);
+    // Without `in_b` (the rail's), no climb in B however far past `after_m`.
+    let mut rail = sequence(SequenceConfig::thesis_rail());
+    feed_angles(&mut rail, &mut t, 0.0, 0.0, -0.4, -0.4);
+    feed_angles(&mut rail, &mut t, -6.0, 1.0, 0.9, 0.9);
+    feed_angles(&mut rail, &mut t, -6.0, 3.0, 0.9, 0.9);
+    assert_eq!((rail.state(), rail.decision().rear_angle), (State::B, None));
+}
+
 #[test]
 fn a_bad_rear_climb_is_refused_naming_the_field() {
     let limits = *ProcessModel::rosi(Layout::Single).kinematics().limits();
     let with = |after_m: f64, angle_deg: f64| {
         let mut c = SequenceConfig::thesis_rail();
-        c.rear_climb = Some(rosi_pfc::RearClimb { after_m, angle_deg });
+        c.rear_climb = Some(rosi_pfc::RearClimb {
+            after_m,
+            angle_deg,
+            for_m: None,
+            in_b: false,
+        });
         c
     };
+    for for_m in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+        let mut c = SequenceConfig::high_step();
+        c.rear_climb = c.rear_climb.map(|r| rosi_pfc::RearClimb {
+            for_m: Some(for_m),
+            ..r
+        });
+        let e = c.validate("sequence").unwrap_err().to_string();
+        assert!(e.contains("sequence.rear_climb.for_m"), "{for_m}: {e}");
+    }
     for (after, angle) in [
         (0.0, 25.0),
         (f64::NAN, 25.0),

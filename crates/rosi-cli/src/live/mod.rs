@@ -45,10 +45,13 @@ pub enum Preset {
     Step,
     /// The thesis' AS68 rail (Table 5.4), default speed [`RAIL_SPEED`].
     Rail,
-    /// The step, the rail or the drop table, chosen from the 2D laser's profile of each
-    /// obstacle as the robot approaches it, the rail table until then ([`Config::choosing`]);
-    /// default speed [`STEP_SPEED`], the slower, since the obstacle is not known when the run
-    /// starts.
+    /// A step of 0.22-0.28 m, higher than the thesis' table is made for
+    /// ([`SequenceConfig::high_step`]), default speed [`STEP_SPEED`].
+    HighStep,
+    /// The step, the high-step, the rail or the drop table, chosen from the 2D laser's profile
+    /// of each obstacle as the robot approaches it, the rail table until then
+    /// ([`Config::choosing`]); default speed [`STEP_SPEED`], the slower, since the obstacle is
+    /// not known when the run starts.
     Auto,
 }
 
@@ -59,6 +62,7 @@ impl Preset {
         match self {
             Preset::Step => Config::with_sequence(SequenceConfig::thesis_step()),
             Preset::Rail => Config::with_sequence(SequenceConfig::thesis_rail()),
+            Preset::HighStep => Config::with_sequence(SequenceConfig::high_step()),
             Preset::Auto => Config::choosing(),
         }
     }
@@ -66,7 +70,7 @@ impl Preset {
     /// The thesis' forward speed for the obstacle, m/s.
     pub fn speed(self) -> f64 {
         match self {
-            Preset::Step | Preset::Auto => STEP_SPEED,
+            Preset::Step | Preset::HighStep | Preset::Auto => STEP_SPEED,
             Preset::Rail => RAIL_SPEED,
         }
     }
@@ -75,7 +79,7 @@ impl Preset {
     /// `Auto` the rail's, whose table is in force until a choice.
     pub fn scenario(self) -> ScenarioKind {
         match self {
-            Preset::Step => ScenarioKind::Step,
+            Preset::Step | Preset::HighStep => ScenarioKind::Step,
             Preset::Rail | Preset::Auto => ScenarioKind::Rail,
         }
     }

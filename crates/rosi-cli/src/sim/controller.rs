@@ -282,8 +282,9 @@ impl ControllerCore {
                 travelled: self.travelled(&input.joints),
             },
         );
-        // While the rear flippers turn on their own (and once more after), the law's model,
-        // which moves all four by its input, restarts from the measured angles every period.
+        // While the rear flippers turn on their own (climbing or rejoining, and once more
+        // after), the law's model, which moves all four by its input, restarts from the
+        // measured angles every period.
         let rear_climbing = decision.rear_angle.is_some();
         if rear_climbing && !self.rear_climbing {
             self.log.rear_climbs.push(input.now_ns);
@@ -310,9 +311,12 @@ impl ControllerCore {
             }
             FlipperAction::Hold => ([0.0; 4], f64::NAN, f64::NAN),
         };
+        // The law's speed of the front flippers, which the rear ones follow as they rejoin.
+        let front_speed =
+            (speeds[ModuleId::FrontRight.index()] + speeds[ModuleId::FrontLeft.index()]) / 2.0;
         for m in [ModuleId::RearRight, ModuleId::RearLeft] {
             let i = m.index();
-            if let Some(u) = decision.rear_climb_speed(angles[i], self.max_flipper_speed) {
+            if let Some(u) = decision.rear_speed(angles[i], front_speed, self.max_flipper_speed) {
                 speeds[i] = u;
             }
         }

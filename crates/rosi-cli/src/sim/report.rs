@@ -255,7 +255,7 @@ fn secs(ns: u64) -> f64 {
 fn extent(class: ObstacleClass) -> &'static str {
     match class {
         ObstacleClass::Drop => "deep",
-        ObstacleClass::Step | ObstacleClass::Rail => "high",
+        ObstacleClass::Step | ObstacleClass::HighStep | ObstacleClass::Rail => "high",
     }
 }
 
@@ -291,7 +291,9 @@ fn cause_text(cause: &Cause) -> String {
             } => {
                 let kind = match class {
                     ObstacleClass::Drop => "drop",
-                    ObstacleClass::Step | ObstacleClass::Rail => "obstacle",
+                    ObstacleClass::Step | ObstacleClass::HighStep | ObstacleClass::Rail => {
+                        "obstacle"
+                    }
                 };
                 format!(
                     "the {kind} ahead is {height:.3} m {}, beyond the {limit:.2} m its table is made for: stopped before it",

@@ -161,6 +161,8 @@ pub struct SweepReport {
 pub struct ChoiceTally {
     /// Runs whose first change put the step table in force.
     pub step: usize,
+    /// ... the high-step table.
+    pub high_step: usize,
     /// ... the rail table.
     pub rail: usize,
     /// ... the drop table.
@@ -185,6 +187,7 @@ impl ChoiceTally {
             };
             match first.table {
                 TableName::Chosen(ObstacleClass::Step) => tally.step += 1,
+                TableName::Chosen(ObstacleClass::HighStep) => tally.high_step += 1,
                 TableName::Chosen(ObstacleClass::Rail) => tally.rail += 1,
                 TableName::Chosen(ObstacleClass::Drop) => tally.drop += 1,
                 TableName::Refused => tally.refused += 1,
@@ -222,8 +225,9 @@ impl SweepReport {
         }
         if let Some(c) = &self.choices {
             out += &format!(
-                "  first table of each run: step {}, rail {}, drop {}, refused {}, none {}; worst error of the sighted height {}\n",
+                "  first table of each run: step {}, high step {}, rail {}, drop {}, refused {}, none {}; worst error of the sighted height {}\n",
                 c.step,
+                c.high_step,
                 c.rail,
                 c.drop,
                 c.refused,
