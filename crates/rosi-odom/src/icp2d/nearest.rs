@@ -81,14 +81,8 @@ impl<'a> NearestPoints<'a> {
             let neighbourhood = self.map.neighbours.of(last);
             let mut best = (last, f64::INFINITY);
             let mut tie = false;
-            // `last` is of its own neighbourhood but where repeated points crowd it out; then
-            // the bound below is not finite and the tree answers.
-            let mut last_d2 = f64::INFINITY;
             for &item in neighbourhood {
                 let d2 = squared_distance(&self.map.points[item as usize], &q);
-                if item == last {
-                    last_d2 = d2;
-                }
                 if d2 < best.1 {
                     best = (item, d2);
                     tie = false;
@@ -97,7 +91,7 @@ impl<'a> NearestPoints<'a> {
                 }
             }
             // Every map point outside the neighbourhood is at least this far from `q`.
-            let moved = last_d2.sqrt();
+            let moved = squared_distance(&self.map.points[last as usize], &q).sqrt();
             let beyond = self.map.neighbours.reach[last as usize] - moved - SLACK;
             if !tie && best.1.sqrt() < beyond {
                 self.last[i] = Some(best.0);
