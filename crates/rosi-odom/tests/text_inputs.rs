@@ -79,31 +79,30 @@ fn error_line(e: OdomError) -> usize {
     }
 }
 
-/// The line of the error of each reader on `text`, `None` where it parses.
-fn error_of(reader: usize, text: &str) -> Option<usize> {
-    match reader {
-        0 => parse_clf(text.as_bytes()).err(),
-        _ => parse_relations(text.as_bytes()).err(),
-    }
-    .map(error_line)
-}
+/// A reader: its error on a text, if any.
+type Reader = fn(&str) -> Option<OdomError>;
+
+/// Each reader with its valid text: the log's, the relations'.
+const READERS: [(&[&str], Reader); 2] = [
+    (&LOG, |text| parse_clf(text.as_bytes()).err()),
+    (&RELATIONS, |text| parse_relations(text.as_bytes()).err()),
+];
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 4096, ..ProptestConfig::default() })]
 
-    /// Reader 0 on the log, reader 1 on the relations.
     #[test]
     fn a_text_with_one_field_changed_parses_or_names_its_line(
-        reader in 0usize..2,
+        reader in 0..READERS.len(),
         line in any::<usize>(),
         which in any::<usize>(),
         value in field(),
         keep in any::<usize>(),
     ) {
-        let lines: &[&str] = if reader == 0 { &LOG } else { &RELATIONS };
+        let (lines, parse) = READERS[reader];
         let (text, changed) = replaced(lines, line, which, &value, keep);
-        if let Some(named) = error_of(reader, &text) {
-            prop_assert_eq!(named, changed, "{}", text);
+        if let Some(e) = parse(&text) {
+            prop_assert_eq!(error_line(e), changed, "{}", text);
         }
     }
 }
