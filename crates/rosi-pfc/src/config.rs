@@ -418,8 +418,9 @@ pub struct SequenceConfig {
     /// they climb. Not less than `descend_after_m`. From the wheel encoders, as that one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub descend_at_latest_m: Option<f64>,
-    /// The rear flippers turned to a shallower angle in C once the robot has driven that far
-    /// past the edge ([`RearClimb`]); `None` (the thesis): the lift law drives all four.
+    /// The rear flippers turned to a shallower angle in C (or B) once the robot has driven
+    /// that far past the edge ([`RearClimb`]); `None` (the thesis): the lift law drives all
+    /// four.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rear_climb: Option<RearClimb>,
     /// Per-state alpha and lift reference.
@@ -476,8 +477,9 @@ impl SequenceConfig {
     }
 
     /// A step higher than the step task is made for (beyond the thesis; 0.22-0.28 m): the
-    /// step table with the rail's rear climb ([`RearClimb`]), which turns the rear flippers,
-    /// left against the step's face while the nose is still up, so that the rear climbs it.
+    /// step table with the rail's rear climb ([`RearClimb`]) begun in B, which turns the rear
+    /// flippers, left against the step's face while the nose is still up, so that the rear
+    /// climbs it, and then turns them back to the front ones.
     pub fn high_step() -> Self {
         Self::preset(HIGH_STEP_PRESET)
     }

@@ -478,7 +478,7 @@ pub struct Report {
     /// The changes of the sequence table (`--preset auto`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub tables: Vec<TableEntry>,
-    /// When the rear flippers began a rear climb in C (`rear_climb` of the table), s.
+    /// When the rear flippers began a rear climb (`rear_climb` of the table), s.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub rear_climbs_s: Vec<f64>,
     /// Laser scans on the approach (state A) the table choice could not profile
