@@ -6,8 +6,9 @@
 //!
 //! - **telemetry**: flipper positions, track speeds, IMU, point cloud and laser scan from
 //!   ROS 2, mapped into the project's conventions and published on the bus as `JointState`
-//!   (on each flipper-position message, with the latest track speeds; what ROSI does not
-//!   report, flipper speeds and wheel angles, stays zero), `Imu`, `PointCloud` and
+//!   (on each flipper-position message, with the latest track speeds and the wheel angles
+//!   integrated from them, [`crate::wheel_angles`]; the flipper speeds, which ROSI does not
+//!   report, stay zero), `Imu`, `PointCloud` and
 //!   `LaserScan`, stamped with the bus clock ([`crate::clock`]) at reception. A message
 //!   that does not decode or does not fit the profile is counted ([`BridgeStats`]) and
 //!   dropped with a log line naming the topic.
@@ -28,6 +29,7 @@ use crate::msg::std_msgs::Header;
 use crate::profile::{Distribution, JointMap, Profile, Reliability, TopicQos};
 use crate::safety::{Limited, Limits};
 use crate::watchdog::{Gate, Watchdog};
+use crate::wheel_angles::WheelAngles;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
@@ -426,6 +428,7 @@ impl TelemetryIn {
         let mut events = Events::with_capacity(16);
         let (t, j) = (&self.profile.topics, &self.profile.joints);
         let mut state = JointState::default();
+        let mut wheel_angles = WheelAngles::default();
         while !stop.load(Ordering::SeqCst) {
             if let Err(e) = poll.poll(&mut events, Some(TELEMETRY_TICK))
                 && e.kind() != std::io::ErrorKind::Interrupted
@@ -437,7 +440,9 @@ impl TelemetryIn {
                 &t.traction_joints_velocity,
                 &stats.traction_joints_velocity,
                 |msg| {
-                    state.wheels.velocity = mapping::speeds_from_raw(&msg, &j.wheels)?;
+                    let speeds = mapping::speeds_from_raw(&msg, &j.wheels)?;
+                    state.wheels.position = wheel_angles.update(monotonic_ns(), speeds);
+                    state.wheels.velocity = speeds;
                     Ok::<(), InError>(())
                 },
             );

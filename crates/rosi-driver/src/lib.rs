@@ -35,6 +35,7 @@ pub mod profile;
 pub mod robot;
 pub mod safety;
 pub mod watchdog;
+pub mod wheel_angles;
 
 pub use bridge::{Bridge, BridgeError, BridgeStats};
 pub use mapping::MappingError;
