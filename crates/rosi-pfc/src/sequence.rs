@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | A | B | pitch < theta_nt (nose lifted by the edge) |
 //! | A | D | pitch > theta_pt (nose down at a drop: keep the flippers raised) |
-//! | B | C | level and flippers down (mean angle > `flipper_down_angle`) |
+//! | B | C | level or nose down (`pitch > theta_nt + hysteresis`) and flippers down (mean angle > `flipper_down_angle`) |
 //! | C | D | pitch > theta_pt (nose down past the edge; with `descend_after_m`, that far past it) |
 //! | C | D | with `descend_at_latest_m`: that far past the edge, whatever the pitch |
 //! | D | A | level and flippers up (mean angle < `flipper_down_angle`) |
@@ -21,7 +21,11 @@
 //! | A | B | a drop seen ahead (at once: the body is lifted before the edge) |
 //! | C | D | base_link `descend_after_m` past the drop's edge, whatever the pitch (debounced) |
 //!
-//! "Level" is `theta_nt + hysteresis < pitch < theta_pt - hysteresis`. The thesis' flipper
+//! "Level" is `theta_nt + hysteresis < pitch < theta_pt - hysteresis`. The thesis' B to C asks
+//! for level; here a pitch beyond it, nose down, counts too: a fast robot with a noisy IMU may
+//! swing from nose up to nose down through the band in less than the debounce, and had then
+//! stayed in B on its flippers for good (`sim --scenario step --seed 37 --vary`, 0.123 m/s,
+//! IMU noise 0.9 deg). From C a nose down then goes on to D as usual. The thesis' flipper
 //! condition `theta_f < pi/2` (resp. `> pi/2`) is, in the rosi-kinematics convention, the tips
 //! above (below) the pivots, i.e. `theta < 0` (`> 0`): `flipper_down_angle_deg = 0`. The
 //! thesis has one flipper angle, as its control law has one input for all four; the four
@@ -141,7 +145,8 @@ pub enum Cause {
         /// Pitch at the transition, rad.
         pitch: f64,
     },
-    /// The pitch (rad) stayed above the positive threshold for the debounce time.
+    /// The pitch (rad) stayed above the positive threshold for the debounce time; from B to C,
+    /// it stayed past the level band, nose down.
     NoseDown {
         /// Pitch at the transition, rad.
         pitch: f64,
@@ -529,7 +534,8 @@ impl Sequence {
         let hyst = c.hysteresis_deg.to_radians();
         let nose_up = pitch < nt;
         let nose_down = pitch > pt;
-        let level = pitch > nt + hyst && pitch < pt - hyst;
+        let past_nose_up = pitch > nt + hyst;
+        let level = past_nose_up && pitch < pt - hyst;
         let down = c.flipper_down_angle_deg.to_radians();
         // The thesis' single flipper angle theta_f: the four move on one input, so their mean.
         let flipper_angle = input.angles.mean();
@@ -538,7 +544,16 @@ impl Sequence {
         match self.state {
             State::A if nose_up => Some((State::B, Cause::NoseUp { pitch })),
             State::A if nose_down => Some((State::D, Cause::NoseDown { pitch })),
-            State::B if level && flippers_down => Some((State::C, Cause::Level { pitch })),
+            // No longer nose up: level, or past it when the pitch swung through the level band
+            // in less than the debounce (a fast robot, a noisy IMU).
+            State::B if past_nose_up && flippers_down => Some((
+                State::C,
+                if level {
+                    Cause::Level { pitch }
+                } else {
+                    Cause::NoseDown { pitch }
+                },
+            )),
             // Past a drop seen ahead, the body is over the lower floor whatever its pitch.
             State::C
                 if matches!(self.edge, Some(Edge::Seen(_)))

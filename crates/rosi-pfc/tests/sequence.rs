@@ -176,6 +176,34 @@ fn hysteresis_keeps_b_until_clearly_level() {
 }
 
 #[test]
+fn a_pitch_swinging_from_nose_up_to_nose_down_faster_than_the_debounce_goes_on_to_c_and_d() {
+    let mut seq = sequence(SequenceConfig::thesis_step());
+    let mut t = 0.0;
+    let (up, down) = (FlipperAngles::repeat(-0.4), FlipperAngles::repeat(0.8));
+    feed(&mut seq, &mut t, -5.0, up, 1.0);
+    feed(&mut seq, &mut t, -5.0, down, 1.0);
+    assert_eq!(seq.state(), State::B);
+    // Level for 0.1 s, less than the 0.2 s debounce, then nose down (past the positive
+    // threshold and short of it, within the hysteresis).
+    feed(&mut seq, &mut t, 0.0, down, 0.1);
+    feed(&mut seq, &mut t, 2.5, down, 0.1);
+    feed(&mut seq, &mut t, 8.0, down, 0.15);
+    assert_eq!(seq.state(), State::C);
+    let to_c = seq.transitions()[1];
+    assert!(
+        matches!(to_c.cause, Cause::NoseDown { pitch } if pitch == 8f64.to_radians()),
+        "{to_c:?}"
+    );
+    feed(&mut seq, &mut t, 8.0, down, 0.3);
+    assert_eq!(seq.state(), State::D);
+    // With the flippers still up the nose down is not a climb over the edge: B holds.
+    let mut seq = sequence(SequenceConfig::thesis_step());
+    feed(&mut seq, &mut t, -5.0, up, 1.0);
+    feed(&mut seq, &mut t, 8.0, up, 1.0);
+    assert_eq!(seq.state(), State::B);
+}
+
+#[test]
 fn the_flipper_conditions_read_the_mean_angle_of_unequal_flippers() {
     let mut seq = sequence(SequenceConfig::thesis_step());
     let mut t = 0.0;
