@@ -36,6 +36,8 @@ pub(crate) struct Robot {
     pub chassis: RigidBodyHandle,
     /// The chassis box collider.
     pub chassis_collider: ColliderHandle,
+    /// The wheel colliders (on the chassis body), module order.
+    pub wheel_colliders: [ColliderHandle; 4],
     /// The flipper bodies, module order; each body frame is base_link's orientation turned by
     /// the flipper angle about the flipper axis, its origin at the pivot.
     pub flippers: [RigidBodyHandle; 4],
@@ -129,11 +131,12 @@ impl Robot {
                 .collision_groups(robot_groups()),
             Some(chassis),
         );
+        let mut wheels = Vec::with_capacity(4);
         let mut flippers = Vec::with_capacity(4);
         let mut joints = Vec::with_capacity(4);
         for (i, module) in geometry.modules.iter().enumerate() {
             // The wheel: a cylinder (rapier's cylinders are along y, like the wheel axis).
-            world.insert_collider(
+            let wheel = world.insert_collider(
                 ColliderBuilder::cylinder(
                     (geometry.wheel_width / 2.0) as f32,
                     geometry.wheel_radius as f32,
@@ -146,6 +149,7 @@ impl Robot {
                 .user_data(track_user_data(i)),
                 Some(chassis),
             );
+            wheels.push(wheel);
             // The flipper arm.
             let local = Pose::new(
                 module.pivot,
@@ -211,6 +215,7 @@ impl Robot {
         Ok(Robot {
             chassis,
             chassis_collider,
+            wheel_colliders: wheels.try_into().map_err(|_| model("wheel colliders"))?,
             flippers: flippers.try_into().map_err(|_| model("flipper bodies"))?,
             joints: joints.try_into().map_err(|_| model("flipper joints"))?,
         })

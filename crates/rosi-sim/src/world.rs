@@ -382,6 +382,17 @@ impl Sim {
             })
     }
 
+    /// Which wheels pressed on the ground or an obstacle in the last step (a contact of theirs
+    /// carried a normal impulse, as in [`Sim::chassis_touches_obstacle`]), module order.
+    pub fn wheels_on_ground(&self) -> [bool; 4] {
+        self.robot.wheel_colliders.map(|wheel| {
+            self.world
+                .narrow_phase
+                .contact_pairs_with(wheel)
+                .any(|pair| pair.total_impulse_magnitude() > 0.0)
+        })
+    }
+
     /// The last joint encoder reading.
     pub fn joint_state(&self) -> &JointState {
         &self.encoders.reading
