@@ -32,8 +32,6 @@ fn number(report: &Value, field: &str) -> f64 {
         .unwrap_or_else(|| panic!("{field} is a number in {report}"))
 }
 
-/// The obstacle criteria: 1 m beyond the obstacle within 60 s, no chassis contact, |roll| < 20
-/// deg, |pitch| < 45 deg.
 /// The states a run's sequence went to, in order.
 fn states_of(report: &Value) -> Vec<&str> {
     report["timeline"]
@@ -44,10 +42,16 @@ fn states_of(report: &Value) -> Vec<&str> {
         .collect()
 }
 
+/// The obstacle criteria: 1 m beyond the obstacle and back on the four wheels within 60 s, no
+/// chassis contact, |roll| < 20 deg, |pitch| < 45 deg.
 fn assert_crossed(report: &Value) {
     assert_eq!(report["success"], Value::Bool(true), "{report}");
     assert_eq!(report["failures"], Value::Array(vec![]), "{report}");
     assert!(number(report, "time_to_clear_s") <= 60.0, "{report}");
+    assert!(
+        number(report, "reached_goal_s") <= number(report, "time_to_clear_s"),
+        "{report}"
+    );
     assert!(number(report, "min_clearance_m") > 0.0, "{report}");
     assert!(report["first_contact_s"].is_null(), "{report}");
     assert!(number(report, "max_abs_roll_deg") < 20.0, "{report}");

@@ -122,6 +122,11 @@ pub fn run_sim_node(
 /// What the success criteria look at in the state of `sim` (after a physics step).
 pub(crate) fn observation(sim: &Sim) -> Observation {
     let pose = sim.pose();
+    let wheel_x = sim
+        .geometry()
+        .modules
+        .each_ref()
+        .map(|m| pose.transform_point(&m.wheel_center).x);
     let rpy = pose.rpy();
     Observation {
         t: sim.time_ns() as f64 * 1e-9,
@@ -130,5 +135,7 @@ pub(crate) fn observation(sim: &Sim) -> Observation {
         pitch: rpy.y,
         clearance: sim.chassis_clearance(),
         touching: sim.chassis_touches_obstacle(),
+        wheels: sim.wheels_on_ground(),
+        wheel_x,
     }
 }

@@ -1,11 +1,16 @@
 //! The success criteria of a run, evaluated at every physics step, and the report.
 //!
-//! An obstacle run (`step`, `rail`) succeeds when the chassis centre reaches 1 m beyond the
-//! obstacle (the far side of the rail; the edge of the step it climbs), the chassis box never
-//! touches the obstacle, |roll| stays below 20 deg and |pitch| below 45 deg, all within 60 s of
-//! simulated time. A `flat` run must drive 2 m. The inspection task must come within 0.2 m of
-//! the inspection point and then back within 0.3 m of the start, within 600 s, with the same
-//! attitude and contact conditions.
+//! An obstacle run (`step`, `rail`, `drop`) succeeds when the chassis centre has reached 1 m
+//! beyond the obstacle (the far side of the rail; the edge of the step it climbs or of the
+//! drop), the robot has come to rest on its four wheels past the obstacle (every wheel centre
+//! past it, on the step's top, each wheel pressing on the ground for 0.2 s: the negotiation is
+//! over, the robot no longer on its flippers), the chassis box never touches the obstacle,
+//! |roll| stays below 20 deg and |pitch| below 45 deg, all within 60 s of simulated time. The
+//! rest may come before the finish line: with `--preset auto` the robot on the step's plateau
+//! lifts itself again for the plateau's far end, the drop its laser sees. A `flat` run must
+//! drive 2 m, and rest on its wheels. The inspection task must come within 0.2 m of the
+//! inspection point and then back within 0.3 m of the start, resting on its wheels there,
+//! within 600 s, with the same attitude and contact conditions.
 
 use crate::sim::controller::ControllerLog;
 use crate::sim::table_choice::TableRecord;
@@ -28,14 +33,27 @@ pub const FLAT_DISTANCE_M: f64 = 2.0;
 pub const INSPECTION_TOLERANCE_M: f64 = 0.2;
 /// Tolerance on returning to the start, m.
 pub const HOME_TOLERANCE_M: f64 = 0.3;
+/// How long all four wheels must stay on the ground for the robot to rest on them, s (four
+/// control periods, the sequence's debounce: a moment when all four touch does not count).
+/// With `--preset auto` the robot on the step's plateau rests 0.37-0.47 s before it lifts
+/// itself for the plateau's far end.
+pub const ON_WHEELS_S: f64 = 0.2;
+/// Longest a wheel on the ground may go without pressing on it, s (a control period).
+/// Rapier's contacts of a rigid four-wheel stance come and go: driving on flat ground a wheel
+/// misses up to 4 physics steps (0.02 s) in a row (rosi-sim's `tests/wheels_on_ground.rs`).
+pub const WHEEL_GAP_S: f64 = 0.05;
 
 /// What a run must achieve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Goal {
-    /// Get the chassis centre past `finish_x` (m, world x), driving in +x.
+    /// Get the chassis centre past `finish_x` (m, world x), driving in +x, and rest on the
+    /// four wheels with every wheel centre in `rest_x`.
     Cross {
         /// x the chassis centre must reach, m.
         finish_x: f64,
+        /// World x range (from, to; m) of the wheel centres resting past the obstacle: on the
+        /// step's top, beyond the rail or the drop (anywhere on flat ground).
+        rest_x: (f64, f64),
     },
     /// Reach `point` then come back to `home` (x, y in m).
     Inspect {
@@ -71,6 +89,11 @@ pub struct Observation {
     /// Whether an obstacle pushed on the chassis box in the last step (rosi-sim's
     /// `chassis_touches_obstacle`; not a contact rapier only predicts).
     pub touching: bool,
+    /// Which wheels pressed on the ground or an obstacle in the last step, module order
+    /// (rosi-sim's `wheels_on_ground`).
+    pub wheels: [bool; 4],
+    /// World x of the wheel centres, m, module order.
+    pub wheel_x: [f64; 4],
 }
 
 /// Accumulates the success criteria over a run.
@@ -84,6 +107,16 @@ pub struct Evaluator {
     first_contact: Option<f64>,
     attitude_exceeded: Option<f64>,
     reached: Option<f64>,
+    /// When the goal's position was first reached (past the finish line; back at the start).
+    arrived: Option<f64>,
+    /// When each wheel last pressed on the ground, s.
+    wheel_pressed: [Option<f64>; 4],
+    /// Since when all four wheels have been on the ground in the rest zone (each pressing
+    /// within [`WHEEL_GAP_S`]).
+    on_wheels_since: Option<f64>,
+    /// When the robot first came to rest on its wheels ([`ON_WHEELS_S`] on them) past the
+    /// obstacle (a crossing) or at the start after the point (the inspection).
+    rested: Option<f64>,
     cleared: Option<f64>,
     closest_to_point: f64,
     halted: bool,
@@ -102,6 +135,10 @@ impl Evaluator {
             first_contact: None,
             attitude_exceeded: None,
             reached: None,
+            arrived: None,
+            wheel_pressed: [None; 4],
+            on_wheels_since: None,
+            rested: None,
             cleared: None,
             closest_to_point: f64::INFINITY,
             halted: false,
@@ -123,26 +160,53 @@ impl Evaluator {
         {
             self.attitude_exceeded = Some(o.t);
         }
-        let [x, y, _] = o.position;
-        match self.goal {
-            Goal::Cross { finish_x } => {
-                if x >= finish_x && self.cleared.is_none() {
-                    self.cleared = Some(o.t);
-                }
+        for (pressed, &pressing) in self.wheel_pressed.iter_mut().zip(&o.wheels) {
+            if pressing {
+                *pressed = Some(o.t);
             }
+        }
+        let (from, to) = match self.goal {
+            Goal::Cross { rest_x, .. } => rest_x,
+            Goal::Inspect { .. } => (f64::NEG_INFINITY, f64::INFINITY),
+        };
+        let on_wheels = self
+            .wheel_pressed
+            .iter()
+            .all(|p| p.is_some_and(|t| o.t - t <= WHEEL_GAP_S + 1e-9))
+            && o.wheel_x.iter().all(|x| (from..=to).contains(x));
+        self.on_wheels_since = match (on_wheels, self.on_wheels_since) {
+            (false, _) => None,
+            (true, since) => since.or(Some(o.t)),
+        };
+        let [x, y, _] = o.position;
+        let arrived = match self.goal {
+            Goal::Cross { finish_x, .. } => x >= finish_x,
             Goal::Inspect { point, home } => {
                 let to_point = (x - point.0).hypot(y - point.1);
                 self.closest_to_point = self.closest_to_point.min(to_point);
                 if to_point <= INSPECTION_TOLERANCE_M && self.reached.is_none() {
                     self.reached = Some(o.t);
                 }
-                if self.reached.is_some()
-                    && self.cleared.is_none()
-                    && (x - home.0).hypot(y - home.1) <= HOME_TOLERANCE_M
-                {
-                    self.cleared = Some(o.t);
-                }
+                self.reached.is_some() && (x - home.0).hypot(y - home.1) <= HOME_TOLERANCE_M
             }
+        };
+        if arrived && self.arrived.is_none() {
+            self.arrived = Some(o.t);
+        }
+        let resting = self
+            .on_wheels_since
+            .is_some_and(|since| o.t - since >= ON_WHEELS_S - 1e-9);
+        // Crossing: at rest past the obstacle at some time, and past the finish line. The
+        // inspection's return: at rest at the start, after the point.
+        let at_rest = match self.goal {
+            Goal::Cross { .. } => resting,
+            Goal::Inspect { .. } => resting && arrived,
+        };
+        if at_rest && self.rested.is_none() {
+            self.rested = Some(o.t);
+        }
+        if self.rested.is_some() && self.arrived.is_some() && self.cleared.is_none() {
+            self.cleared = Some(o.t);
         }
         self.last = Some(*o);
     }
@@ -182,11 +246,21 @@ impl Evaluator {
                 self.max_pitch.to_degrees()
             ));
         }
-        if self.cleared.is_none() {
+        if let (None, Some(arrived)) = (self.cleared, self.arrived) {
+            let t = last.map_or(0.0, |o| o.t);
+            let past = match self.goal {
+                Goal::Cross { .. } => " past the obstacle",
+                Goal::Inspect { .. } => "",
+            };
+            reasons.push(format!(
+                "the robot reached its goal at {arrived:.2} s but did not rest on its four wheels{past} (for {ON_WHEELS_S} s) by the end at {t:.1} s"
+            ));
+        }
+        if let (None, None) = (self.cleared, self.arrived) {
             let x = last.map_or(0.0, |o| o.position[0]);
             let t = last.map_or(0.0, |o| o.t);
             reasons.push(match self.goal {
-                Goal::Cross { finish_x } => format!(
+                Goal::Cross { finish_x, .. } => format!(
                     "the chassis centre did not reach x = {finish_x:.2} m (1 m beyond the obstacle): it ended at x = {x:.2} m after {t:.1} s"
                 ),
                 Goal::Inspect { .. } if self.reached.is_none() => format!(
@@ -217,6 +291,8 @@ impl Evaluator {
             success: failures.is_empty(),
             failures,
             time_to_clear_s: self.cleared,
+            reached_goal_s: self.arrived,
+            at_rest_s: self.rested,
             sim_time_s: last.map_or(0.0, |o| o.t),
             timeline: log.transitions.iter().map(TimelineEntry::from).collect(),
             tables: log.tables.iter().map(TableEntry::from).collect(),
@@ -469,8 +545,15 @@ pub struct Report {
     pub success: bool,
     /// Why not, one sentence per failed criterion.
     pub failures: Vec<String>,
-    /// Simulated time at which the goal was reached, s.
+    /// Simulated time at which the goal was reached, its position and the rest on the wheels
+    /// both, s.
     pub time_to_clear_s: Option<f64>,
+    /// Simulated time at which the chassis centre first reached the goal's position (past the
+    /// finish line; back at the start), at rest or not, s.
+    pub reached_goal_s: Option<f64>,
+    /// Simulated time at which the robot first came to rest on its four wheels: past the
+    /// obstacle in a crossing, back at the start in the inspection, s.
+    pub at_rest_s: Option<f64>,
     /// Simulated duration of the run, s.
     pub sim_time_s: f64,
     /// The sequence's state changes.
@@ -533,7 +616,15 @@ impl Report {
             out += &format!("  failed: {f}\n");
         }
         match self.time_to_clear_s {
-            Some(t) => out += &format!("  time to clear: {t:.2} s\n"),
+            Some(t) => {
+                out += &format!("  time to clear: {t:.2} s");
+                if let (Some(line), Some(rest)) = (self.reached_goal_s, self.at_rest_s) {
+                    out += &format!(
+                        " (at the goal at {line:.2} s, at rest on the wheels from {rest:.2} s)"
+                    );
+                }
+                out += "\n";
+            }
             None => out += &format!("  not cleared after {:.2} s\n", self.sim_time_s),
         }
         out += "  states:";
@@ -590,6 +681,16 @@ impl Report {
 mod tests {
     use super::*;
 
+    /// A step's edge at x = 1.2 m, its top 2.5 m long: the finish line 1 m past the edge.
+    fn cross() -> Goal {
+        Goal::Cross {
+            finish_x: 2.2,
+            rest_x: (1.2, 3.7),
+        }
+    }
+
+    /// The chassis centre at `x` (m) at `t` (s), level, on its four wheels 0.3 m ahead of and
+    /// behind it.
     fn at(t: f64, x: f64) -> Observation {
         Observation {
             t,
@@ -598,16 +699,25 @@ mod tests {
             pitch: 0.0,
             clearance: 0.5,
             touching: false,
+            wheels: [true; 4],
+            wheel_x: [x + 0.3, x + 0.3, x - 0.3, x - 0.3],
+        }
+    }
+
+    fn on_flippers(t: f64, x: f64) -> Observation {
+        Observation {
+            wheels: [false; 4],
+            ..at(t, x)
         }
     }
 
     fn setup() -> Setup {
         Setup {
-            scenario: "rail".to_owned(),
+            scenario: "step".to_owned(),
             controller: "pfc".to_owned(),
             seed: 0,
-            speed_m_s: 0.13,
-            obstacle_height_m: 0.18,
+            speed_m_s: 0.11,
+            obstacle_height_m: 0.14,
             obstacle_x_m: 1.2,
             friction: 0.9,
             imu_noise_deg: 0.0,
@@ -616,27 +726,120 @@ mod tests {
     }
 
     #[test]
-    fn crossing_the_finish_line_untouched_and_level_succeeds() {
-        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
-        e.observe(&at(1.0, 1.0));
-        assert!(!e.done());
-        e.observe(&at(2.0, 2.01));
+    fn crossing_the_finish_line_at_rest_on_the_wheels_untouched_and_level_succeeds() {
+        let mut e = Evaluator::new(cross());
+        e.observe(&at(1.0, 1.6));
+        e.observe(&at(1.5, 2.0));
+        assert!(!e.done(), "at rest past the edge, short of the line");
+        e.observe(&at(2.0, 2.21));
         assert!(e.done());
         let r = e.report(setup(), &ControllerLog::default());
         assert!(r.success, "{r:?}");
         assert_eq!(r.time_to_clear_s, Some(2.0));
+        assert_eq!((r.reached_goal_s, r.at_rest_s), (Some(2.0), Some(1.5)));
         assert_eq!(r.min_clearance_m, Some(0.5));
     }
 
     #[test]
+    fn at_rest_before_the_finish_line_counts_when_the_robot_lifts_itself_again() {
+        // The plateau's far end seen as a drop: the robot on its flippers again at the line.
+        let mut e = Evaluator::new(cross());
+        e.observe(&at(10.0, 1.6));
+        e.observe(&at(10.5, 1.8));
+        e.observe(&on_flippers(11.0, 2.0));
+        assert!(!e.done());
+        e.observe(&on_flippers(12.0, 2.25));
+        assert!(e.done());
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(r.success, "{r:?}");
+        assert_eq!((r.time_to_clear_s, r.at_rest_s), (Some(12.0), Some(10.5)));
+    }
+
+    #[test]
+    fn past_the_finish_line_the_run_goes_on_until_the_robot_rests_on_its_wheels() {
+        let mut e = Evaluator::new(cross());
+        e.observe(&on_flippers(20.0, 2.3));
+        assert!(!e.done(), "still on the flippers");
+        e.observe(&at(20.1, 2.31));
+        e.observe(&at(20.25, 2.32));
+        assert!(!e.done(), "on the wheels for 0.15 s");
+        e.observe(&at(20.3, 2.33));
+        assert!(e.done());
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(r.success, "{r:?}");
+        assert_eq!(r.time_to_clear_s, Some(20.3));
+        assert_eq!(r.reached_goal_s, Some(20.0));
+        let summary = r.summary();
+        assert!(
+            summary.contains("at the goal at 20.00 s, at rest on the wheels from 20.30 s"),
+            "{summary}"
+        );
+    }
+
+    #[test]
+    fn wheels_short_of_the_obstacle_are_not_at_rest_past_it() {
+        let mut e = Evaluator::new(cross());
+        // The rear wheels 0.1 m short of the edge, the front ones on the step.
+        for i in 0..=50 {
+            e.observe(&at(0.1 * f64::from(i), 1.4));
+        }
+        assert_eq!(e.rested, None);
+        // Past the line on the flippers: never at rest past the step.
+        e.observe(&on_flippers(TIME_LIMIT_S, 2.3));
+        let r = e.report(setup(), &ControllerLog::default());
+        assert!(!r.success);
+        assert_eq!((r.time_to_clear_s, r.at_rest_s), (None, None));
+        assert_eq!(r.failures.len(), 1, "{:?}", r.failures);
+        assert!(
+            r.failures[0].contains("did not rest on its four wheels past the obstacle"),
+            "{:?}",
+            r.failures
+        );
+    }
+
+    #[test]
+    fn a_wheel_missing_a_few_steps_stays_on_the_ground_and_one_off_for_longer_does_not() {
+        let rear_right_missing = |t| Observation {
+            wheels: [true, true, true, false],
+            ..at(t, 2.5)
+        };
+        let mut e = Evaluator::new(cross());
+        e.observe(&at(0.0, 2.5));
+        for t in [0.02, 0.04] {
+            e.observe(&rear_right_missing(t));
+        }
+        e.observe(&at(0.1, 2.5));
+        for t in [0.11, 0.13, 0.15] {
+            e.observe(&rear_right_missing(t));
+        }
+        e.observe(&at(0.2, 2.5));
+        assert_eq!(e.cleared, Some(0.2), "on the wheels since 0.0 s");
+
+        let mut e = Evaluator::new(cross());
+        e.observe(&at(0.0, 2.5));
+        for i in 1..=6 {
+            e.observe(&rear_right_missing(0.01 * f64::from(i)));
+        }
+        e.observe(&at(0.07, 2.5));
+        e.observe(&at(0.2, 2.5));
+        assert!(
+            !e.done(),
+            "off the ground for 0.06 s: on the wheels only since 0.07 s"
+        );
+        e.observe(&at(0.27, 2.5));
+        assert_eq!(e.cleared, Some(0.27));
+    }
+
+    #[test]
     fn a_touch_of_the_chassis_fails_even_when_the_line_is_crossed() {
-        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        let mut e = Evaluator::new(cross());
         e.observe(&Observation {
             touching: true,
             clearance: 0.0,
             ..at(1.5, 1.0)
         });
         e.observe(&at(2.0, 2.5));
+        e.observe(&at(2.5, 2.6));
         let r = e.report(setup(), &ControllerLog::default());
         assert!(!r.success);
         assert_eq!(r.first_contact_s, Some(1.5));
@@ -645,7 +848,7 @@ mod tests {
 
     #[test]
     fn a_roll_beyond_the_limit_ends_and_fails_the_run() {
-        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        let mut e = Evaluator::new(cross());
         e.observe(&Observation {
             roll: 21f64.to_radians(),
             ..at(3.0, 1.0)
@@ -658,7 +861,7 @@ mod tests {
 
     #[test]
     fn a_halted_controller_ends_the_run() {
-        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        let mut e = Evaluator::new(cross());
         e.observe(&at(5.0, 1.0));
         assert!(!e.done());
         e.observe_halt();
@@ -668,11 +871,12 @@ mod tests {
 
     #[test]
     fn running_out_of_time_fails_with_the_final_position() {
-        let mut e = Evaluator::new(Goal::Cross { finish_x: 2.0 });
+        let mut e = Evaluator::new(cross());
         e.observe(&at(TIME_LIMIT_S, 1.4));
         assert!(e.done());
         let r = e.report(setup(), &ControllerLog::default());
         assert!(!r.success);
+        assert!(r.failures[0].contains("x = 2.20 m"), "{:?}", r.failures);
         assert!(r.failures[0].contains("x = 1.40 m"), "{:?}", r.failures);
     }
 
@@ -685,10 +889,18 @@ mod tests {
         e.observe(&at(1.0, 0.1));
         assert!(!e.done(), "home before the point does not count");
         e.observe(&at(50.0, 4.9));
-        e.observe(&at(100.0, 0.2));
+        // Back home, but on the flippers: not yet.
+        e.observe(&on_flippers(100.0, 0.2));
+        e.observe(&at(100.1, 0.2));
+        assert!(!e.done(), "on the wheels at home for 0.0 s");
+        e.observe(&at(100.3, 0.2));
         assert!(e.done());
         let r = e.report(setup(), &ControllerLog::default());
         assert!(r.success, "{r:?}");
         assert_eq!(r.inspection.and_then(|i| i.reached_point_s), Some(50.0));
+        assert_eq!(
+            (r.reached_goal_s, r.at_rest_s, r.time_to_clear_s),
+            (Some(100.0), Some(100.3), Some(100.3))
+        );
     }
 }

@@ -11,7 +11,9 @@ use crate::sim::report::{
 use rosi_bus::{Bus, BusError, unique_prefix};
 use rosi_kinematics::{Pose, RobotGeometry, rotation_from_rpy};
 use rosi_pfc::{Config, ConfigError, SequenceConfig};
-use rosi_sim::{RAIL_BASE_WIDTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError};
+use rosi_sim::{
+    RAIL_BASE_WIDTH, STEP_LENGTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError,
+};
 use std::time::Duration;
 
 /// How long a node waits for its peer before the run fails.
@@ -249,21 +251,28 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
         ScenarioKind::Flat => (
             Goal::Cross {
                 finish_x: start.x + FLAT_DISTANCE_M,
+                rest_x: (f64::NEG_INFINITY, f64::INFINITY),
             },
             Mission::Straight { speed },
         ),
-        ScenarioKind::Step | ScenarioKind::Drop => (
-            Goal::Cross {
-                finish_x: scenario.obstacle_distance + BEYOND_OBSTACLE_M,
-            },
-            Mission::Straight { speed },
-        ),
-        ScenarioKind::Rail => (
-            Goal::Cross {
-                finish_x: scenario.obstacle_distance + RAIL_BASE_WIDTH / 2.0 + BEYOND_OBSTACLE_M,
-            },
-            Mission::Straight { speed },
-        ),
+        ScenarioKind::Step | ScenarioKind::Drop | ScenarioKind::Rail => {
+            let edge = match scenario.kind {
+                ScenarioKind::Rail => scenario.obstacle_distance + RAIL_BASE_WIDTH / 2.0,
+                _ => scenario.obstacle_distance,
+            };
+            // On a step the wheels rest on its top; past a rail or a drop anywhere beyond.
+            let rest_to = match scenario.kind {
+                ScenarioKind::Step => edge + STEP_LENGTH,
+                _ => f64::INFINITY,
+            };
+            (
+                Goal::Cross {
+                    finish_x: edge + BEYOND_OBSTACLE_M,
+                    rest_x: (edge, rest_to),
+                },
+                Mission::Straight { speed },
+            )
+        }
         ScenarioKind::Inspection => {
             let point = sim.inspection_point().map_or((0.0, 0.0), |p| (p.x, p.y));
             (
