@@ -160,6 +160,40 @@ impl Evaluator {
         {
             self.attitude_exceeded = Some(o.t);
         }
+        let resting = self.observe_wheels(o);
+        let [x, y, _] = o.position;
+        let arrived = match self.goal {
+            Goal::Cross { finish_x, .. } => x >= finish_x,
+            Goal::Inspect { point, home } => {
+                let to_point = (x - point.0).hypot(y - point.1);
+                self.closest_to_point = self.closest_to_point.min(to_point);
+                if to_point <= INSPECTION_TOLERANCE_M && self.reached.is_none() {
+                    self.reached = Some(o.t);
+                }
+                self.reached.is_some() && (x - home.0).hypot(y - home.1) <= HOME_TOLERANCE_M
+            }
+        };
+        if arrived && self.arrived.is_none() {
+            self.arrived = Some(o.t);
+        }
+        // Crossing: at rest past the obstacle at some time, and past the finish line. The
+        // inspection's return: at rest at the start, after the point.
+        let at_rest = match self.goal {
+            Goal::Cross { .. } => resting,
+            Goal::Inspect { .. } => resting && arrived,
+        };
+        if at_rest && self.rested.is_none() {
+            self.rested = Some(o.t);
+        }
+        if self.rested.is_some() && self.arrived.is_some() && self.cleared.is_none() {
+            self.cleared = Some(o.t);
+        }
+        self.last = Some(*o);
+    }
+
+    /// Takes the wheels' contacts of `o`; returns whether the robot rests on its four wheels:
+    /// each pressing within [`WHEEL_GAP_S`], in a crossing's rest zone, for [`ON_WHEELS_S`].
+    fn observe_wheels(&mut self, o: &Observation) -> bool {
         for (pressed, &pressing) in self.wheel_pressed.iter_mut().zip(&o.wheels) {
             if pressing {
                 *pressed = Some(o.t);
@@ -178,37 +212,8 @@ impl Evaluator {
             (false, _) => None,
             (true, since) => since.or(Some(o.t)),
         };
-        let [x, y, _] = o.position;
-        let arrived = match self.goal {
-            Goal::Cross { finish_x, .. } => x >= finish_x,
-            Goal::Inspect { point, home } => {
-                let to_point = (x - point.0).hypot(y - point.1);
-                self.closest_to_point = self.closest_to_point.min(to_point);
-                if to_point <= INSPECTION_TOLERANCE_M && self.reached.is_none() {
-                    self.reached = Some(o.t);
-                }
-                self.reached.is_some() && (x - home.0).hypot(y - home.1) <= HOME_TOLERANCE_M
-            }
-        };
-        if arrived && self.arrived.is_none() {
-            self.arrived = Some(o.t);
-        }
-        let resting = self
-            .on_wheels_since
-            .is_some_and(|since| o.t - since >= ON_WHEELS_S - 1e-9);
-        // Crossing: at rest past the obstacle at some time, and past the finish line. The
-        // inspection's return: at rest at the start, after the point.
-        let at_rest = match self.goal {
-            Goal::Cross { .. } => resting,
-            Goal::Inspect { .. } => resting && arrived,
-        };
-        if at_rest && self.rested.is_none() {
-            self.rested = Some(o.t);
-        }
-        if self.rested.is_some() && self.arrived.is_some() && self.cleared.is_none() {
-            self.cleared = Some(o.t);
-        }
-        self.last = Some(*o);
+        self.on_wheels_since
+            .is_some_and(|since| o.t - since >= ON_WHEELS_S - 1e-9)
     }
 
     /// Takes the flipper command of a control period, rad/s.
