@@ -2,8 +2,9 @@
 
 use clap::{Args, Subcommand};
 use rosi_bag::Bag;
+use rosi_cli::bag_states::state_timeline;
 use rosi_cli::replay::{Pacing, ReplayOptions, replay};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `rosi-cli bag`.
 #[derive(Debug, Args)]
@@ -16,6 +17,15 @@ pub struct BagArgs {
 enum BagCommand {
     /// Topics, types, message counts and duration of a bag (every chunk is read and checked).
     Info {
+        /// The bag.
+        file: PathBuf,
+        /// Read an unfinished bag (after a crash) up to its last complete chunk.
+        #[arg(long)]
+        recover: bool,
+    },
+    /// The controller's negotiation states in a bag (`/rosi/controller_status`): each change
+    /// with its time from the bag's start, as a run over DDS or on the robot went.
+    States {
         /// The bag.
         file: PathBuf,
         /// Read an unfinished bag (after a crash) up to its last complete chunk.
@@ -75,16 +85,21 @@ pub enum BagCommandError {
     Argument(String),
 }
 
+/// Opens the bag at `file`, an unfinished one up to its last complete chunk with `recover`.
+fn open(file: &Path, recover: bool) -> Result<Bag, rosi_bag::BagError> {
+    if recover {
+        Bag::open_recovering(file)
+    } else {
+        Bag::open(file)
+    }
+}
+
 /// Runs `rosi-cli bag ...`.
 pub fn bag(args: &BagArgs) -> Result<bool, BagCommandError> {
     match &args.command {
-        BagCommand::Info { file, recover } => {
-            let bag = if *recover {
-                Bag::open_recovering(file)?
-            } else {
-                Bag::open(file)?
-            };
-            print!("{}", bag.info()?);
+        BagCommand::Info { file, recover } => print!("{}", open(file, *recover)?.info()?),
+        BagCommand::States { file, recover } => {
+            println!("{}", state_timeline(&open(file, *recover)?)?);
         }
         BagCommand::Recover { input, output } => {
             let (counts, finished) = rosi_bag::recover(input, output)?;

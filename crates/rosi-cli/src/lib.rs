@@ -1,5 +1,6 @@
 //! The library behind the `rosi-cli` binary.
 
+pub mod bag_states;
 pub mod live;
 pub mod record;
 pub mod replay;

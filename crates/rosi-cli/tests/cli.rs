@@ -429,6 +429,50 @@ fn bag_recover_copies_a_bag_and_refuses_one_with_nothing_to_recover() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+#[test]
+fn bag_states_lists_each_change_of_the_recorded_state_and_says_when_there_is_none() {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-states-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = |name: &str| dir.join(name).to_str().expect("UTF-8 path").to_owned();
+    // A status every 0.05 s from 1.0 s: A, B, an unknown code, C (codes 1, 2, 9, 3).
+    let mut writer = rosi_bag::BagWriter::create(dir.join("status.mcap")).expect("create");
+    for (k, code) in [1u8, 1, 1, 2, 2, 9, 3, 3].into_iter().enumerate() {
+        let status = rosi_bus::ControllerStatus {
+            header: rosi_bus::Header::at(1_000_000_000 + k as u64 * 50_000_000),
+            state_code: code,
+            ..Default::default()
+        };
+        writer.write(&status).expect("write");
+    }
+    writer.finish().expect("finish");
+    let out = rosi_cli(&["bag", "states", &file("status.mcap")]);
+    assert!(out.status.success(), "{out:?}");
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "8 statuses: A at 0.00 s, B at 0.15 s, unknown negotiation state code 9 at 0.25 s, \
+         C at 0.30 s\n"
+    );
+
+    let mut writer = rosi_bag::BagWriter::create(dir.join("clock.mcap")).expect("create");
+    writer.write(&rosi_bus::Clock::default()).expect("write");
+    writer.finish().expect("finish");
+    let out = rosi_cli(&["bag", "states", &file("clock.mcap")]);
+    assert!(out.status.success(), "{out:?}");
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "no controller status in the bag\n"
+    );
+
+    let out = rosi_cli(&["bag", "states", &file("missing.mcap")]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(
+        stderr.starts_with("rosi-cli: ") && stderr.contains("missing.mcap"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// A stall of the whole process longer than the bus timeout (10 s), as when the virtual machine
 /// is paused or the process gets SIGSTOP, does not end a lock-step run: it reports the same,
 /// byte for byte, as without.

@@ -457,6 +457,15 @@ fn check_run_bag(path: &Path, out: &str, context: &str) -> Result<(), Box<dyn st
     }
     assert_eq!(flipper, Some([0.0; 4]), "last flipper command\n{context}");
     assert_eq!(traction, Some([0.0; 4]), "last traction command\n{context}");
+    // The controller went through the whole sequence and back to A: its distances grew from
+    // the wheel angles the bridge integrates (with angles of 0 it stayed in C for good).
+    let timeline = rosi_cli::bag_states::state_timeline(&bag)?;
+    let states: Vec<String> = timeline
+        .changes
+        .iter()
+        .map(|c| c.state.map_or_else(|e| e.to_string(), |s| s.to_string()))
+        .collect();
+    assert_eq!(states, ["A", "B", "C", "D", "A"], "{timeline}\n{context}");
 
     let report = replay(&ReplayOptions::fast(path))?;
     eprint!("{report}");
