@@ -429,6 +429,9 @@ fn bag_recover_copies_a_bag_and_refuses_one_with_nothing_to_recover() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `bag states`: each change of the recorded state once, with its time from the bag's start,
+/// an unknown code named; a bag without statuses says so; a missing bag is one message and
+/// status 2.
 #[test]
 fn bag_states_lists_each_change_of_the_recorded_state_and_says_when_there_is_none() {
     let dir = std::env::temp_dir().join(format!("rosi-cli-states-{}", std::process::id()));
