@@ -117,7 +117,6 @@ pub struct Evaluator {
     /// When the robot first came to rest on its wheels ([`ON_WHEELS_S`] on them) past the
     /// obstacle (a crossing) or at the start after the point (the inspection).
     rested: Option<f64>,
-    cleared: Option<f64>,
     closest_to_point: f64,
     halted: bool,
     last: Option<Observation>,
@@ -139,7 +138,6 @@ impl Evaluator {
             wheel_pressed: [None; 4],
             on_wheels_since: None,
             rested: None,
-            cleared: None,
             closest_to_point: f64::INFINITY,
             halted: false,
             last: None,
@@ -185,9 +183,6 @@ impl Evaluator {
         if at_rest && self.rested.is_none() {
             self.rested = Some(o.t);
         }
-        if self.rested.is_some() && self.arrived.is_some() && self.cleared.is_none() {
-            self.cleared = Some(o.t);
-        }
         self.last = Some(*o);
     }
 
@@ -227,11 +222,17 @@ impl Evaluator {
         self.halted = true;
     }
 
+    /// When the goal was reached: the later of the first arrival and the first rest on the
+    /// wheels (the inspection's rest comes at the start, so after the arrival).
+    fn cleared(&self) -> Option<f64> {
+        Some(self.arrived?.max(self.rested?))
+    }
+
     /// Whether the run is over: the goal reached, the attitude limits exceeded, the controller
     /// halted, or out of time.
     pub fn done(&self) -> bool {
         let t = self.last.map_or(0.0, |o| o.t);
-        self.cleared.is_some()
+        self.cleared().is_some()
             || self.attitude_exceeded.is_some()
             || self.halted
             || t >= self.goal.time_limit_s()
@@ -251,30 +252,27 @@ impl Evaluator {
                 self.max_pitch.to_degrees()
             ));
         }
-        if let (None, Some(arrived)) = (self.cleared, self.arrived) {
+        if self.cleared().is_none() {
             let t = last.map_or(0.0, |o| o.t);
-            let past = match self.goal {
-                Goal::Cross { .. } => " past the obstacle",
-                Goal::Inspect { .. } => "",
-            };
-            reasons.push(format!(
-                "the robot reached its goal at {arrived:.2} s but did not rest on its four wheels{past} (for {ON_WHEELS_S} s) by the end at {t:.1} s"
-            ));
-        }
-        if let (None, None) = (self.cleared, self.arrived) {
             let x = last.map_or(0.0, |o| o.position[0]);
-            let t = last.map_or(0.0, |o| o.t);
-            reasons.push(match self.goal {
-                Goal::Cross { finish_x, .. } => format!(
+            reasons.push(match (self.arrived, self.goal) {
+                (Some(arrived), goal) => {
+                    let past = match goal {
+                        Goal::Cross { .. } => " past the obstacle",
+                        Goal::Inspect { .. } => "",
+                    };
+                    format!(
+                        "the robot reached its goal at {arrived:.2} s but did not rest on its four wheels{past} (for {ON_WHEELS_S} s) by the end at {t:.1} s"
+                    )
+                }
+                (None, Goal::Cross { finish_x, .. }) => format!(
                     "the chassis centre did not reach x = {finish_x:.2} m (1 m beyond the obstacle): it ended at x = {x:.2} m after {t:.1} s"
                 ),
-                Goal::Inspect { .. } if self.reached.is_none() => format!(
+                (None, Goal::Inspect { .. }) if self.reached.is_none() => format!(
                     "did not reach the inspection point (closest {:.2} m) in {t:.1} s",
                     self.closest_to_point
                 ),
-                Goal::Inspect { .. } => {
-                    format!("did not return to the start in {t:.1} s")
-                }
+                (None, Goal::Inspect { .. }) => format!("did not return to the start in {t:.1} s"),
             });
         }
         if let Some(fault) = log.transitions.iter().find(|t| t.to == State::Fault) {
@@ -295,7 +293,7 @@ impl Evaluator {
             setup,
             success: failures.is_empty(),
             failures,
-            time_to_clear_s: self.cleared,
+            time_to_clear_s: self.cleared(),
             reached_goal_s: self.arrived,
             at_rest_s: self.rested,
             sim_time_s: last.map_or(0.0, |o| o.t),
@@ -313,7 +311,7 @@ impl Evaluator {
                 Goal::Inspect { .. } => Some(InspectionResult {
                     closest_to_point_m: self.closest_to_point,
                     reached_point_s: self.reached,
-                    returned_s: self.cleared,
+                    returned_s: self.cleared(),
                 }),
                 Goal::Cross { .. } => None,
             },
@@ -818,7 +816,7 @@ mod tests {
             e.observe(&rear_right_missing(t));
         }
         e.observe(&at(0.2, 2.5));
-        assert_eq!(e.cleared, Some(0.2), "on the wheels since 0.0 s");
+        assert_eq!(e.cleared(), Some(0.2), "on the wheels since 0.0 s");
 
         let mut e = Evaluator::new(cross());
         e.observe(&at(0.0, 2.5));
@@ -832,7 +830,7 @@ mod tests {
             "off the ground for 0.06 s: on the wheels only since 0.07 s"
         );
         e.observe(&at(0.27, 2.5));
-        assert_eq!(e.cleared, Some(0.27));
+        assert_eq!(e.cleared(), Some(0.27));
     }
 
     #[test]

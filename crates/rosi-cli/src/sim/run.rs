@@ -256,14 +256,13 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
             Mission::Straight { speed },
         ),
         ScenarioKind::Step | ScenarioKind::Drop | ScenarioKind::Rail => {
-            let edge = match scenario.kind {
-                ScenarioKind::Rail => scenario.obstacle_distance + RAIL_BASE_WIDTH / 2.0,
-                _ => scenario.obstacle_distance,
-            };
-            // On a step the wheels rest on its top; past a rail or a drop anywhere beyond.
-            let rest_to = match scenario.kind {
-                ScenarioKind::Step => edge + STEP_LENGTH,
-                _ => f64::INFINITY,
+            // The obstacle's far side; on a step the wheels rest on its top, past a rail or a
+            // drop anywhere beyond.
+            let d = scenario.obstacle_distance;
+            let (edge, rest_to) = match scenario.kind {
+                ScenarioKind::Rail => (d + RAIL_BASE_WIDTH / 2.0, f64::INFINITY),
+                ScenarioKind::Step => (d, d + STEP_LENGTH),
+                _ => (d, f64::INFINITY),
             };
             (
                 Goal::Cross {
