@@ -23,26 +23,34 @@ pub struct StateTimeline {
     pub statuses: u64,
 }
 
-/// Reads the state changes of `bag` (every message is read and decoded).
+/// Reads the state changes of `bag`, in one pass over its messages (each is read; the
+/// statuses are decoded).
 pub fn state_timeline(bag: &Bag) -> Result<StateTimeline, BagError> {
-    let start = bag.info()?.span_ns().map_or(0, |(first, _)| first);
     let mut timeline = StateTimeline::default();
     let mut status = ControllerStatus::default();
+    // The bag's first log time, over every topic; the changes hold absolute times until then.
+    let mut start = u64::MAX;
+    let mut changes: Vec<(u64, Result<NegotiationState, UnknownState>)> = Vec::new();
     for message in bag.messages() {
         let message = message?;
+        start = start.min(message.log_time);
         if !message.is::<ControllerStatus>() {
             continue;
         }
         message.decode_into(&mut status)?;
         timeline.statuses += 1;
         let state = status.state();
-        if timeline.changes.last().is_none_or(|c| c.state != state) {
-            timeline.changes.push(StateChange {
-                t_s: message.log_time.saturating_sub(start) as f64 * 1e-9,
-                state,
-            });
+        if changes.last().is_none_or(|&(_, last)| last != state) {
+            changes.push((message.log_time, state));
         }
     }
+    timeline.changes = changes
+        .into_iter()
+        .map(|(at, state)| StateChange {
+            t_s: at.saturating_sub(start) as f64 * 1e-9,
+            state,
+        })
+        .collect();
     Ok(timeline)
 }
 
@@ -56,7 +64,7 @@ impl fmt::Display for StateTimeline {
         for (i, change) in self.changes.iter().enumerate() {
             let sep = if i == 0 { " " } else { ", " };
             match change.state {
-                Ok(state) => write!(f, "{sep}{state} at {:.2} s", change.t_s)?,
+                Ok(state) => write!(f, "{sep}{state:?} at {:.2} s", change.t_s)?,
                 Err(e) => write!(f, "{sep}{e} at {:.2} s", change.t_s)?,
             }
         }

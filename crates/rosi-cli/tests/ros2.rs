@@ -463,7 +463,7 @@ fn check_run_bag(path: &Path, out: &str, context: &str) -> Result<(), Box<dyn st
     let states: Vec<String> = timeline
         .changes
         .iter()
-        .map(|c| c.state.map_or_else(|e| e.to_string(), |s| s.to_string()))
+        .map(|c| c.state.map_or_else(|e| e.to_string(), |s| format!("{s:?}")))
         .collect();
     assert_eq!(states, ["A", "B", "C", "D", "A"], "{timeline}\n{context}");
 

@@ -58,20 +58,6 @@ impl NegotiationState {
     }
 }
 
-impl std::fmt::Display for NegotiationState {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            NegotiationState::Idle => "idle",
-            NegotiationState::A => "A",
-            NegotiationState::B => "B",
-            NegotiationState::C => "C",
-            NegotiationState::D => "D",
-            NegotiationState::Done => "done",
-            NegotiationState::Fault => "Fault",
-        })
-    }
-}
-
 impl TryFrom<u8> for NegotiationState {
     type Error = UnknownState;
 
