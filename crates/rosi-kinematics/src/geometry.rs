@@ -205,4 +205,27 @@ impl RobotGeometry {
     pub fn flipper_limits(&self) -> JointLimits {
         self.modules[0].flipper_limits
     }
+
+    /// Radius of a flipper's tip pulley, m: half the flipper's thickness. Its track runs
+    /// around this pulley, its outer side at the tip contact (`flipper_length` from the pivot),
+    /// and around the wheel at the pivot.
+    pub fn tip_pulley_radius(&self) -> f64 {
+        self.flipper_box.z / 2.0
+    }
+
+    /// The flipper angle, rad, past which module `id`'s flipper reaches below the floor its
+    /// wheels stand on (the plane `wheel_radius` under the wheel centre, base_link level):
+    /// its tip pulley's lowest point is then `(d - r) sin(theta) + r` below the pivot, with `d`
+    /// the flipper length and `r` the pulley's radius, against the floor's depth there.
+    ///
+    /// On level ground a robot whose four flippers are below this angle rests on its wheels; a
+    /// flipper past it carries part of the robot. `None` when the flipper cannot reach the
+    /// floor at any angle. ROSI: asin(0.08 / 0.40) = 11.5 deg.
+    pub fn flipper_floor_angle(&self, id: ModuleId) -> Option<f64> {
+        let module = self.module(id);
+        let r = self.tip_pulley_radius();
+        let floor_depth = module.pivot.z - (module.wheel_center.z - self.wheel_radius);
+        let sine = (floor_depth - r) / (self.flipper_length - r);
+        (-1.0..=1.0).contains(&sine).then(|| sine.asin())
+    }
 }

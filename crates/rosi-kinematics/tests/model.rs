@@ -228,3 +228,33 @@ fn a_flipper_that_breaks_the_angle_convention_is_rejected() {
     assert_ne!(text, URDF);
     rejected(&text, "flipper_joint_3");
 }
+
+#[test]
+fn at_the_floor_angle_each_tip_pulley_touches_the_floor_under_the_wheels() {
+    let g = RobotGeometry::rosi();
+    let kinematics = rosi_kinematics::FlipperKinematics::new(&g);
+    let r = g.tip_pulley_radius();
+    assert!((r - 0.05).abs() < 1e-12);
+    for id in ModuleId::ALL {
+        let angle = g
+            .flipper_floor_angle(id)
+            .expect("ROSI's flippers reach the floor");
+        assert!((angle - (0.08f64 / 0.40).asin()).abs() < 1e-12, "{angle}");
+        // The pulley's centre is r back from the tip contact along the arm, its lowest point r
+        // under it; there it meets the plane under the wheel (a straight check through the
+        // contact kinematics' own tip, not the closed form).
+        let m = g.module(id);
+        let floor = m.wheel_center.z - g.wheel_radius;
+        let lowest = |theta: f64| {
+            let tip = kinematics.contact_point(id, theta);
+            let centre = tip - (tip - m.pivot) * (r / g.flipper_length);
+            centre.z - r
+        };
+        assert!((lowest(angle) - floor).abs() < 1e-12);
+        assert!(lowest(angle - 0.01) > floor && lowest(angle + 0.01) < floor);
+    }
+    // A flipper shorter than the wheel's radius with its pulley never reaches the floor.
+    let mut short = g.clone();
+    short.flipper_length = 0.12;
+    assert_eq!(short.flipper_floor_angle(ModuleId::FrontRight), None);
+}

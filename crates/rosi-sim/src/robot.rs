@@ -81,7 +81,7 @@ fn track_loop(geometry: &RobotGeometry, arm: &Vector3<f64>) -> Vec<Vector> {
     let dir = arm.normalize();
     let up = Vector3::z();
     let r_pivot = geometry.wheel_radius;
-    let r_tip = geometry.flipper_box.z / 2.0;
+    let r_tip = geometry.tip_pulley_radius();
     let tip_center = dir * (geometry.flipper_length - r_tip);
     let half_width = geometry.flipper_box.y / 2.0;
     let mut points = Vec::with_capacity(4 * PULLEY_SEGMENTS);
