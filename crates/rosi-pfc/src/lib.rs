@@ -44,12 +44,11 @@
 //! ```
 //! use rosi_pfc::{Layout, Pfc, PfcConfig, ProcessModel, Sequence, SequenceConfig,
 //!     SequenceInput, FlipperAction, Setpoint};
-//! use rosi_kinematics::FlipperAngles;
+//! use rosi_kinematics::{FlipperAngles, RobotGeometry};
 //!
 //! let model = ProcessModel::rosi(Layout::Single);
 //! let mut pfc = Pfc::new(PfcConfig::default(), model.clone()).unwrap();
-//! let limits = *model.kinematics().limits();
-//! let mut sequence = Sequence::new(SequenceConfig::thesis_step(), limits).unwrap();
+//! let mut sequence = Sequence::new(SequenceConfig::thesis_step(), &RobotGeometry::rosi()).unwrap();
 //!
 //! let (now_ns, pitch_from_imu) = (50_000_000u64, 0.0);
 //! let angles = FlipperAngles::repeat(-1.2); // from the joint encoders

@@ -12,7 +12,7 @@
 //! | B | C | level or nose down (`pitch > theta_nt + hysteresis`) and flippers down (mean angle > `flipper_down_angle`) |
 //! | C | D | pitch > theta_pt (nose down past the edge; with `descend_after_m`, that far past it) |
 //! | C | D | with `descend_at_latest_m`: that far past the edge, whatever the pitch |
-//! | D | A | level and flippers up (mean angle < `flipper_down_angle`) |
+//! | D | A | level, flippers up (mean angle < `flipper_down_angle`) and every flipper off the floor (below its floor angle) |
 //!
 //! and, beyond the thesis, for a drop seen ahead by the laser ([`Sequence::expect_drop`]):
 //!
@@ -32,6 +32,14 @@
 //! measured angles differ under load (a flipper pressing on a rail lags the others by up to
 //! 30 deg in simulation), so the rule reads their mean. Requiring every angle instead once
 //! held a robot in D for 35 s on level ground, one rear flipper stuck at +3 deg.
+//!
+//! The mean alone, though, let D end with the front flippers raised to -30 deg and the loaded
+//! rear pair still at +20 deg, pressing behind a step's edge, the rear wheels in the air
+//! (`sim --scenario step --preset auto --seed 75 --vary`). So D also waits, beyond the
+//! thesis, until every flipper is below its floor angle
+//! ([`RobotGeometry::flipper_floor_angle`], 11.5 deg on ROSI): none then reaches the floor
+//! the wheels stand on, and on level ground the robot rests on its wheels. The +3 deg flipper
+//! above is clear of it.
 //!
 //! Any state goes to Fault, at once, on a non-finite input, invalid data, data older than
 //! `stale_periods` control periods, or a flipper outside its joint limits; and on
@@ -63,7 +71,7 @@
 use crate::choice::ObstacleClass;
 use crate::config::{SequenceConfig, StateParams};
 use crate::error::ConfigError;
-use rosi_kinematics::{FlipperAngles, JointLimits, ModuleId};
+use rosi_kinematics::{FlipperAngles, JointLimits, ModuleId, RobotGeometry};
 
 /// A state of the sequence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -281,6 +289,9 @@ enum RearPhase {
 pub struct Sequence {
     config: SequenceConfig,
     limits: [JointLimits; 4],
+    /// Each flipper's floor angle, rad, module order; infinite for one that cannot reach the
+    /// floor.
+    floor_angles: [f64; 4],
     state: State,
     /// A candidate transition and the time its condition started to hold.
     pending: Option<(State, u64)>,
@@ -295,14 +306,18 @@ pub struct Sequence {
 }
 
 impl Sequence {
-    /// A sequence in state A with `config`, checking flipper angles against `limits`
-    /// (module order, e.g. `FlipperKinematics::limits()`).
-    /// A rear climb's angle outside the rear flippers' `limits` is refused.
-    pub fn new(config: SequenceConfig, limits: [JointLimits; 4]) -> Result<Self, ConfigError> {
+    /// A sequence in state A with `config` for the robot `geometry`: it checks the flipper
+    /// angles against their joint limits and ends D only with every flipper below its
+    /// [`RobotGeometry::flipper_floor_angle`]. A rear climb's angle outside the rear flippers'
+    /// limits is refused.
+    pub fn new(config: SequenceConfig, geometry: &RobotGeometry) -> Result<Self, ConfigError> {
+        let limits = geometry.modules.map(|m| m.flipper_limits);
         config.validate_with_limits("sequence", &limits)?;
         Ok(Self {
             config,
             limits,
+            floor_angles: ModuleId::ALL
+                .map(|id| geometry.flipper_floor_angle(id).unwrap_or(f64::INFINITY)),
             state: State::A,
             pending: None,
             lifted: false,
@@ -541,6 +556,11 @@ impl Sequence {
         let flipper_angle = input.angles.mean();
         let flippers_down = flipper_angle > down;
         let flippers_up = flipper_angle < down;
+        let off_the_floor = input
+            .angles
+            .iter()
+            .zip(&self.floor_angles)
+            .all(|(angle, floor)| angle < floor);
         match self.state {
             State::A if nose_up => Some((State::B, Cause::NoseUp { pitch })),
             State::A if nose_down => Some((State::D, Cause::NoseDown { pitch })),
@@ -567,7 +587,9 @@ impl Sequence {
             State::C if nose_down && self.far_enough_past_edge(input.travelled) => {
                 Some((State::D, Cause::NoseDown { pitch }))
             }
-            State::D if level && flippers_up => Some((State::A, Cause::Level { pitch })),
+            State::D if level && flippers_up && off_the_floor => {
+                Some((State::A, Cause::Level { pitch }))
+            }
             _ => None,
         }
     }

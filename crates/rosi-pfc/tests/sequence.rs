@@ -6,7 +6,7 @@
 mod common;
 
 use common::{DT, Noise, Plant};
-use rosi_kinematics::FlipperAngles;
+use rosi_kinematics::{FlipperAngles, RobotGeometry};
 use rosi_pfc::{
     Cause, FaultCause, FlipperAction, Layout, Pfc, PfcConfig, ProcessModel, Sequence,
     SequenceConfig, SequenceInput, Setpoint, State,
@@ -32,19 +32,15 @@ fn climb_pitch(t: f64) -> f64 {
     deg.to_radians()
 }
 
-/// A sequence of `config` with the flipper limits of ROSI's model.
+/// A sequence of `config` for ROSI's model.
 fn sequence(config: SequenceConfig) -> Sequence {
-    Sequence::new(
-        config,
-        *ProcessModel::rosi(Layout::Single).kinematics().limits(),
-    )
-    .unwrap()
+    Sequence::new(config, &RobotGeometry::rosi()).unwrap()
 }
 
 /// Runs the sequence and the PFC together for `seconds` on `pitch(t)` plus noise of `sigma_deg`.
 fn climb(config: SequenceConfig, sigma_deg: f64, seconds: f64) -> (Sequence, Vec<State>) {
     let model = ProcessModel::rosi(Layout::Single);
-    let mut seq = Sequence::new(config, *model.kinematics().limits()).unwrap();
+    let mut seq = sequence(config);
     let mut pfc = Pfc::new(PfcConfig::default(), model.clone()).unwrap();
     let mut plant = Plant::new(model.clone(), -1.2);
     let mut noise = Noise::new(7);
@@ -223,6 +219,44 @@ fn the_flipper_conditions_read_the_mean_angle_of_unequal_flippers() {
     assert_eq!(path, [State::B, State::C, State::D, State::A]);
 }
 
+#[test]
+fn d_waits_until_every_flipper_is_off_the_floor_under_the_wheels() {
+    let floor = RobotGeometry::rosi()
+        .flipper_floor_angle(rosi_kinematics::ModuleId::RearRight)
+        .unwrap()
+        .to_degrees();
+    let mut seq = sequence(SequenceConfig::thesis_step());
+    let mut t = 0.0;
+    let deg = |a: [f64; 4]| FlipperAngles::from(a.map(f64::to_radians));
+    feed(&mut seq, &mut t, -5.0, deg([20.0; 4]), 1.0);
+    feed(&mut seq, &mut t, 0.0, deg([20.0; 4]), 1.0);
+    feed(&mut seq, &mut t, 6.0, deg([20.0; 4]), 1.0);
+    assert_eq!(seq.state(), State::D);
+    // Level, the front raised and the loaded rear pair still pressing behind the edge (the
+    // auto step run of seed 75): the mean (-5 deg) is up, but the rear wheels are in the air.
+    let rear_down = deg([-30.0, 20.0, -30.0, 20.0]);
+    feed(&mut seq, &mut t, 0.0, rear_down, 2.0);
+    assert_eq!(seq.state(), State::D);
+    // One rear flipper half a degree past its floor angle still holds D; both half a degree
+    // short of it, D ends.
+    feed(
+        &mut seq,
+        &mut t,
+        0.0,
+        deg([-30.0, floor + 0.5, -30.0, floor - 0.5]),
+        2.0,
+    );
+    assert_eq!(seq.state(), State::D);
+    feed(
+        &mut seq,
+        &mut t,
+        0.0,
+        deg([-30.0, floor - 0.5, -30.0, floor - 0.5]),
+        1.0,
+    );
+    assert_eq!(seq.state(), State::A);
+}
+
 fn faulted(mutate: impl Fn(&mut SequenceInput, &mut u64)) -> (Sequence, FaultCause) {
     let mut seq = sequence(SequenceConfig::thesis_step());
     let good = |now: u64| SequenceInput {
@@ -282,7 +316,7 @@ fn nan_stale_invalid_and_out_of_range_data_fault() {
 fn a_flipper_resting_on_its_limit_is_not_a_fault() {
     let model = ProcessModel::rosi(Layout::Single);
     let limits = *model.kinematics().limits();
-    let mut seq = Sequence::new(SequenceConfig::thesis_step(), limits).unwrap();
+    let mut seq = sequence(SequenceConfig::thesis_step());
     // Readings scattered within the tolerance either side of the upper limit.
     for k in 0..40u64 {
         let now = k * ns(DT);
@@ -613,7 +647,7 @@ fn a_bad_rear_climb_is_refused_naming_the_field() {
     // Valid alone, but beyond ROSI's +-70 deg: refused by the sequence and by a retune.
     let beyond = with(0.9, 75.0);
     beyond.validate("sequence").unwrap();
-    let e = Sequence::new(beyond.clone(), limits)
+    let e = Sequence::new(beyond.clone(), &RobotGeometry::rosi())
         .unwrap_err()
         .to_string();
     assert!(

@@ -183,7 +183,7 @@ impl ControllerCore {
         Ok(Self {
             law,
             choice,
-            sequence: Sequence::new(config.sequence.clone(), limits)?,
+            sequence: Sequence::new(config.sequence.clone(), geometry)?,
             drive: SkidSteer::from_geometry(geometry),
             max_wheel_speed: geometry
                 .modules
