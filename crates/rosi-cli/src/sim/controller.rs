@@ -10,7 +10,9 @@ use rosi_bus::{
     Bus, BusError, ClockParticipant, ControllerStatus, FlipperCommand, GroundTruth, Header, Imu,
     JointState, LaserScan, NegotiationState, PoseMsg, TractionCommand,
 };
-use rosi_kinematics::{FlipperAngles, ModuleId, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer};
+use rosi_kinematics::{
+    FlipperAngles, FlipperKinematics, ModuleId, Pose, Pose2, RobotGeometry, SideSpeeds, SkidSteer,
+};
 use rosi_pfc::{
     Command, Config, ConfigError, FaultCause, FlipperAction, Layout, ObstacleClass, Pfc,
     ProcessModel, QpController, Sequence, SequenceInput, Setpoint, State, StepError, TableChange,
@@ -162,7 +164,7 @@ impl ControllerCore {
         geometry: &RobotGeometry,
         mission: Mission,
     ) -> Result<Self, ConfigError> {
-        let model = ProcessModel::rosi(Layout::Single);
+        let model = ProcessModel::new(FlipperKinematics::new(geometry), Layout::Single);
         let limits = *model.kinematics().limits();
         let law = match kind {
             ControllerKind::Pfc => Law::Pfc(Box::new(Pfc::new(config.pfc.clone(), model.clone())?)),
