@@ -37,7 +37,13 @@
 //! wrapping over an edge, no grousers, no sag); contacts on a track's side walls and on the
 //! chassis get no belt velocity; the belt's reaction torque acts on the flipper joint (a real
 //! belt returns it to the drive sprocket); friction is isotropic, so skid-steer slip follows
-//! from contact friction, not from a fitted ICR model.
+//! from contact friction, not from a fitted ICR model. The flipper motors are compliant under
+//! load: with the physics' 2 solver iterations a multibody joint motor does not converge, and
+//! a loaded flipper commanded to stop turns on. On flat ground, the robot standing on its four
+//! tips at 0.30 rad, the front pair creeps up at 0.029 rad/s and the rear pair 0.001 rad/s
+//! (0.015 and 0.0075 rad/s at 4 and 8 iterations; ten times the damping changes nothing). The
+//! closed-loop figures of `rosi-cli sim` include this compliance, which a real geared servo
+//! holding its commanded angle would not have.
 //!
 //! # Sensors
 //!

@@ -23,8 +23,10 @@ pub(crate) const ROBOT_GROUP: Group = Group::GROUP_1;
 const TRACK_FRICTION: f32 = 2.0;
 /// Points per pulley circle of a flipper's convex hull.
 const PULLEY_SEGMENTS: usize = 8;
-/// Damping of the flipper velocity motors (rapier's force-based model), N m s/rad: a stiff
-/// geared servo, whose speed sags by at most 0.002 rad/s at its torque limit.
+/// Damping of the flipper velocity motors (rapier's force-based model), N m s/rad: meant as a
+/// stiff geared servo, whose speed would sag by at most 0.002 rad/s at its torque limit. With
+/// the world's 2 solver iterations the multibody motor does not converge that far: a loaded
+/// flipper creeps (see the crate docs' limits of the model), whatever this damping.
 const FLIPPER_MOTOR_DAMPING: f32 = 1.0e5;
 /// Gap between the robot's lowest point and the ground when it is placed, m.
 const SPAWN_GAP: f64 = 0.005;
