@@ -9,7 +9,7 @@ use rosi_cli::sim::{
 use rosi_odom::config::Parameters;
 use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
-use rosi_sim::ScenarioKind;
+use rosi_sim::{FlipperDrive, ScenarioKind};
 use std::path::{Path, PathBuf};
 
 /// The scenarios on the command line.
@@ -53,6 +53,26 @@ impl From<ControllerArg> for ControllerKind {
         match c {
             ControllerArg::Pfc => ControllerKind::Pfc,
             ControllerArg::Qp => ControllerKind::Qp,
+        }
+    }
+}
+
+/// The simulated flipper drives on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FlipperDriveArg {
+    /// The joint's velocity motor alone: a loaded flipper creeps, up to 0.03 rad/s commanded
+    /// to stop (every figure of the README before 2026-12-24).
+    Motor,
+    /// A geared servo's position loop on top: each flipper held at its commanded speeds
+    /// integrated, without the creep.
+    Servo,
+}
+
+impl From<FlipperDriveArg> for FlipperDrive {
+    fn from(d: FlipperDriveArg) -> Self {
+        match d {
+            FlipperDriveArg::Motor => FlipperDrive::Motor,
+            FlipperDriveArg::Servo => FlipperDrive::Servo,
         }
     }
 }
@@ -114,6 +134,9 @@ pub struct SimArgs {
     /// (default 0.9, rubber on concrete or steel; an oily steel rail is nearer 0.3-0.5).
     #[arg(long, allow_negative_numbers = true)]
     friction: Option<f64>,
+    /// How the simulated flippers follow their speed commands.
+    #[arg(long, value_enum, default_value_t = FlipperDriveArg::Motor)]
+    flipper_drive: FlipperDriveArg,
     /// Write the plots (lift.png, control.png, error.png, trajectory.png) and the recorded
     /// control periods (trace.csv) into this directory (one run: not with --sweep).
     #[arg(long, conflicts_with = "sweep")]
@@ -212,6 +235,7 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
         config,
         height: args.height,
         friction: args.friction,
+        flipper_drive: args.flipper_drive.into(),
         record: args.record.clone(),
         odometry: odometry_setup(args)?,
         ..RunConfig::new(args.scenario.into(), args.controller.into())

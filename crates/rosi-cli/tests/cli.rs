@@ -30,6 +30,27 @@ fn a_successful_run_exits_with_status_0() {
 }
 
 #[test]
+fn the_flipper_drive_is_chosen_on_the_command_line_and_reported() {
+    let json = |args: &[&str]| {
+        let out = rosi_cli(&[&["sim", "--scenario", "flat", "--json"], args].concat());
+        assert_eq!(out.status.code(), Some(0), "{out:?}");
+        String::from_utf8(out.stdout).expect("UTF-8")
+    };
+    assert!(json(&[]).contains("\"flipper_drive\":\"motor\""));
+    assert!(json(&["--flipper-drive", "servo"]).contains("\"flipper_drive\":\"servo\""));
+    // The summary names the drive only when it is not the default.
+    let summary = |args: &[&str]| {
+        let out = rosi_cli(&[&["sim", "--scenario", "flat"], args].concat());
+        String::from_utf8(out.stdout).expect("UTF-8")
+    };
+    assert!(summary(&["--flipper-drive", "servo"]).contains("flipper drive: servo"));
+    assert!(!summary(&[]).contains("flipper drive"));
+    let out = rosi_cli(&["sim", "--flipper-drive", "stiff"]);
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--flipper-drive"));
+}
+
+#[test]
 fn preset_auto_reports_the_table_it_chose_and_does_not_mix_with_a_config_file() {
     let out = rosi_cli(&["sim", "--scenario", "step", "--preset", "auto"]);
     assert_eq!(out.status.code(), Some(0), "{out:?}");

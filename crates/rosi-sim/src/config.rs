@@ -8,6 +8,28 @@ use rosi_kinematics::Pose2;
 /// Default physics rate, Hz (a 40 Hz control loop gets 5 physics steps per tick).
 pub const DEFAULT_PHYSICS_RATE_HZ: f64 = 200.0;
 
+/// How the simulated flipper drives follow their speed commands.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum FlipperDrive {
+    /// The joint's velocity motor alone: a loaded flipper creeps, up to 0.03 rad/s commanded
+    /// to stop (the crate docs' limits of the model). Every figure of the project before
+    /// 2026-12-24 was obtained so.
+    #[default]
+    Motor,
+    /// A geared servo's position loop on top: each flipper is held at its commanded speeds
+    /// integrated (gain [`SERVO_GAIN`], the held angle at most [`SERVO_LEAD`] from the
+    /// flipper's, so that a stalled arm does not wind it up), and does not creep.
+    Servo,
+}
+
+/// Gain of the [`FlipperDrive::Servo`] position loop, 1/s: a creep of 0.03 rad/s is held
+/// 0.0015 rad behind the command.
+pub const SERVO_GAIN: f64 = 20.0;
+
+/// The farthest the [`FlipperDrive::Servo`] loop's held angle leads (or lags) a flipper's, rad:
+/// an arm stalled at its torque limit catches up by at most this much when it is freed.
+pub const SERVO_LEAD: f64 = 0.05;
+
 /// Everything a [`crate::Sim`] is built from. Built with [`SimConfig::new`] and the `with_*`
 /// methods; validated by [`crate::Sim::new`].
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +50,8 @@ pub struct SimConfig {
     pub initial_flipper_angles: [f64; 4],
     /// The simulated sensors.
     pub sensors: SensorConfig,
+    /// How the flipper drives follow their speed commands.
+    pub flipper_drive: FlipperDrive,
 }
 
 impl SimConfig {
@@ -41,6 +65,7 @@ impl SimConfig {
             start: Pose2::default(),
             initial_flipper_angles: [-20f64.to_radians(); 4],
             sensors: SensorConfig::default(),
+            flipper_drive: FlipperDrive::default(),
         }
     }
 
@@ -71,6 +96,12 @@ impl SimConfig {
     /// Sets the sensor configuration.
     pub fn with_sensors(mut self, sensors: SensorConfig) -> Self {
         self.sensors = sensors;
+        self
+    }
+
+    /// Sets how the flipper drives follow their speed commands.
+    pub fn with_flipper_drive(mut self, drive: FlipperDrive) -> Self {
+        self.flipper_drive = drive;
         self
     }
 

@@ -43,7 +43,8 @@
 //! tips at 0.30 rad, the front pair creeps up at 0.029 rad/s and the rear pair 0.001 rad/s
 //! (0.015 and 0.0075 rad/s at 4 and 8 iterations; ten times the damping changes nothing). The
 //! closed-loop figures of `rosi-cli sim` include this compliance, which a real geared servo
-//! holding its commanded angle would not have.
+//! holding its commanded angle would not have; [`FlipperDrive::Servo`] adds such a servo's
+//! position loop (`rosi-cli sim --flipper-drive servo`).
 //!
 //! # Sensors
 //!
@@ -69,7 +70,7 @@ mod state;
 mod tracks;
 mod world;
 
-pub use config::{DEFAULT_PHYSICS_RATE_HZ, SimConfig};
+pub use config::{DEFAULT_PHYSICS_RATE_HZ, FlipperDrive, SERVO_GAIN, SERVO_LEAD, SimConfig};
 pub use error::SimError;
 pub use scenario::{
     DEFAULT_FRICTION, HALL_LENGTH, HALL_WALL_HEIGHT, HALL_WALL_THICKNESS, HALL_WIDTH, HALL_X_MIN,

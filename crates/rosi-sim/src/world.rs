@@ -1,6 +1,6 @@
 //! The simulator: the rapier world of ROSI, its commands, its clock and its sensors.
 
-use crate::config::SimConfig;
+use crate::config::{FlipperDrive, SERVO_GAIN, SERVO_LEAD, SimConfig};
 use crate::convert::{pose_from_rapier, vec_from_rapier, vec_to_rapier};
 use crate::error::{SimError, check_speed};
 use crate::robot::Robot;
@@ -67,6 +67,9 @@ pub struct Sim {
     wheel_angles: [f64; 4],
     /// Commanded flipper speeds, rad/s, before the servos' soft limits.
     flipper_speeds: [f64; 4],
+    flipper_drive: FlipperDrive,
+    /// The angle each flipper's [`FlipperDrive::Servo`] loop holds, rad.
+    servo_targets: [f64; 4],
     state: RobotState,
     encoders: Encoders,
     imu: ImuSensor,
@@ -159,6 +162,8 @@ impl Sim {
             wheel_speeds: [0.0; 4],
             wheel_angles: [0.0; 4],
             flipper_speeds: [0.0; 4],
+            flipper_drive: config.flipper_drive,
+            servo_targets: config.initial_flipper_angles,
             state: RobotState {
                 time_ns: 0,
                 base,
@@ -219,7 +224,8 @@ impl Sim {
         Ok(())
     }
 
-    /// The servos' soft limits: each flipper runs at its commanded speed, cut down so that it
+    /// The servos' soft limits: each flipper runs at its commanded speed (with
+    /// [`FlipperDrive::Servo`], corrected toward the angle its loop holds), cut down so that it
     /// does not pass its joint limit within the next step, and driven back onto the limit when
     /// a load has pushed it past (as a position-limited servo does). Without this the joint
     /// limit constraint alone lets a loaded or fast arm overshoot by a few milliradians.
@@ -228,7 +234,18 @@ impl Sim {
         let speeds = std::array::from_fn(|i| {
             let limits = self.geometry.modules[i].flipper_limits;
             let angle = self.state.flipper_angles[i];
-            self.flipper_speeds[i]
+            let commanded = self.flipper_speeds[i];
+            let speed = match self.flipper_drive {
+                FlipperDrive::Motor => commanded,
+                FlipperDrive::Servo => {
+                    let held = (self.servo_targets[i] + commanded * dt)
+                        .clamp(angle - SERVO_LEAD, angle + SERVO_LEAD);
+                    self.servo_targets[i] = held;
+                    (commanded + SERVO_GAIN * (held - angle))
+                        .clamp(-limits.velocity, limits.velocity)
+                }
+            };
+            speed
                 .min((limits.upper - angle) / dt)
                 .max((limits.lower - angle) / dt)
         });

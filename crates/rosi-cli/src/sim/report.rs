@@ -15,6 +15,7 @@
 use crate::sim::controller::ControllerLog;
 use crate::sim::table_choice::TableRecord;
 use rosi_pfc::{Cause, FaultCause, ObstacleClass, Sighting, State, TableChange, Transition};
+use rosi_sim::FlipperDrive;
 use serde::Serialize;
 
 /// Largest admissible |roll|, degrees.
@@ -409,6 +410,17 @@ pub struct Setup {
     pub imu_noise_deg: f64,
     /// IMU mounting error (a constant attitude bias), roll and pitch, degrees.
     pub imu_bias_deg: [f64; 2],
+    /// How the simulated flippers follow their commands (`motor`, `servo`; see
+    /// [`rosi_sim::FlipperDrive`]).
+    pub flipper_drive: String,
+}
+
+/// The name of `drive` in [`Setup::flipper_drive`] (and on the command line).
+pub fn flipper_drive_name(drive: FlipperDrive) -> &'static str {
+    match drive {
+        FlipperDrive::Motor => "motor",
+        FlipperDrive::Servo => "servo",
+    }
 }
 
 /// One transition of the sequence.
@@ -615,6 +627,9 @@ impl Report {
             "  seed {}, speed {:.3} m/s, obstacle {:.3} m at x = {:.2} m, friction {:.2}\n",
             s.seed, s.speed_m_s, s.obstacle_height_m, s.obstacle_x_m, s.friction
         );
+        if s.flipper_drive != flipper_drive_name(FlipperDrive::default()) {
+            out += &format!("  flipper drive: {}\n", s.flipper_drive);
+        }
         for f in &self.failures {
             out += &format!("  failed: {f}\n");
         }
@@ -725,6 +740,7 @@ mod tests {
             friction: 0.9,
             imu_noise_deg: 0.0,
             imu_bias_deg: [0.0; 2],
+            flipper_drive: "motor".to_owned(),
         }
     }
 

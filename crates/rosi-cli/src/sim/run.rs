@@ -6,13 +6,14 @@ use crate::sim::nodes::{self, NodeError, Sample};
 use crate::sim::odometry;
 use crate::sim::report::{
     BEYOND_OBSTACLE_M, Evaluator, FLAT_DISTANCE_M, Goal, INSPECTION_TIME_LIMIT_S, Report, Setup,
-    TIME_LIMIT_S,
+    TIME_LIMIT_S, flipper_drive_name,
 };
 use rosi_bus::{Bus, BusError, unique_prefix};
 use rosi_kinematics::{Pose, RobotGeometry, rotation_from_rpy};
 use rosi_pfc::{Config, ConfigError, SequenceConfig};
 use rosi_sim::{
-    RAIL_BASE_WIDTH, STEP_LENGTH, Scenario, ScenarioKind, SensorConfig, Sim, SimConfig, SimError,
+    FlipperDrive, RAIL_BASE_WIDTH, STEP_LENGTH, Scenario, ScenarioKind, SensorConfig, Sim,
+    SimConfig, SimError,
 };
 use std::time::Duration;
 
@@ -53,6 +54,8 @@ pub struct RunConfig {
     pub record: Option<std::path::PathBuf>,
     /// Run the 3D odometry node on the simulated VLP-16 (which it turns on).
     pub odometry: Option<crate::sim::odometry::OdometrySetup>,
+    /// How the simulated flippers follow their commands.
+    pub flipper_drive: FlipperDrive,
 }
 
 impl RunConfig {
@@ -70,6 +73,7 @@ impl RunConfig {
             imu_bias: [0.0; 2],
             record: None,
             odometry: None,
+            flipper_drive: FlipperDrive::default(),
         }
     }
 
@@ -243,7 +247,8 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
     );
     let sim_config = SimConfig::new(scenario)
         .with_seed(config.seed)
-        .with_sensors(sensors.clone());
+        .with_sensors(sensors.clone())
+        .with_flipper_drive(config.flipper_drive);
     let start = sim_config.start;
     let sim = Sim::with_geometry(sim_config, geometry.clone())?;
     let speed = forward_speed(config.speed(), &geometry)?;
@@ -313,6 +318,7 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
         friction: scenario.friction,
         imu_noise_deg: imu.orientation_noise.to_degrees(),
         imu_bias_deg: [roll.to_degrees(), pitch.to_degrees()],
+        flipper_drive: flipper_drive_name(config.flipper_drive).to_owned(),
     };
     Ok(Prepared {
         geometry,
