@@ -61,7 +61,7 @@ impl From<ControllerArg> for ControllerKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FlipperDriveArg {
     /// The joint's velocity motor alone: a loaded flipper creeps, up to 0.03 rad/s commanded
-    /// to stop (every figure of the README before 2026-12-24).
+    /// to stop (the README's figures are taken with it).
     Motor,
     /// A geared servo's position loop on top: each flipper held at its commanded speeds
     /// integrated, without the creep.

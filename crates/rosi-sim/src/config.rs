@@ -12,8 +12,8 @@ pub const DEFAULT_PHYSICS_RATE_HZ: f64 = 200.0;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum FlipperDrive {
     /// The joint's velocity motor alone: a loaded flipper creeps, up to 0.03 rad/s commanded
-    /// to stop (the crate docs' limits of the model). Every figure of the project before
-    /// 2026-12-24 was obtained so.
+    /// to stop (the crate docs' limits of the model). The default, with which the project's
+    /// closed-loop figures are taken.
     #[default]
     Motor,
     /// A geared servo's position loop on top: each flipper is held at its commanded speeds
