@@ -22,6 +22,16 @@ pub enum FlipperDrive {
     Servo,
 }
 
+impl FlipperDrive {
+    /// The drive's name (`motor`, `servo`).
+    pub fn name(self) -> &'static str {
+        match self {
+            FlipperDrive::Motor => "motor",
+            FlipperDrive::Servo => "servo",
+        }
+    }
+}
+
 /// Gain of the [`FlipperDrive::Servo`] position loop, 1/s: a creep of 0.03 rad/s is held
 /// 0.0015 rad behind the command.
 pub const SERVO_GAIN: f64 = 20.0;

@@ -410,17 +410,8 @@ pub struct Setup {
     pub imu_noise_deg: f64,
     /// IMU mounting error (a constant attitude bias), roll and pitch, degrees.
     pub imu_bias_deg: [f64; 2],
-    /// How the simulated flippers follow their commands (`motor`, `servo`; see
-    /// [`rosi_sim::FlipperDrive`]).
+    /// How the simulated flippers follow their commands ([`FlipperDrive::name`]).
     pub flipper_drive: String,
-}
-
-/// The name of `drive` in [`Setup::flipper_drive`] (and on the command line).
-pub fn flipper_drive_name(drive: FlipperDrive) -> &'static str {
-    match drive {
-        FlipperDrive::Motor => "motor",
-        FlipperDrive::Servo => "servo",
-    }
 }
 
 /// One transition of the sequence.
@@ -627,7 +618,7 @@ impl Report {
             "  seed {}, speed {:.3} m/s, obstacle {:.3} m at x = {:.2} m, friction {:.2}\n",
             s.seed, s.speed_m_s, s.obstacle_height_m, s.obstacle_x_m, s.friction
         );
-        if s.flipper_drive != flipper_drive_name(FlipperDrive::default()) {
+        if s.flipper_drive != FlipperDrive::default().name() {
             out += &format!("  flipper drive: {}\n", s.flipper_drive);
         }
         for f in &self.failures {

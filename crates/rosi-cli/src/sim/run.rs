@@ -6,7 +6,7 @@ use crate::sim::nodes::{self, NodeError, Sample};
 use crate::sim::odometry;
 use crate::sim::report::{
     BEYOND_OBSTACLE_M, Evaluator, FLAT_DISTANCE_M, Goal, INSPECTION_TIME_LIMIT_S, Report, Setup,
-    TIME_LIMIT_S, flipper_drive_name,
+    TIME_LIMIT_S,
 };
 use rosi_bus::{Bus, BusError, unique_prefix};
 use rosi_kinematics::{Pose, RobotGeometry, rotation_from_rpy};
@@ -318,7 +318,7 @@ pub(crate) fn prepare(config: &RunConfig, laser: bool) -> Result<Prepared, RunEr
         friction: scenario.friction,
         imu_noise_deg: imu.orientation_noise.to_degrees(),
         imu_bias_deg: [roll.to_degrees(), pitch.to_degrees()],
-        flipper_drive: flipper_drive_name(config.flipper_drive).to_owned(),
+        flipper_drive: config.flipper_drive.name().to_owned(),
     };
     Ok(Prepared {
         geometry,
