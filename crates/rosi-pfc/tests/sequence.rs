@@ -199,11 +199,15 @@ fn a_pitch_swinging_from_nose_up_to_nose_down_faster_than_the_debounce_goes_on_t
     assert_eq!(seq.state(), State::B);
 }
 
+/// Flipper angles given in degrees, module order.
+fn deg(a: [f64; 4]) -> FlipperAngles {
+    FlipperAngles::from(a.map(f64::to_radians))
+}
+
 #[test]
 fn the_flipper_conditions_read_the_mean_angle_of_unequal_flippers() {
     let mut seq = sequence(SequenceConfig::thesis_step());
     let mut t = 0.0;
-    let deg = |a: [f64; 4]| FlipperAngles::from(a.map(f64::to_radians));
     feed(&mut seq, &mut t, -5.0, deg([-20.0; 4]), 1.0);
     assert_eq!(seq.state(), State::B);
     // Level, the front flippers lagging below horizontal: the mean (+5 deg) is down.
@@ -227,7 +231,6 @@ fn d_waits_until_every_flipper_is_off_the_floor_under_the_wheels() {
         .to_degrees();
     let mut seq = sequence(SequenceConfig::thesis_step());
     let mut t = 0.0;
-    let deg = |a: [f64; 4]| FlipperAngles::from(a.map(f64::to_radians));
     feed(&mut seq, &mut t, -5.0, deg([20.0; 4]), 1.0);
     feed(&mut seq, &mut t, 0.0, deg([20.0; 4]), 1.0);
     feed(&mut seq, &mut t, 6.0, deg([20.0; 4]), 1.0);
