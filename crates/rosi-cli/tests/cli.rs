@@ -9,6 +9,13 @@ fn rosi_cli(args: &[&str]) -> std::process::Output {
         .expect("rosi-cli runs")
 }
 
+/// A fresh folder of this test process, `rosi-cli-TAG-PID` in the system's temp folder.
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("rosi-cli-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
 #[test]
 fn a_failed_run_prints_its_reasons_and_exits_with_status_1() {
     let out = rosi_cli(&["sim", "--scenario", "rail", "--height", "0.30", "--json"]);
@@ -185,8 +192,7 @@ fn odom_on(log: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> std:
 
 #[test]
 fn odom_names_the_log_and_its_malformed_line() {
-    let dir = std::env::temp_dir().join(format!("rosi-cli-odom-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("odom");
     let log = dir.join("bad.clf");
     std::fs::write(
         &log,
@@ -230,8 +236,7 @@ fn room_log(dir: &std::path::Path) -> std::path::PathBuf {
 /// alone whatever is asked, and says so.
 #[test]
 fn odom_says_which_motion_prior_it_ran_on() {
-    let dir = std::env::temp_dir().join(format!("rosi-cli-prior-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("prior");
     let log = room_log(&dir);
     for (prior, says) in [
         (
@@ -260,8 +265,7 @@ fn odom_says_which_motion_prior_it_ran_on() {
 /// run it again to the byte.
 #[test]
 fn odom_runs_on_a_parameter_file_and_writes_the_one_it_used() {
-    let dir = std::env::temp_dir().join(format!("rosi-cli-params-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("params");
     let log = room_log(&dir);
     let config = dir.join("odom2d.toml");
     let odom = |config: &std::path::Path, out: &str, extra: &[&str]| {
@@ -340,8 +344,7 @@ fn a_closed_stdout_ends_the_process_quietly() {
 
 #[test]
 fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
-    let dir = std::env::temp_dir().join(format!("rosi-cli-taken-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("taken");
     let path = dir.join("taken");
     std::fs::write(&path, "keep me").expect("write");
     let file = path.to_str().expect("UTF-8 path");
@@ -401,8 +404,7 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
 /// only chunk, as a crash leaves it, is refused in one line, and nothing is written.
 #[test]
 fn bag_recover_copies_a_bag_and_refuses_one_with_nothing_to_recover() {
-    let dir = std::env::temp_dir().join(format!("rosi-cli-recover-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("recover");
     let file = |name: &str| dir.join(name).to_str().expect("UTF-8 path").to_owned();
     let mut writer = rosi_bag::BagWriter::create(dir.join("clock.mcap")).expect("create");
     for tick in 0..2000 {
@@ -455,8 +457,7 @@ fn bag_recover_copies_a_bag_and_refuses_one_with_nothing_to_recover() {
 /// status 2.
 #[test]
 fn bag_states_lists_each_change_of_the_recorded_state_and_says_when_there_is_none() {
-    let dir = std::env::temp_dir().join(format!("rosi-cli-states-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = temp_dir("states");
     let file = |name: &str| dir.join(name).to_str().expect("UTF-8 path").to_owned();
     // A status every 0.05 s from 1.0 s: A, B, an unknown code, C (codes 1, 2, 9, 3).
     let mut writer = rosi_bag::BagWriter::create(dir.join("status.mcap")).expect("create");
