@@ -29,6 +29,10 @@ pub struct Sample {
     pub position: [f64; 3],
     /// Chassis pitch, rad (REP 103).
     pub pitch: f64,
+    /// True flipper angles, rad (rosi-kinematics convention), module order.
+    pub flippers: [f64; 4],
+    /// Which wheels pressed on the ground or an obstacle in the last physics step.
+    pub wheels_on_ground: [bool; 4],
 }
 
 /// Why the sim node stopped.
@@ -106,6 +110,8 @@ pub fn run_sim_node(
                 command: s.command,
                 position,
                 pitch: pose.rpy().y,
+                flippers: sim.flipper_angles(),
+                wheels_on_ground: sim.wheels_on_ground(),
             });
         }
         for _ in 0..steps_per_tick {

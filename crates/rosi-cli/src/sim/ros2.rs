@@ -128,6 +128,8 @@ pub fn run(
             command: flipper,
             position: pose.translation.into(),
             pitch: pose.rpy().y,
+            flippers: sim.flipper_angles(),
+            wheels_on_ground: sim.wheels_on_ground(),
         });
         let mut scanned = false;
         for _ in 0..steps {
