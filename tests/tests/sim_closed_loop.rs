@@ -5,6 +5,7 @@
 #![allow(clippy::panic)]
 
 use rosi_cli::sim::{ControllerKind, RunConfig, run, sweep};
+use rosi_pfc::{Config, SequenceConfig};
 use rosi_sim::ScenarioKind;
 use serde_json::Value;
 
@@ -24,6 +25,17 @@ fn report_of(config: &RunConfig) -> (Value, String) {
         serde_json::from_str(&json).expect("the report is JSON"),
         json,
     )
+}
+
+/// The report of `base` run with the step table as `change` leaves it (a rule taken out).
+fn report_with_step_table(base: &RunConfig, change: impl FnOnce(&mut SequenceConfig)) -> Value {
+    let mut table = SequenceConfig::thesis_step();
+    change(&mut table);
+    let config = RunConfig {
+        config: Some(Config::with_sequence(table)),
+        ..base.clone()
+    };
+    report_of(&config).0
 }
 
 fn number(report: &Value, field: &str) -> f64 {
@@ -147,16 +159,20 @@ fn steps_the_old_contact_test_failed_are_crossed() {
     }
 }
 
-/// Cases of `sim --scenario step --sweep 100` (0.196 and 0.195 m at friction 0.61) in which
-/// the rear flippers' tracks slip on the step's edge: the robot stays there level on its
-/// flippers. Waiting for the nose to drop (the thesis), it is not 1 m past the step within the
-/// 60 s; descending 1.2 m past the edge (`descend_at_latest_m`) sets the rear wheels on the
-/// edge, which they climb.
+/// Cases of `sim --scenario step --flipper-drive servo --sweep 100` (0.196 m at friction
+/// 0.63, 0.191 m at 0.68) in which the rear flippers' tracks slip on the step's edge: the
+/// robot stays there level on its flippers. Waiting for the nose to drop (the thesis), it is
+/// not 1 m past the step within the 60 s; descending 1.2 m past the edge
+/// (`descend_at_latest_m`) sets the rear wheels on the edge, which they climb. (With the
+/// default motor drive, whose loaded flippers give way, the levelled robot climbs these edges
+/// on its rear flippers; without the latest descent the servo sweep cleared 91 of 100.)
 #[test]
 fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
-    use rosi_pfc::{Config, SequenceConfig};
-    let base = RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc);
-    for seed in [75, 76] {
+    let base = RunConfig {
+        flipper_drive: rosi_sim::FlipperDrive::Servo,
+        ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
+    };
+    for seed in [3, 8] {
         let varied = sweep::case(&base, seed);
         let (report, _) = report_of(&varied);
         assert_crossed(&report);
@@ -164,17 +180,46 @@ fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
         let descent = timeline.iter().find(|e| e["to"] == "D").expect("a descent");
         let cause = descent["cause"].as_str().expect("a cause");
         assert!(cause.starts_with("rear at the edge"), "{report}");
-        let mut thesis = SequenceConfig::thesis_step();
-        thesis.descend_at_latest_m = None;
-        let waiting = RunConfig {
-            config: Some(Config::with_sequence(thesis)),
-            ..varied
-        };
-        let (waited, _) = report_of(&waiting);
+        let waited = report_with_step_table(&varied, |t| t.descend_at_latest_m = None);
         assert_eq!(waited["success"], Value::Bool(false), "{waited}");
         assert!(waited["first_contact_s"].is_null(), "{waited}");
         assert!(waited["time_to_clear_s"].is_null(), "{waited}");
     }
+}
+
+/// The 0.14 m step at friction 0.4 with stiff flippers (`--flipper-drive servo`): with the four
+/// flippers at one angle the robot, front on the step and rear flippers on the floor, stays
+/// pitched nose up (about 7 deg), its rear flippers' undersides on the edge, and B, which
+/// waits for level, never ends. The step table's levelling turns the rear flippers down and
+/// the front ones up until the body is level: B ends, the rear flippers some 20 deg steeper
+/// than the front ones (more than 10 here), and the robot crosses.
+#[test]
+fn a_step_at_low_friction_is_crossed_with_stiff_flippers_by_levelling_the_body_in_b() {
+    use rosi_kinematics::ModuleId;
+    let levelled = RunConfig {
+        friction: Some(0.4),
+        flipper_drive: rosi_sim::FlipperDrive::Servo,
+        ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
+    };
+    let outcome = run(&levelled, &mut |_| {}).expect("the run is carried out");
+    let report: Value = serde_json::from_str(&outcome.report.to_json()).expect("JSON");
+    assert_crossed(&report);
+    let c = outcome
+        .samples
+        .iter()
+        .find(|s| s.state == Some(rosi_bus::NegotiationState::C))
+        .expect("a C");
+    let mean = |a: ModuleId, b: ModuleId| (c.flippers[a.index()] + c.flippers[b.index()]) / 2.0;
+    let front = mean(ModuleId::FrontRight, ModuleId::FrontLeft);
+    let rear = mean(ModuleId::RearRight, ModuleId::RearLeft);
+    assert!(
+        (rear - front).to_degrees() > 10.0,
+        "front {front} rad, rear {rear} rad at {} s",
+        c.t
+    );
+    let failed = report_with_step_table(&levelled, |t| t.levelling = None);
+    assert_eq!(failed["success"], Value::Bool(false), "{failed}");
+    assert_eq!(states_of(&failed), ["B"], "left nose up: {failed}");
 }
 
 /// Oily rails of `sim --scenario rail --friction 0.3 --sweep 100` (seed 3: 0.196 m at
@@ -184,7 +229,6 @@ fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
 /// descent lowered the chassis onto it.
 #[test]
 fn an_oily_rail_the_rear_tracks_slip_on_is_climbed_with_the_rear_flippers_turned() {
-    use rosi_pfc::{Config, SequenceConfig};
     let mut without = SequenceConfig::thesis_rail();
     let climb = without
         .rear_climb
@@ -223,16 +267,21 @@ fn an_oily_rail_the_rear_tracks_slip_on_is_climbed_with_the_rear_flippers_turned
 /// `--preset auto`: the controller chooses the step's or the rail's table from the 2D laser's
 /// profile of the obstacle ahead. Cases of `sim --sweep 100` that the other obstacle's table
 /// fails (checked here too): rail seed 52 (0.198 m) with the step table lowers the chassis onto
-/// the rail; step seed 3 (0.196 m, friction 0.63) with the rail table stays on the edge.
+/// the rail; step seed 3 at friction 0.3 (0.196 m; `--friction 0.3`) with the rail table sets
+/// the chassis on the step's edge.
 #[test]
 fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
     use rosi_cli::live::Preset;
     use rosi_sim::RAIL_HEAD_WIDTH;
-    for (scenario, seed, table, wrong) in [
-        (ScenarioKind::Rail, 52, "rail", Preset::Step),
-        (ScenarioKind::Step, 3, "step", Preset::Rail),
+    for (scenario, seed, friction, table, wrong) in [
+        (ScenarioKind::Rail, 52, None, "rail", Preset::Step),
+        (ScenarioKind::Step, 3, Some(0.3), "step", Preset::Rail),
     ] {
-        let varied = sweep::case(&RunConfig::new(scenario, ControllerKind::Pfc), seed);
+        let base = RunConfig {
+            friction,
+            ..RunConfig::new(scenario, ControllerKind::Pfc)
+        };
+        let varied = sweep::case(&base, seed);
         let wrong_table = RunConfig {
             config: Some(wrong.config()),
             ..varied.clone()
@@ -341,11 +390,12 @@ fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
     assert!(number(&report, "min_clearance_m") > 0.3, "{report}");
 }
 
-/// `--preset auto` on steps higher than the step table is made for: a 0.26 m step (seed 0 of
-/// the sweep: 0.127 m/s, friction 0.61), on whose face the step table leaves the robot nose
-/// up, untouched but stuck, is climbed with the high-step table chosen from the laser: its
-/// rear climb begins in B, the rear flippers then rejoin the front ones, and the body levels
-/// for C and D. A 0.30 m step, above that table's 0.28 m, is refused before it.
+/// `--preset auto` on steps higher than the step table was made for: a 0.26 m step (seed 0 of
+/// the sweep: 0.127 m/s, friction 0.61), on whose face the step table without its levelling
+/// leaves the robot nose up, untouched but stuck, is climbed with the high-step table chosen
+/// from the laser: its rear climb begins in B, the rear flippers then rejoin the front ones,
+/// and the body levels for C and D. The step table's levelling climbs it too. A 0.30 m step,
+/// above the high-step table's 0.28 m, is refused before it.
 #[test]
 fn a_step_too_high_for_the_step_table_is_climbed_with_the_high_step_table() {
     use rosi_cli::live::Preset;
@@ -354,14 +404,15 @@ fn a_step_too_high_for_the_step_table_is_climbed_with_the_high_step_table() {
         ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
     };
     let varied = sweep::case(&base, 0);
-    let stuck = RunConfig {
-        config: Some(Preset::Step.config()),
-        ..varied.clone()
-    };
-    let (failed, _) = report_of(&stuck);
+    let failed = report_with_step_table(&varied, |t| t.levelling = None);
     assert_eq!(failed["success"], Value::Bool(false), "{failed}");
     assert!(failed["first_contact_s"].is_null(), "{failed}");
     assert_eq!(states_of(&failed), ["B"], "left nose up: {failed}");
+    let levelled = RunConfig {
+        config: Some(Preset::Step.config()),
+        ..varied.clone()
+    };
+    assert_crossed(&report_of(&levelled).0);
     let auto = RunConfig {
         config: Some(Preset::Auto.config()),
         ..varied

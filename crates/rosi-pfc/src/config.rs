@@ -350,6 +350,35 @@ pub struct RearClimb {
     pub in_b: bool,
 }
 
+/// In B, once the measured lift first comes within `within` of B's reference, the front and
+/// rear flippers turned apart to level the body: each front flipper at `gain` times the pitch
+/// (rad/s per rad, REP 103), each rear one at minus that, on top of the lift law's speed.
+///
+/// With the four flippers at one angle, as the lift law sets them, a robot whose front stands
+/// on a step's top and whose rear flippers stand on the floor below is pitched nose up by about
+/// the step's height over the distance between the tips (7 deg on a 0.14 m step), and B, which
+/// waits for level, cannot end. With a stiff flipper drive (`rosi-cli sim --flipper-drive
+/// servo`) it did not: at friction 0.4 no step of the sweep was cleared, the rear flippers'
+/// undersides resting on the edge, a belt slope their tracks slip on. The simulator's default
+/// flipper motors gave way under the load instead, the front pair up and the rear pair down,
+/// and levelled the robot by accident. Levelling does that on purpose: nose up, the front
+/// flippers rise and the rear ones push the rear up, at a differential that leaves the mean
+/// angle, and so the lift, to the law. B then ends level as the thesis has it, the rear
+/// flippers steeper than the front ones, and C and D keep that difference.
+///
+/// Only for an edge the nose rose at (not a drop seen ahead), and not while a rear climb turns
+/// the rear flippers ([`RearClimb`]). A flipper within
+/// [`LEVELLING_LIMIT_MARGIN_DEG`](crate::LEVELLING_LIMIT_MARGIN_DEG) of a joint limit is not
+/// pushed further toward it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Levelling {
+    /// Flipper speed per pitch, rad/s per rad (1/s, positive).
+    pub gain: f64,
+    /// Lift distance from B's reference within which levelling begins, m (positive).
+    pub within: f64,
+}
+
 /// The per-state parameters of states A to D.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -423,6 +452,10 @@ pub struct SequenceConfig {
     /// four.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rear_climb: Option<RearClimb>,
+    /// The front and rear flippers turned apart in B to level the body once it is lifted
+    /// ([`Levelling`]); `None` (the thesis): the lift law drives all four alike.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub levelling: Option<Levelling>,
     /// Per-state alpha and lift reference.
     pub states: StateTable,
 }
@@ -549,6 +582,10 @@ impl SequenceConfig {
                     format!("must lie in (-90, 90), got {}", climb.angle_deg),
                 ));
             }
+        }
+        if let Some(l) = self.levelling {
+            positive(&f("levelling.gain"), l.gain)?;
+            positive(&f("levelling.within"), l.within)?;
         }
         if !(self.flipper_down_angle_deg.is_finite() && self.flipper_down_angle_deg.abs() < 90.0) {
             return Err(ConfigError::invalid(

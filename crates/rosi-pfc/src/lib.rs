@@ -104,8 +104,8 @@ pub mod sequence;
 
 pub use choice::{ObstacleClass, Sighting, TableChange, TableChoice};
 pub use config::{
-    ChoiceConfig, Config, Creep, DriveConfig, PfcConfig, QpConfig, RearClimb, SequenceConfig,
-    StateParams, StateTable,
+    ChoiceConfig, Config, Creep, DriveConfig, Levelling, PfcConfig, QpConfig, RearClimb,
+    SequenceConfig, StateParams, StateTable,
 };
 pub use error::{ConfigError, StepError};
 pub use limits::{LimitFlags, Limiter};
@@ -114,6 +114,6 @@ pub use pfc::{Command, Pfc, Setpoint};
 pub use qp::{QpCommand, QpController, QpOutcome, SolverStatus};
 pub use reference::{alpha_from_response_time, reference_trajectory};
 pub use sequence::{
-    Cause, Decision, FaultCause, FlipperAction, REAR_CLIMB_GAIN, REAR_REJOIN_TOLERANCE_DEG,
-    Sequence, SequenceInput, State, Transition,
+    Cause, Decision, FaultCause, FlipperAction, LEVELLING_LIMIT_MARGIN_DEG, REAR_CLIMB_GAIN,
+    REAR_REJOIN_TOLERANCE_DEG, Sequence, SequenceInput, State, Transition,
 };

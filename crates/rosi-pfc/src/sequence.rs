@@ -65,8 +65,15 @@
 //! farther, when the rear flippers turn back to the front ones ([`Decision::rear_rejoining`])
 //! and follow the law again. A node restarts the law's independent model at the measured
 //! angles every period of it (the model moves all four flippers by its input). On a rail the
-//! robot is level (C) by then; on a step higher than the step table is made for it is still
-//! nose up (B), its rear flippers on the step's face, and stays so unless they turn.
+//! robot is level (C) by then; on a step higher than the step table was made for it is still
+//! nose up (B), its rear flippers on the step's face, and stays so unless they turn (or the
+//! body is levelled, below).
+//!
+//! A fifth, levelling ([`Levelling`](crate::Levelling), the step and rail presets'): in B,
+//! once the lift has come within `levelling.within` of B's reference, the decision adds
+//! opposite speeds to the front and rear flippers in proportion to the pitch
+//! ([`Decision::level_speeds`]), so that a robot whose front is on the obstacle and whose rear
+//! flippers still stand on the floor levels out and B ends as the table has it.
 
 use crate::choice::ObstacleClass;
 use crate::config::{SequenceConfig, StateParams};
@@ -243,6 +250,10 @@ pub struct Decision {
     /// Whether the rear flippers are turning back to the front ones (the rear climb's
     /// `for_m` is past): [`Decision::rear_angle`] is then the front flippers' mean angle.
     pub rear_rejoining: bool,
+    /// The speeds, rad/s, module order, to add to the flipper action's while the body is being
+    /// levelled ([`Levelling`](crate::Levelling); `None`: no levelling now). Positive pushes
+    /// the tip toward the ground, as every flipper speed.
+    pub level_speeds: Option<[f64; 4]>,
 }
 
 /// Gain of the rear climb's turn to its angle, 1/s: proportional to the angle still to go,
@@ -251,6 +262,11 @@ pub const REAR_CLIMB_GAIN: f64 = 2.0;
 
 /// The rear flippers have rejoined the front ones when their mean angles are this close, deg.
 pub const REAR_REJOIN_TOLERANCE_DEG: f64 = 1.0;
+
+/// Levelling ([`Levelling`](crate::Levelling)) pushes no flipper nearer than this to a joint
+/// limit, deg: the sequence faults past a limit (by `limit_tolerance_deg`), and the lift law
+/// moving the four by one input can add a little on top.
+pub const LEVELLING_LIMIT_MARGIN_DEG: f64 = 3.0;
 
 impl Decision {
     /// The speed, rad/s, that turns a rear flipper now at `angle` (rad) to
@@ -302,6 +318,10 @@ pub struct Sequence {
     edge: Option<Edge>,
     /// The rear climb's phase in this B and C.
     rear: RearPhase,
+    /// Whether B's lift has come within `levelling.within` of its reference in this B.
+    level_due: bool,
+    /// The levelling speeds of the last update ([`Decision::level_speeds`]).
+    level_speeds: Option<[f64; 4]>,
     transitions: Vec<Transition>,
 }
 
@@ -323,6 +343,8 @@ impl Sequence {
             lifted: false,
             edge: None,
             rear: RearPhase::Follow,
+            level_due: false,
+            level_speeds: None,
             transitions: Vec::new(),
         })
     }
@@ -410,6 +432,7 @@ impl Sequence {
                 _ => None,
             },
             rear_rejoining: matches!(self.rear, RearPhase::Rejoin(_)),
+            level_speeds: self.level_speeds,
         }
     }
 
@@ -458,7 +481,35 @@ impl Sequence {
             self.lifted = true;
         }
         self.rear = self.next_rear(input);
+        self.level_speeds = self.next_level_speeds(input);
         self.decision()
+    }
+
+    /// The levelling speeds now ([`Levelling`](crate::Levelling)): in B, for an edge the nose
+    /// rose at, once the lift has come within `levelling.within` of B's reference, and not
+    /// while the rear climb turns the rear flippers.
+    fn next_level_speeds(&mut self, input: &SequenceInput) -> Option<[f64; 4]> {
+        let (Some(l), State::B, Some(Edge::Touched(_))) =
+            (self.config.levelling, self.state, self.edge)
+        else {
+            return None;
+        };
+        self.level_due |= (self.config.states.b.lift - input.lift).abs() <= l.within;
+        if !self.level_due || matches!(self.rear, RearPhase::Climb | RearPhase::Rejoin(_)) {
+            return None;
+        }
+        let margin = LEVELLING_LIMIT_MARGIN_DEG.to_radians();
+        let front = l.gain * input.pitch;
+        Some(ModuleId::ALL.map(|m| {
+            let speed = match m {
+                ModuleId::FrontRight | ModuleId::FrontLeft => front,
+                ModuleId::RearRight | ModuleId::RearLeft => -front,
+            };
+            let (angle, limits) = (input.angles[m.index()], &self.limits[m.index()]);
+            let at_limit = (speed > 0.0 && angle >= limits.upper - margin)
+                || (speed < 0.0 && angle <= limits.lower + margin);
+            if at_limit { 0.0 } else { speed }
+        }))
     }
 
     /// The rear climb's next phase: in C (or B, with `rear_climb.in_b`), due once the robot
@@ -604,6 +655,8 @@ impl Sequence {
         self.state = to;
         self.pending = None;
         self.lifted = false;
+        self.level_due = false;
+        self.level_speeds = None;
         // The rear climb runs on from B into C; it ends with them.
         if !matches!(to, State::B | State::C) {
             self.rear = RearPhase::Follow;

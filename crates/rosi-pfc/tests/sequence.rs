@@ -610,6 +610,116 @@ fn the_high_step_preset_climbs_in_b_and_then_rejoins_the_front_flippers() {
     assert_eq!((rail.state(), rail.decision().rear_angle), (State::B, None));
 }
 
+/// Feeds ten periods of `pitch_deg` (REP 103), `lift` (m) and flipper `angles` (rad, module
+/// order), driving on from 1 m; returns the last decision.
+fn feed_lift(
+    seq: &mut Sequence,
+    t: &mut f64,
+    pitch_deg: f64,
+    lift: f64,
+    angles: [f64; 4],
+) -> rosi_pfc::Decision {
+    for _ in 0..10 {
+        *t += DT;
+        seq.update(
+            ns(*t),
+            &SequenceInput {
+                stamp_ns: ns(*t),
+                pitch: pitch_deg.to_radians(),
+                angles: FlipperAngles::from(angles),
+                valid: true,
+                lift,
+                travelled: 1.0 + 0.13 * *t,
+            },
+        );
+    }
+    seq.decision()
+}
+
+/// Levelling, the step preset's: in B, once the lift has come within `within` of B's
+/// reference, front and rear flippers turn apart in proportion to the pitch, nose up raising
+/// the front ones and lowering the rear ones, none further toward a joint limit it is near;
+/// not before, not in C, not with a table without it, not for a drop seen ahead.
+#[test]
+fn levelling_turns_front_and_rear_flippers_apart_in_b_once_the_body_is_lifted() {
+    use rosi_kinematics::ModuleId;
+    let config = SequenceConfig::thesis_step();
+    let level = config.levelling.expect("the step preset levels");
+    let reference = config.states.b.lift;
+    let (low, high) = (
+        reference - level.within - 0.01,
+        reference - level.within + 0.01,
+    );
+    let mut seq = sequence(config.clone());
+    let mut t = 0.0;
+    assert_eq!(
+        feed_lift(&mut seq, &mut t, 0.0, 0.25, [-0.4; 4]).level_speeds,
+        None
+    );
+    let d = feed_lift(&mut seq, &mut t, -7.0, low, [0.8; 4]);
+    assert_eq!(
+        (d.state, d.level_speeds),
+        (State::B, None),
+        "not lifted yet"
+    );
+    let d = feed_lift(&mut seq, &mut t, -7.0, high, [0.8; 4]);
+    let front = level.gain * (-7.0f64).to_radians();
+    assert!(front < 0.0, "nose up raises the front flippers");
+    let want = ModuleId::ALL.map(|m| match m {
+        ModuleId::FrontRight | ModuleId::FrontLeft => front,
+        ModuleId::RearRight | ModuleId::RearLeft => -front,
+    });
+    assert_eq!(d.level_speeds, Some(want));
+    // Begun, it goes on though the lift dips, in proportion to the pitch.
+    let d = feed_lift(&mut seq, &mut t, -3.5, low - 0.2, [0.8; 4]);
+    assert_eq!(d.level_speeds, Some(want.map(|s| s / 2.0)));
+    // Rear flippers near their upper limit are pushed no further; the front ones still rise.
+    let upper = RobotGeometry::rosi().modules[ModuleId::RearRight.index()]
+        .flipper_limits
+        .upper;
+    let margin = rosi_pfc::LEVELLING_LIMIT_MARGIN_DEG.to_radians();
+    let near = upper - margin + 0.001;
+    let d = feed_lift(&mut seq, &mut t, -3.5, high, [0.5, near, 0.5, near]);
+    let speeds = d.level_speeds.expect("still levelling");
+    assert_eq!([speeds[1], speeds[3]], [0.0, 0.0]);
+    assert_eq!([speeds[0], speeds[2]], [front / 2.0, front / 2.0]);
+    // Level: C, where the flippers keep their difference and the law drives them alike.
+    let d = feed_lift(&mut seq, &mut t, 0.0, reference, [0.5, 1.0, 0.5, 1.0]);
+    assert_eq!((d.state, d.level_speeds), (State::C, None));
+    // The high-step table has none.
+    let mut high_step = sequence(SequenceConfig::high_step());
+    feed_lift(&mut high_step, &mut t, 0.0, 0.25, [-0.4; 4]);
+    let d = feed_lift(&mut high_step, &mut t, -7.0, reference, [0.8; 4]);
+    assert_eq!((d.state, d.level_speeds), (State::B, None));
+    // A drop seen ahead: the body lifted in B, however pitched, not levelled.
+    let mut drop = sequence(config);
+    feed_lift(&mut drop, &mut t, 0.0, 0.25, [-0.4; 4]);
+    drop.expect_drop(ns(t), 1.0 + 0.13 * t, 0.5);
+    let d = feed_lift(&mut drop, &mut t, -7.0, reference, [0.8; 4]);
+    assert_eq!((d.state, d.level_speeds), (State::B, None));
+}
+
+/// A rear climb in B stops levelling while it turns the rear flippers.
+#[test]
+fn levelling_waits_while_a_rear_climb_turns_the_rear_flippers() {
+    let mut config = SequenceConfig::high_step();
+    let climb = config.rear_climb.expect("the high-step preset climbs in B");
+    config.levelling = SequenceConfig::thesis_step().levelling;
+    let reference = config.states.b.lift;
+    let mut seq = sequence(config);
+    let mut t = 0.0;
+    feed_angles(&mut seq, &mut t, 0.0, 0.0, -0.4, -0.4);
+    feed_angles(&mut seq, &mut t, -6.0, 1.0, 0.9, 0.9);
+    feed_angles(&mut seq, &mut t, -6.0, 1.0 + climb.after_m - 0.01, 0.9, 0.9);
+    let d = seq.decision();
+    assert_eq!((d.state, d.rear_angle), (State::B, None));
+    assert!(d.level_speeds.is_some(), "lifted to {reference}: levelling");
+    feed_angles(&mut seq, &mut t, -6.0, 1.0 + climb.after_m + 0.01, 0.9, 0.9);
+    let d = seq.decision();
+    assert!(d.rear_angle.is_some());
+    assert_eq!(d.level_speeds, None);
+}
+
 #[test]
 fn a_bad_rear_climb_is_refused_naming_the_field() {
     let limits = *ProcessModel::rosi(Layout::Single).kinematics().limits();
@@ -708,6 +818,16 @@ fn bad_creep_and_descent_settings_are_rejected_naming_the_field() {
     });
     let e = c.validate("sequence").unwrap_err().to_string();
     assert!(e.contains("sequence.states.C.creep.speed"), "{e}");
+    for (gain, within, field) in [
+        (0.0, 0.1, "levelling.gain"),
+        (f64::NAN, 0.1, "levelling.gain"),
+        (1.0, -0.1, "levelling.within"),
+    ] {
+        let mut c = SequenceConfig::thesis_step();
+        c.levelling = Some(rosi_pfc::Levelling { gain, within });
+        let e = c.validate("sequence").unwrap_err().to_string();
+        assert!(e.contains(&format!("sequence.{field}")), "{e}");
+    }
 }
 
 /// A sequence on the rail table level in A for 0.5 s, flippers up (-0.3 rad): it, the time

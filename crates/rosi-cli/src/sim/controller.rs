@@ -149,6 +149,9 @@ pub struct ControllerCore {
     max_flipper_speed: f64,
     /// Whether the last period drove the rear flippers to a rear climb's angle.
     rear_climbing: bool,
+    /// Whether the last period turned front and rear flippers apart (a rear climb or
+    /// levelling), which the lift law's model does not follow.
+    flippers_apart: bool,
     raising_tip_feedforward: bool,
     /// The table choice from the laser, with `[choice]`.
     choice: Option<LaserTableChoice>,
@@ -194,6 +197,7 @@ impl ControllerCore {
                 .fold(f64::INFINITY, f64::min),
             max_flipper_speed: config.pfc.max_speed,
             rear_climbing: false,
+            flippers_apart: false,
             raising_tip_feedforward: config.drive.raising_tip_feedforward,
             model,
             mission,
@@ -285,16 +289,18 @@ impl ControllerCore {
             },
         );
         // While the rear flippers turn on their own (climbing or rejoining, and once more
-        // after), the law's model, which moves all four by its input, restarts from the
-        // measured angles every period.
+        // after), and while levelling turns front and rear apart, the law's model, which moves
+        // all four by its input, restarts from the measured angles every period.
         let rear_climbing = decision.rear_angle.is_some();
         if rear_climbing && !self.rear_climbing {
             self.log.rear_climbs.push(input.now_ns);
         }
-        if rear_climbing || self.rear_climbing {
+        let apart = rear_climbing || decision.level_speeds.is_some();
+        if apart || self.flippers_apart {
             self.law.reset();
         }
         self.rear_climbing = rear_climbing;
+        self.flippers_apart = apart;
         let (mut speeds, reference, predicted) = match decision.flippers {
             FlipperAction::Track(p) => {
                 let step =
@@ -313,6 +319,12 @@ impl ControllerCore {
             }
             FlipperAction::Hold => ([0.0; 4], f64::NAN, f64::NAN),
         };
+        if let Some(level) = decision.level_speeds {
+            let limit = self.max_flipper_speed;
+            for (speed, extra) in speeds.iter_mut().zip(level) {
+                *speed = (*speed + extra).clamp(-limit, limit);
+            }
+        }
         // The law's speed of the front flippers, which the rear ones follow as they rejoin.
         let front_speed =
             (speeds[ModuleId::FrontRight.index()] + speeds[ModuleId::FrontLeft.index()]) / 2.0;
