@@ -390,14 +390,15 @@ fn a_rail_too_high_for_its_table_is_refused_and_the_robot_stops_before_it() {
     assert!(number(&report, "min_clearance_m") > 0.3, "{report}");
 }
 
-/// `--preset auto` on steps higher than the step table was made for: a 0.26 m step (seed 0 of
-/// the sweep: 0.127 m/s, friction 0.61), on whose face the step table without its levelling
-/// leaves the robot nose up, untouched but stuck, is climbed with the high-step table chosen
-/// from the laser: its rear climb begins in B, the rear flippers then rejoin the front ones,
-/// and the body levels for C and D. The step table's levelling climbs it too. A 0.30 m step,
-/// above the high-step table's 0.28 m, is refused before it.
+/// `--preset auto` on steps higher than the step table was first made for: a 0.26 m step
+/// (seed 0 of the sweep: 0.127 m/s, friction 0.61), on whose face the step table without its
+/// levelling leaves the robot nose up, untouched but stuck. Chosen from the laser, the step
+/// table levels the body and climbs it. With the step table's limit at the 0.22 m it had
+/// before the levelling, the high-step table is chosen, and climbs it too: its rear climb
+/// begins in B, the rear flippers then rejoin the front ones, and the body levels for C and
+/// D. A 0.30 m step, above both tables' 0.28 m, is refused before it.
 #[test]
-fn a_step_too_high_for_the_step_table_is_climbed_with_the_high_step_table() {
+fn a_high_step_is_climbed_with_the_table_chosen_from_the_laser() {
     use rosi_cli::live::Preset;
     let base = RunConfig {
         height: Some(0.26),
@@ -408,23 +409,29 @@ fn a_step_too_high_for_the_step_table_is_climbed_with_the_high_step_table() {
     assert_eq!(failed["success"], Value::Bool(false), "{failed}");
     assert!(failed["first_contact_s"].is_null(), "{failed}");
     assert_eq!(states_of(&failed), ["B"], "left nose up: {failed}");
-    let levelled = RunConfig {
-        config: Some(Preset::Step.config()),
-        ..varied.clone()
+    let chosen = |choosing: Config| {
+        let (report, _) = report_of(&RunConfig {
+            config: Some(choosing),
+            ..varied.clone()
+        });
+        assert_crossed(&report);
+        let tables = report["tables"].as_array().expect("table changes");
+        assert!(
+            (number(&tables[0]["obstacle"], "height_m") - 0.26).abs() < 0.01,
+            "{report}"
+        );
+        (tables[0]["table"].clone(), report)
     };
-    assert_crossed(&report_of(&levelled).0);
-    let auto = RunConfig {
-        config: Some(Preset::Auto.config()),
-        ..varied
-    };
-    let (report, _) = report_of(&auto);
-    assert_crossed(&report);
-    let tables = report["tables"].as_array().expect("table changes");
-    assert_eq!(tables[0]["table"], "high-step", "{report}");
-    assert!(
-        (number(&tables[0]["obstacle"], "height_m") - 0.26).abs() < 0.01,
-        "{report}"
-    );
+    let (table, _) = chosen(Preset::Auto.config());
+    assert_eq!(table, "step");
+    let mut old_limit = Preset::Auto.config();
+    old_limit
+        .choice
+        .as_mut()
+        .expect("auto chooses from the laser")
+        .max_step_m = 0.22;
+    let (table, report) = chosen(old_limit);
+    assert_eq!(table, "high-step", "{report}");
     let timeline = report["timeline"].as_array().expect("a timeline");
     let (b, c) = (number(&timeline[0], "t_s"), number(&timeline[1], "t_s"));
     assert_eq!(

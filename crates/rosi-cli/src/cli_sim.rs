@@ -84,11 +84,11 @@ pub enum PresetArg {
     Step,
     /// The 0.18 m AS68 rail's table.
     Rail,
-    /// The table for steps of 0.22-0.28 m: the step's with the rear flippers turned to climb
-    /// the face.
+    /// The table made for steps of 0.22-0.28 m: the step's with the rear flippers turned to
+    /// climb the face, without its levelling (`auto` chooses the step's for those now).
     HighStep,
-    /// The step's, the high step's, the rail's or the drop's table, chosen from the 2D laser's
-    /// profile of the obstacle ahead (the rail's until then).
+    /// The step's (up to 0.28 m), the rail's or the drop's table, chosen from the 2D laser's
+    /// profile of the obstacle ahead (the rail's until then); a higher obstacle is refused.
     Auto,
 }
 

@@ -351,7 +351,7 @@ mod tests {
             "{again:?}"
         );
         assert_eq!(c.chosen(), None);
-        // A step of 0.215 m is within what the step table is made for (0.22 m).
+        // A step of 0.275 m is within what the step table is made for (0.28 m).
         let mut c = choice();
         for _ in 0..5 {
             c.update(
@@ -359,15 +359,17 @@ mod tests {
                 Some(Sighting {
                     class: ObstacleClass::Step,
                     distance: 1.0,
-                    height: 0.215,
+                    height: 0.275,
                 }),
             );
         }
         assert_eq!(c.chosen(), Some(ObstacleClass::Step));
     }
 
-    /// A step whose sightings' mean is above the step table's limit gets the high-step table
-    /// up to its own limit (the sightings themselves are steps), and is refused above it.
+    /// With the step table's limit below the high step's (0.22 m here; by default both are
+    /// 0.28 m and no step gets the high-step table), a step whose sightings' mean is above the
+    /// step table's limit gets the high-step table up to its own limit (the sightings
+    /// themselves are steps), and is refused above it.
     #[test]
     fn a_step_above_the_step_tables_limit_is_a_high_step_up_to_its_own() {
         let step = |height| {
@@ -377,7 +379,18 @@ mod tests {
                 height,
             })
         };
-        let config = ChoiceConfig::default();
+        let config = ChoiceConfig {
+            max_step_m: 0.22,
+            ..ChoiceConfig::default()
+        };
+        let choice = || TableChoice::new(SequenceConfig::thesis_rail(), config.clone()).unwrap();
+        let mut by_default =
+            TableChoice::new(SequenceConfig::thesis_rail(), ChoiceConfig::default()).unwrap();
+        let last = [0.26; 5].map(|h| by_default.update(State::A, step(h)))[4];
+        assert!(
+            matches!(last, Some(TableChange::Chose(s)) if s.class == ObstacleClass::Step),
+            "{last:?}"
+        );
         for (heights, want) in [
             (
                 [0.22, 0.22, 0.23, 0.22, 0.22],
@@ -415,7 +428,7 @@ mod tests {
         // With the high step's limit at the step's, a higher step is refused at the step's.
         let none = ChoiceConfig {
             max_high_step_m: config.max_step_m,
-            ..ChoiceConfig::default()
+            ..config.clone()
         };
         let mut c = TableChoice::new(SequenceConfig::thesis_rail(), none).unwrap();
         let last = (0..5)

@@ -509,10 +509,13 @@ impl SequenceConfig {
         Self::preset(RAIL_PRESET)
     }
 
-    /// A step higher than the step task is made for (beyond the thesis; 0.22-0.28 m): the
+    /// A step higher than the step task was made for (beyond the thesis; 0.22-0.28 m): the
     /// step table with the rail's rear climb ([`RearClimb`]) begun in B, which turns the rear
     /// flippers, left against the step's face while the nose is still up, so that the rear
-    /// climbs it, and then turns them back to the front ones.
+    /// climbs it, and then turns them back to the front ones. Without levelling
+    /// ([`Levelling`]). The step table's levelling, since, climbs these steps as well at the
+    /// varied friction and better at low friction, and `--preset auto` no longer chooses
+    /// this table by default ([`ChoiceConfig::max_step_m`]).
     pub fn high_step() -> Self {
         Self::preset(HIGH_STEP_PRESET)
     }
@@ -689,8 +692,16 @@ pub struct ChoiceConfig {
     /// Sightings of one kind in a row that decide. Default 5 (half a second of a 10 Hz laser).
     #[serde(default = "default_agree")]
     pub agree: u32,
-    /// The highest step the step table is made for, m: a step the sightings put higher is
-    /// refused (the robot stops before it). Default 0.22, and `max_rail_m` 0.24: with
+    /// The highest step the step table is made for, m: a step the sightings put higher gets
+    /// the high-step table up to `max_high_step_m`, and is refused (the robot stops before
+    /// it) above. Default 0.28 (since 2026-12-24, session 32), as `max_high_step_m`, so that
+    /// no step gets the high-step table: with its levelling ([`Levelling`]) the step table
+    /// clears more. `rosi-cli sim --scenario step --height H --sweep 40`: 0.24, 0.26, 0.28
+    /// and 0.30 m 40 of 40 each with either flipper drive, the chassis at the least 3.5, 3.5,
+    /// 3.2 and 2.4 cm from the step (the high-step table 40, 40, 40 and 39; 3.6, 3.6 and
+    /// 3.8 cm at 0.24-0.28 m), and at friction 0.4 0.24 m 40 (the high-step table none);
+    /// `--sweep 20` at 0.31, 0.32 and 0.34 m 20, 16 and 16, the rule below giving 0.34 m.
+    /// Before the levelling it was 0.22, and `max_rail_m` 0.24: with
     /// `rosi-cli sim --sweep 20 --height H` (speed, friction and IMU varied; 2026-12-18,
     /// session 14) each table clears 20 of 20 there, the chassis at the least 3.5 cm (step)
     /// and 2.0 cm (rail) from the obstacle. Steps: 0.20 m 20 (2.9 cm), 0.22 m 20 (3.5 cm),
@@ -707,7 +718,8 @@ pub struct ChoiceConfig {
     pub max_step_m: f64,
     /// The highest step the high-step table is made for, m: a step above `max_step_m` and
     /// at most this high gets that table ([`SequenceConfig::high_step`]), a higher one is
-    /// refused. Default 0.28, by the rule of `max_step_m` kept with its margin: with
+    /// refused. Default 0.28, by the rule of `max_step_m` kept with its margin (with the
+    /// default `max_step_m`, also 0.28, the high-step table is chosen for no step): with
     /// `rosi-cli sim --scenario step --sweep 20 --height H` and the high-step table
     /// (2026-12-24, session 29), 0.24-0.30 m 20 of 20, the chassis at the least 3.3 cm from
     /// the step (3.9 cm at 0.28 m), 0.31 m 19, 0.32 m 17, 0.34 m 15; over 40 runs 0.28 m 40
@@ -754,7 +766,7 @@ fn default_agree() -> u32 {
     5
 }
 fn default_max_step() -> f64 {
-    0.22
+    0.28
 }
 fn default_max_high_step() -> f64 {
     0.28

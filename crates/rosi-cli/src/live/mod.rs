@@ -45,10 +45,11 @@ pub enum Preset {
     Step,
     /// The thesis' AS68 rail (Table 5.4), default speed [`RAIL_SPEED`].
     Rail,
-    /// A step of 0.22-0.28 m, higher than the thesis' table is made for
+    /// A step of 0.22-0.28 m, higher than the thesis' table was made for
     /// ([`SequenceConfig::high_step`]), default speed [`STEP_SPEED`].
     HighStep,
-    /// The step, the high-step, the rail or the drop table, chosen from the 2D laser's profile
+    /// The step, the rail or the drop table (the high-step one with `[choice] max_step_m`
+    /// below `max_high_step_m`), chosen from the 2D laser's profile
     /// of each obstacle as the robot approaches it, the rail table until then
     /// ([`Config::choosing`]); default speed [`STEP_SPEED`], the slower, since the obstacle is
     /// not known when the run starts.
