@@ -204,6 +204,16 @@ fn a_step_at_low_friction_is_crossed_with_stiff_flippers_by_levelling_the_body_i
     let outcome = run(&levelled, &mut |_| {}).expect("the run is carried out");
     let report: Value = serde_json::from_str(&outcome.report.to_json()).expect("JSON");
     assert_crossed(&report);
+    // The levelling began once in B (the lift near its reference), before C.
+    let began = report["levellings_s"].as_array().expect("a levelling");
+    assert_eq!(began.len(), 1, "{report}");
+    let at = began[0].as_f64().expect("a time");
+    let timeline = report["timeline"].as_array().expect("a timeline");
+    assert_eq!(timeline[1]["to"], "C", "{report}");
+    assert!(
+        number(&timeline[0], "t_s") < at && at < number(&timeline[1], "t_s"),
+        "{report}"
+    );
     let c = outcome
         .samples
         .iter()
@@ -220,6 +230,7 @@ fn a_step_at_low_friction_is_crossed_with_stiff_flippers_by_levelling_the_body_i
     let failed = report_with_step_table(&levelled, |t| t.levelling = None);
     assert_eq!(failed["success"], Value::Bool(false), "{failed}");
     assert_eq!(states_of(&failed), ["B"], "left nose up: {failed}");
+    assert!(failed.get("levellings_s").is_none(), "{failed}");
 }
 
 /// Oily rails of `sim --scenario rail --friction 0.3 --sweep 100` (seed 3: 0.196 m at

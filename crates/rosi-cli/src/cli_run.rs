@@ -105,12 +105,13 @@ pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
     println!("{}", summary.driver);
     println!(
         "controller: {} periods, {} held for telemetry, {} overruns, {} step errors, {} transitions, \
-         {} rear climbs",
+         {} levellings, {} rear climbs",
         c.periods,
         c.held,
         c.overruns,
         summary.log.step_errors,
         summary.log.transitions.len(),
+        summary.log.levellings.len(),
         summary.log.rear_climbs.len()
     );
     for record in &summary.log.tables {

@@ -107,6 +107,11 @@ impl FreeRunning {
         self.core.rear_climbs()
     }
 
+    /// When each levelling of the body so far began, ns (monotonic clock), oldest first.
+    pub fn levellings(&self) -> &[u64] {
+        self.core.levellings()
+    }
+
     /// The controller's log so far.
     pub fn log(&self) -> ControllerLog {
         self.core.log()
@@ -137,6 +142,7 @@ pub fn run_node(
     let mut scans_in = ScanInput::new(bus, controller.reads_laser())?;
     let mut tables_logged = 0;
     let mut climbs_logged = 0;
+    let mut levellings_logged = 0;
     let mut flippers_out = bus.publisher::<FlipperCommand>()?;
     let mut traction_out = bus.publisher::<TractionCommand>()?;
     let mut status_out = bus.publisher::<ControllerStatus>()?;
@@ -162,6 +168,10 @@ pub fn run_node(
         if controller.rear_climbs().len() > climbs_logged {
             climbs_logged = controller.rear_climbs().len();
             log::info!("rear climb: the rear flippers turn to the table's rear_climb angle");
+        }
+        if controller.levellings().len() > levellings_logged {
+            levellings_logged = controller.levellings().len();
+            log::info!("levelling: front and rear flippers turn apart to level the body in B");
         }
         stats.periods += 1;
         let header = Header::at(now_ns);

@@ -131,6 +131,8 @@ pub struct ControllerLog {
     pub tables: Vec<TableRecord>,
     /// When a rear climb began (the table's `rear_climb`), ns.
     pub rear_climbs: Vec<u64>,
+    /// When the body's levelling in B began (the table's `levelling`), ns.
+    pub levellings: Vec<u64>,
     /// Laser scans on the approach (state A) the table choice could not profile (with
     /// `[choice]`).
     pub unreadable_scans: u64,
@@ -149,6 +151,8 @@ pub struct ControllerCore {
     max_flipper_speed: f64,
     /// Whether the last period drove the rear flippers to a rear climb's angle.
     rear_climbing: bool,
+    /// Whether the last period levelled the body.
+    levelling: bool,
     /// Whether the last period turned front and rear flippers apart (a rear climb or
     /// levelling), which the lift law's model does not follow.
     flippers_apart: bool,
@@ -197,6 +201,7 @@ impl ControllerCore {
                 .fold(f64::INFINITY, f64::min),
             max_flipper_speed: config.pfc.max_speed,
             rear_climbing: false,
+            levelling: false,
             flippers_apart: false,
             raising_tip_feedforward: config.drive.raising_tip_feedforward,
             model,
@@ -226,6 +231,11 @@ impl ControllerCore {
     /// When each rear climb so far began, ns, oldest first.
     pub fn rear_climbs(&self) -> &[u64] {
         &self.log.rear_climbs
+    }
+
+    /// When each levelling of the body so far began, ns, oldest first.
+    pub fn levellings(&self) -> &[u64] {
+        &self.log.levellings
     }
 
     /// One control period.
@@ -295,7 +305,12 @@ impl ControllerCore {
         if rear_climbing && !self.rear_climbing {
             self.log.rear_climbs.push(input.now_ns);
         }
-        let apart = rear_climbing || decision.level_speeds.is_some();
+        let levelling = decision.level_speeds.is_some();
+        if levelling && !self.levelling {
+            self.log.levellings.push(input.now_ns);
+        }
+        self.levelling = levelling;
+        let apart = rear_climbing || levelling;
         if apart || self.flippers_apart {
             self.law.reset();
         }

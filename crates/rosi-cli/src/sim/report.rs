@@ -301,6 +301,7 @@ impl Evaluator {
             timeline: log.transitions.iter().map(TimelineEntry::from).collect(),
             tables: log.tables.iter().map(TableEntry::from).collect(),
             rear_climbs_s: log.rear_climbs.iter().map(|&ns| secs(ns)).collect(),
+            levellings_s: log.levellings.iter().map(|&ns| secs(ns)).collect(),
             unreadable_scans: log.unreadable_scans,
             max_abs_pitch_deg: self.max_pitch.to_degrees(),
             max_abs_roll_deg: self.max_roll.to_degrees(),
@@ -570,6 +571,9 @@ pub struct Report {
     /// When the rear flippers began a rear climb (`rear_climb` of the table), s.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub rear_climbs_s: Vec<f64>,
+    /// When the body's levelling in B began (`levelling` of the table), s.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub levellings_s: Vec<f64>,
     /// Laser scans on the approach (state A) the table choice could not profile
     /// (`--preset auto`).
     #[serde(skip_serializing_if = "is_zero")]
@@ -642,13 +646,14 @@ impl Report {
             out += &format!(", {} at {:.2} s ({})", e.to, e.t_s, e.cause);
         }
         out += "\n";
-        if !self.rear_climbs_s.is_empty() {
-            let at: Vec<String> = self
-                .rear_climbs_s
-                .iter()
-                .map(|t| format!("{t:.2} s"))
-                .collect();
-            out += &format!("  rear climb at {}\n", at.join(", "));
+        for (what, times) in [
+            ("levelling", &self.levellings_s),
+            ("rear climb", &self.rear_climbs_s),
+        ] {
+            if !times.is_empty() {
+                let at: Vec<String> = times.iter().map(|t| format!("{t:.2} s")).collect();
+                out += &format!("  {what} at {}\n", at.join(", "));
+            }
         }
         if !self.tables.is_empty() {
             let tables: Vec<String> = self.tables.iter().map(ToString::to_string).collect();
