@@ -35,8 +35,8 @@
 //!
 //! so the tables are shipped unchanged in this definition ([`SequenceConfig::thesis_step`],
 //! [`SequenceConfig::thesis_rail`], `presets/*.toml`; beyond them the presets add the creep,
-//! the rail's earliest descent, both presets' latest descent and the rail's rear climb of
-//! [`sequence`]). In the paired layout the second output is the body pitch relative to the
+//! the rail's earliest descent, both presets' latest descent and levelling in B, and the
+//! rail's rear climb of [`sequence`]). In the paired layout the second output is the body pitch relative to the
 //! tip plane, REP 103 (positive nose down), as [`rosi_kinematics::Mobility::pitch`].
 //!
 //! # Use from a node, every 0.05 s
