@@ -311,15 +311,14 @@ pub struct Sequence {
     state: State,
     /// A candidate transition and the time its condition started to hold.
     pending: Option<(State, u64)>,
-    /// Whether the lift has come within the creep's `within` of the reference since the state
-    /// began.
-    lifted: bool,
+    /// The nearest the measured lift has come to the state's reference since the state began,
+    /// m (infinite before a finite lift): the creep ends, and levelling may begin, within
+    /// their `within` of it.
+    closest: f64,
     /// The edge of the obstacle being negotiated, from its A to B.
     edge: Option<Edge>,
     /// The rear climb's phase in this B and C.
     rear: RearPhase,
-    /// Whether B's lift has come within `levelling.within` of its reference in this B.
-    level_due: bool,
     /// The levelling speeds of the last update ([`Decision::level_speeds`]).
     level_speeds: Option<[f64; 4]>,
     transitions: Vec<Transition>,
@@ -340,10 +339,9 @@ impl Sequence {
                 .map(|id| geometry.flipper_floor_angle(id).unwrap_or(f64::INFINITY)),
             state: State::A,
             pending: None,
-            lifted: false,
+            closest: f64::INFINITY,
             edge: None,
             rear: RearPhase::Follow,
-            level_due: false,
             level_speeds: None,
             transitions: Vec::new(),
         })
@@ -425,7 +423,7 @@ impl Sequence {
             state: self.state,
             flippers,
             traction_allowed: self.state != State::Fault,
-            speed_limit: creep.filter(|_| !self.lifted).map(|c| c.speed),
+            speed_limit: creep.filter(|c| self.closest > c.within).map(|c| c.speed),
             rear_angle: match (self.rear, self.config.rear_climb) {
                 (RearPhase::Climb, Some(c)) => Some(c.angle_deg.to_radians()),
                 (RearPhase::Rejoin(front), _) => Some(front),
@@ -474,11 +472,8 @@ impl Sequence {
             }
             None => self.pending = None,
         }
-        if let Some(p) = self.params()
-            && p.creep
-                .is_some_and(|c| (p.lift - input.lift).abs() <= c.within)
-        {
-            self.lifted = true;
+        if let Some(p) = self.params() {
+            self.closest = self.closest.min((p.lift - input.lift).abs());
         }
         self.rear = self.next_rear(input);
         self.level_speeds = self.next_level_speeds(input);
@@ -488,14 +483,13 @@ impl Sequence {
     /// The levelling speeds now ([`Levelling`](crate::Levelling)): in B, for an edge the nose
     /// rose at, once the lift has come within `levelling.within` of B's reference, and not
     /// while the rear climb turns the rear flippers.
-    fn next_level_speeds(&mut self, input: &SequenceInput) -> Option<[f64; 4]> {
+    fn next_level_speeds(&self, input: &SequenceInput) -> Option<[f64; 4]> {
         let (Some(l), State::B, Some(Edge::Touched(_))) =
             (self.config.levelling, self.state, self.edge)
         else {
             return None;
         };
-        self.level_due |= (self.config.states.b.lift - input.lift).abs() <= l.within;
-        if !self.level_due || matches!(self.rear, RearPhase::Climb | RearPhase::Rejoin(_)) {
+        if self.closest > l.within || matches!(self.rear, RearPhase::Climb | RearPhase::Rejoin(_)) {
             return None;
         }
         let margin = LEVELLING_LIMIT_MARGIN_DEG.to_radians();
@@ -654,8 +648,7 @@ impl Sequence {
         });
         self.state = to;
         self.pending = None;
-        self.lifted = false;
-        self.level_due = false;
+        self.closest = f64::INFINITY;
         self.level_speeds = None;
         // The rear climb runs on from B into C; it ends with them.
         if !matches!(to, State::B | State::C) {

@@ -153,9 +153,6 @@ pub struct ControllerCore {
     rear_climbing: bool,
     /// Whether the last period levelled the body.
     levelling: bool,
-    /// Whether the last period turned front and rear flippers apart (a rear climb or
-    /// levelling), which the lift law's model does not follow.
-    flippers_apart: bool,
     raising_tip_feedforward: bool,
     /// The table choice from the laser, with `[choice]`.
     choice: Option<LaserTableChoice>,
@@ -202,7 +199,6 @@ impl ControllerCore {
             max_flipper_speed: config.pfc.max_speed,
             rear_climbing: false,
             levelling: false,
-            flippers_apart: false,
             raising_tip_feedforward: config.drive.raising_tip_feedforward,
             model,
             mission,
@@ -309,13 +305,11 @@ impl ControllerCore {
         if levelling && !self.levelling {
             self.log.levellings.push(input.now_ns);
         }
-        self.levelling = levelling;
-        let apart = rear_climbing || levelling;
-        if apart || self.flippers_apart {
+        if rear_climbing || levelling || self.rear_climbing || self.levelling {
             self.law.reset();
         }
         self.rear_climbing = rear_climbing;
-        self.flippers_apart = apart;
+        self.levelling = levelling;
         let (mut speeds, reference, predicted) = match decision.flippers {
             FlipperAction::Track(p) => {
                 let step =
