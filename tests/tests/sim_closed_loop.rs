@@ -92,16 +92,18 @@ fn step_is_climbed_with_qp() {
 }
 
 #[test]
-fn a_rail_of_0_30_m_with_the_stock_tables_is_reported_as_a_failure_with_reasons() {
+fn a_rail_higher_than_the_lifted_chassis_bottom_is_reported_as_a_failure_with_reasons() {
+    // 0.36 m: the rail table's B and C lift (0.86) holds the chassis bottom 0.33 m up. (With
+    // the servo drive a 0.30 m rail is crossed, 0.9 cm clear; 0.32 m touches.)
     let config = RunConfig {
-        height: Some(0.30),
+        height: Some(0.36),
         ..RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc)
     };
     let outcome = run(&config, &mut |_| {}).expect("the run is carried out");
     let report: Value =
         serde_json::from_str(&outcome.report.to_json()).expect("the report is JSON");
     assert_eq!(report["success"], Value::Bool(false), "{report}");
-    assert!(number(&report, "obstacle_height_m") == 0.30, "{report}");
+    assert!(number(&report, "obstacle_height_m") == 0.36, "{report}");
     let failures = report["failures"].as_array().expect("failures");
     assert!(!failures.is_empty(), "{report}");
     assert!(
@@ -159,19 +161,16 @@ fn steps_the_old_contact_test_failed_are_crossed() {
     }
 }
 
-/// Cases of `sim --scenario step --flipper-drive servo --sweep 100` (0.196 m at friction
-/// 0.63, 0.191 m at 0.68) in which the rear flippers' tracks slip on the step's edge: the
-/// robot stays there level on its flippers. Waiting for the nose to drop (the thesis), it is
-/// not 1 m past the step within the 60 s; descending 1.2 m past the edge
-/// (`descend_at_latest_m`) sets the rear wheels on the edge, which they climb. (With the
-/// default motor drive, whose loaded flippers give way, the levelled robot climbs these edges
-/// on its rear flippers; without the latest descent the servo sweep cleared 91 of 100.)
+/// Cases of `sim --scenario step --sweep 100` (0.196 m at friction 0.63, 0.191 m at 0.68) in
+/// which the rear flippers' tracks slip on the step's edge: the robot stays there level on its
+/// flippers. Waiting for the nose to drop (the thesis), it is not 1 m past the step within the
+/// 60 s; descending 1.2 m past the edge (`descend_at_latest_m`) sets the rear wheels on the
+/// edge, which they climb. (With `--flipper-drive motor`, whose loaded flippers give way, the
+/// levelled robot climbs these edges on its rear flippers; without the latest descent the
+/// sweep cleared 91 of 100.)
 #[test]
 fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
-    let base = RunConfig {
-        flipper_drive: rosi_sim::FlipperDrive::Servo,
-        ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
-    };
+    let base = RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc);
     for seed in [3, 8] {
         let varied = sweep::case(&base, seed);
         let (report, _) = report_of(&varied);
@@ -187,7 +186,7 @@ fn a_step_whose_edge_the_rear_tracks_slip_on_is_climbed_on_the_rear_wheels() {
     }
 }
 
-/// The 0.14 m step at friction 0.4 with stiff flippers (`--flipper-drive servo`): with the four
+/// The 0.14 m step at friction 0.4 with stiff flippers (the servo drive): with the four
 /// flippers at one angle the robot, front on the step and rear flippers on the floor, stays
 /// pitched nose up (about 7 deg), its rear flippers' undersides on the edge, and B, which
 /// waits for level, never ends. The step table's levelling turns the rear flippers down and
@@ -198,7 +197,6 @@ fn a_step_at_low_friction_is_crossed_with_stiff_flippers_by_levelling_the_body_i
     use rosi_kinematics::ModuleId;
     let levelled = RunConfig {
         friction: Some(0.4),
-        flipper_drive: rosi_sim::FlipperDrive::Servo,
         ..RunConfig::new(ScenarioKind::Step, ControllerKind::Pfc)
     };
     let outcome = run(&levelled, &mut |_| {}).expect("the run is carried out");
@@ -233,8 +231,8 @@ fn a_step_at_low_friction_is_crossed_with_stiff_flippers_by_levelling_the_body_i
     assert!(failed.get("levellings_s").is_none(), "{failed}");
 }
 
-/// Oily rails of `sim --scenario rail --friction 0.3 --sweep 100` (seed 3: 0.196 m at
-/// 0.098 m/s; seed 9: 0.189 m at 0.097 m/s) on whose near corner the rear flippers' tracks
+/// Oily rails of `sim --scenario rail --friction 0.3 --sweep 100` (seed 5: 0.189 m at
+/// 0.129 m/s; seed 9: 0.189 m at 0.097 m/s) on whose near corner the rear flippers' tracks
 /// slip, at the lift's 60-70 deg. The rail table's rear climb turns them to 25 deg, and they
 /// climb it, with either controller; without it the robot stood at the rail until the latest
 /// descent lowered the chassis onto it.
@@ -245,7 +243,7 @@ fn an_oily_rail_the_rear_tracks_slip_on_is_climbed_with_the_rear_flippers_turned
         .rear_climb
         .take()
         .expect("the rail table has a rear climb");
-    for (seed, controller) in [(3, ControllerKind::Pfc), (9, ControllerKind::Qp)] {
+    for (seed, controller) in [(5, ControllerKind::Pfc), (9, ControllerKind::Qp)] {
         let base = RunConfig {
             friction: Some(0.3),
             ..RunConfig::new(ScenarioKind::Rail, controller)
@@ -276,20 +274,20 @@ fn an_oily_rail_the_rear_tracks_slip_on_is_climbed_with_the_rear_flippers_turned
 }
 
 /// `--preset auto`: the controller chooses the step's or the rail's table from the 2D laser's
-/// profile of the obstacle ahead. Cases of `sim --sweep 100` that the other obstacle's table
-/// fails (checked here too): rail seed 52 (0.198 m) with the step table lowers the chassis onto
-/// the rail; step seed 3 at friction 0.3 (0.196 m; `--friction 0.3`) with the rail table sets
-/// the chassis on the step's edge.
+/// profile of the obstacle ahead. Cases of `sim --friction 0.3 --sweep 100` that the other
+/// obstacle's table fails (checked here too): rail seed 1 (0.176 m) with the step table lowers
+/// the chassis onto the rail; step seed 3 (0.196 m) with the rail table sets the chassis on the
+/// step's edge. (At the varied friction either table crosses both obstacles, 100 of 100.)
 #[test]
 fn the_table_chosen_from_the_laser_crosses_what_the_other_table_fails() {
     use rosi_cli::live::Preset;
     use rosi_sim::RAIL_HEAD_WIDTH;
-    for (scenario, seed, friction, table, wrong) in [
-        (ScenarioKind::Rail, 52, None, "rail", Preset::Step),
-        (ScenarioKind::Step, 3, Some(0.3), "step", Preset::Rail),
+    for (scenario, seed, table, wrong) in [
+        (ScenarioKind::Rail, 1, "rail", Preset::Step),
+        (ScenarioKind::Step, 3, "step", Preset::Rail),
     ] {
         let base = RunConfig {
-            friction,
+            friction: Some(0.3),
             ..RunConfig::new(scenario, ControllerKind::Pfc)
         };
         let varied = sweep::case(&base, seed);

@@ -61,10 +61,10 @@ impl From<ControllerArg> for ControllerKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FlipperDriveArg {
     /// The joint's velocity motor alone: a loaded flipper creeps, up to 0.03 rad/s commanded
-    /// to stop (the README's figures are taken with it).
+    /// to stop.
     Motor,
     /// A geared servo's position loop on top: each flipper held at its commanded speeds
-    /// integrated, without the creep.
+    /// integrated, without the creep (the README's figures are taken with it).
     Servo,
 }
 
@@ -135,7 +135,7 @@ pub struct SimArgs {
     #[arg(long, allow_negative_numbers = true)]
     friction: Option<f64>,
     /// How the simulated flippers follow their speed commands.
-    #[arg(long, value_enum, default_value_t = FlipperDriveArg::Motor)]
+    #[arg(long, value_enum, default_value_t = FlipperDriveArg::Servo)]
     flipper_drive: FlipperDriveArg,
     /// Write the plots (lift.png, control.png, error.png, trajectory.png) and the recorded
     /// control periods (trace.csv) into this directory (one run: not with --sweep).

@@ -18,7 +18,8 @@ fn temp_dir(tag: &str) -> std::path::PathBuf {
 
 #[test]
 fn a_failed_run_prints_its_reasons_and_exits_with_status_1() {
-    let out = rosi_cli(&["sim", "--scenario", "rail", "--height", "0.30", "--json"]);
+    // Higher than the chassis bottom at the rail table's full lift (0.33 m).
+    let out = rosi_cli(&["sim", "--scenario", "rail", "--height", "0.36", "--json"]);
     assert_eq!(out.status.code(), Some(1), "{out:?}");
     let stdout = String::from_utf8(out.stdout).expect("UTF-8");
     assert_eq!(stdout.lines().count(), 1, "one JSON object: {stdout}");
@@ -43,14 +44,14 @@ fn the_flipper_drive_is_chosen_on_the_command_line_and_reported() {
         assert_eq!(out.status.code(), Some(0), "{out:?}");
         String::from_utf8(out.stdout).expect("UTF-8")
     };
-    assert!(json(&[]).contains("\"flipper_drive\":\"motor\""));
-    assert!(json(&["--flipper-drive", "servo"]).contains("\"flipper_drive\":\"servo\""));
+    assert!(json(&[]).contains("\"flipper_drive\":\"servo\""));
+    assert!(json(&["--flipper-drive", "motor"]).contains("\"flipper_drive\":\"motor\""));
     // The summary names the drive only when it is not the default.
     let summary = |args: &[&str]| {
         let out = rosi_cli(&[&["sim", "--scenario", "flat"], args].concat());
         String::from_utf8(out.stdout).expect("UTF-8")
     };
-    assert!(summary(&["--flipper-drive", "servo"]).contains("flipper drive: servo"));
+    assert!(summary(&["--flipper-drive", "motor"]).contains("flipper drive: motor"));
     assert!(!summary(&[]).contains("flipper drive"));
     let out = rosi_cli(&["sim", "--flipper-drive", "stiff"]);
     assert_eq!(out.status.code(), Some(2), "{out:?}");

@@ -357,11 +357,11 @@ pub struct RearClimb {
 /// With the four flippers at one angle, as the lift law sets them, a robot whose front stands
 /// on a step's top and whose rear flippers stand on the floor below is pitched nose up by about
 /// the step's height over the distance between the tips (7 deg on a 0.14 m step), and B, which
-/// waits for level, cannot end. With a stiff flipper drive (`rosi-cli sim --flipper-drive
-/// servo`) it did not: at friction 0.4 no step of the sweep was cleared, the rear flippers'
-/// undersides resting on the edge, a belt slope their tracks slip on. The simulator's default
-/// flipper motors gave way under the load instead, the front pair up and the rear pair down,
-/// and levelled the robot by accident. Levelling does that on purpose: nose up, the front
+/// waits for level, cannot end. With a stiff flipper drive (the simulator's servo, its
+/// default) it did not: at friction 0.4 no step of the sweep was cleared, the rear flippers'
+/// undersides resting on the edge, a belt slope their tracks slip on. The simulator's bare
+/// flipper motors (`rosi-cli sim --flipper-drive motor`) gave way under the load instead, the
+/// front pair up and the rear pair down, and levelled the robot by accident. Levelling does that on purpose: nose up, the front
 /// flippers rise and the rear ones push the rear up, at a differential that leaves the mean
 /// angle, and so the lift, to the law. B then ends level as the thesis has it, the rear
 /// flippers steeper than the front ones, and C and D keep that difference.

@@ -12,13 +12,14 @@ pub const DEFAULT_PHYSICS_RATE_HZ: f64 = 200.0;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum FlipperDrive {
     /// The joint's velocity motor alone: a loaded flipper creeps, up to 0.03 rad/s commanded
-    /// to stop (the crate docs' limits of the model). The default, with which the project's
-    /// closed-loop figures are taken.
-    #[default]
+    /// to stop (the crate docs' limits of the model).
     Motor,
     /// A geared servo's position loop on top: each flipper is held at its commanded speeds
     /// integrated (gain [`SERVO_GAIN`], the held angle at most [`SERVO_LEAD`] from the
-    /// flipper's, so that a stalled arm does not wind it up), and does not creep.
+    /// flipper's, so that a stalled arm does not wind it up), and does not creep. The default
+    /// (since 2026-12-24; the motor's before), with which the project's closed-loop figures
+    /// are taken: a real geared flipper drive holds its angle under load.
+    #[default]
     Servo,
 }
 

@@ -41,10 +41,10 @@
 //! load: with the physics' 2 solver iterations a multibody joint motor does not converge, and
 //! a loaded flipper commanded to stop turns on. On flat ground, the robot standing on its four
 //! tips at 0.30 rad, the front pair creeps up at 0.029 rad/s and the rear pair 0.001 rad/s
-//! (0.015 and 0.0075 rad/s at 4 and 8 iterations; ten times the damping changes nothing). The
-//! closed-loop figures of `rosi-cli sim` include this compliance, which a real geared servo
-//! holding its commanded angle would not have; [`FlipperDrive::Servo`] adds such a servo's
-//! position loop (`rosi-cli sim --flipper-drive servo`).
+//! (0.015 and 0.0075 rad/s at 4 and 8 iterations; ten times the damping changes nothing). A
+//! real geared servo holding its commanded angle would not creep, so the default drive,
+//! [`FlipperDrive::Servo`], adds such a servo's position loop; `rosi-cli sim --flipper-drive
+//! motor` (the default until 2026-12-24) runs the motor alone.
 //!
 //! # Sensors
 //!
