@@ -657,7 +657,9 @@ pub struct DriveConfig {
     /// flipper rate), so a tip on the ground rolls instead of dragging the body back. Without
     /// it, lowering the body past a rail (state D) pulls the robot back at up to
     /// `lift rate x tan(theta)`. A lowering flipper gets none: its tip is then usually on the
-    /// obstacle's edge, not on the ground the correction assumes. Default on.
+    /// obstacle's edge, not on the ground the correction assumes; nor do the rear flippers in
+    /// a rear climb ([`crate::Decision::rear_climbing`]), which turn with a face on the edge.
+    /// Default on.
     pub raising_tip_feedforward: bool,
 }
 

@@ -269,6 +269,12 @@ pub const REAR_REJOIN_TOLERANCE_DEG: f64 = 1.0;
 pub const LEVELLING_LIMIT_MARGIN_DEG: f64 = 3.0;
 
 impl Decision {
+    /// Whether the rear flippers are turning to the rear climb's angle (not rejoining the
+    /// front ones): their load is then on the obstacle's edge, not on the ground at their tips.
+    pub fn rear_climbing(&self) -> bool {
+        self.rear_angle.is_some() && !self.rear_rejoining
+    }
+
     /// The speed, rad/s, that turns a rear flipper now at `angle` (rad) to
     /// [`Decision::rear_angle`]: `REAR_CLIMB_GAIN` times the angle to go, and while it
     /// rejoins the front flippers ([`Decision::rear_rejoining`]) their speed `front_speed`

@@ -356,7 +356,7 @@ impl ControllerCore {
         };
         let limit = self.max_wheel_speed;
         let feedforward = if decision.traction_allowed && self.raising_tip_feedforward {
-            self.raising_tip_feedforward(&angles, &speeds)
+            self.raising_tip_feedforward(&angles, &speeds, decision.rear_climbing())
         } else {
             [0.0; 4]
         };
@@ -377,11 +377,20 @@ impl ControllerCore {
     /// the pivot) turning at `speeds[i]` < 0 (raising), the tip moves forward relative to the
     /// body at `dp_x/dtheta * theta_dot` (eq. 3.13); the track belt must run that much faster
     /// for the tip to roll on the ground, `lambda r_eff` per rad/s as for the body speed.
-    fn raising_tip_feedforward(&self, angles: &FlipperAngles, speeds: &[f64; 4]) -> [f64; 4] {
+    /// While `rear_climbing` ([`Decision::rear_climbing`]) the rear modules get none: their
+    /// flippers turn with a face on the obstacle's edge, and slowing their tracks by a tip
+    /// speed that is not there stalls them on it.
+    fn raising_tip_feedforward(
+        &self,
+        angles: &FlipperAngles,
+        speeds: &[f64; 4],
+        rear_climbing: bool,
+    ) -> [f64; 4] {
         let kinematics = self.model.kinematics();
         ModuleId::ALL.map(|m| {
             let i = m.index();
-            if angles[i] > 0.0 && speeds[i] < 0.0 {
+            let on_edge = rear_climbing && !m.is_front();
+            if angles[i] > 0.0 && speeds[i] < 0.0 && !on_edge {
                 let tip_speed = kinematics.contact_velocity(m, angles[i]).x * speeds[i];
                 self.drive.wheel_speeds(tip_speed, 0.0).right
             } else {
@@ -541,7 +550,8 @@ mod tests {
 
     /// The rail table's rear climb in the controller: in C, from `rear_climb.after_m` past the
     /// edge by the wheel encoders, the rear flippers take the climb's speed toward its angle,
-    /// the front ones the lift law's, and the log says when it began.
+    /// the front ones the lift law's, the tracks no tip feedforward, and the log says when it
+    /// began.
     #[test]
     fn the_rear_climb_turns_the_rear_flippers_and_leaves_the_front_to_the_lift_law() {
         let config = Config::with_sequence(SequenceConfig::thesis_rail());
@@ -594,6 +604,10 @@ mod tests {
             assert_eq!(u[m.index()], expected, "module {}: {u:?}", m.number());
         }
         assert!(u[0] > 0.0, "the front still lowers: {u:?}");
+        // The rear ones raise with their tips down, but their load is on the rail's edge: no
+        // tip feedforward slows their tracks (the lowering front ones get none either).
+        let w = after.wheel_speeds;
+        assert!(equal(w) && w[0] > 0.0, "the tracks drive alike: {w:?}");
         let log = core.log();
         assert_eq!(log.rear_climbs.len(), 1, "{log:?}");
         let began = log.transitions.last().expect("C").at_ns;
