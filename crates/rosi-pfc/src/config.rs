@@ -46,8 +46,14 @@ fn alpha(field: &str, value: f64) -> Result<(), ConfigError> {
     }
 }
 
-fn from_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ConfigError> {
-    Ok(toml::from_str(text)?)
+/// Parses `text` as a `T` and checks it with `validate`: each section's `from_toml_str`.
+fn parse_validated<T: serde::de::DeserializeOwned>(
+    text: &str,
+    validate: impl FnOnce(&T) -> Result<(), ConfigError>,
+) -> Result<T, ConfigError> {
+    let parsed: T = toml::from_str(text)?;
+    validate(&parsed)?;
+    Ok(parsed)
 }
 
 fn read(path: &Path) -> Result<String, ConfigError> {
@@ -118,9 +124,7 @@ impl Default for PfcConfig {
 impl PfcConfig {
     /// Parses and validates a `[pfc]` table given as the whole text.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let c: Self = from_toml(text)?;
-        c.validate("pfc")?;
-        Ok(c)
+        parse_validated(text, |c: &Self| c.validate("pfc"))
     }
 
     /// The horizon in samples.
@@ -231,9 +235,7 @@ impl Default for QpConfig {
 impl QpConfig {
     /// Parses and validates a `[qp]` table given as the whole text.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let c: Self = from_toml(text)?;
-        c.validate("qp")?;
-        Ok(c)
+        parse_validated(text, |c: &Self| c.validate("qp"))
     }
 
     /// Checks every field; `section` prefixes the field names in errors.
@@ -489,9 +491,7 @@ pub const HIGH_STEP_PRESET: &str = include_str!("../presets/high_step.toml");
 impl SequenceConfig {
     /// Parses and validates a sequence table given as the whole text.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let c: Self = from_toml(text)?;
-        c.validate("sequence")?;
-        Ok(c)
+        parse_validated(text, |c: &Self| c.validate("sequence"))
     }
 
     /// Reads and validates a sequence file.
@@ -916,14 +916,14 @@ impl Config {
 
     /// Parses and validates a whole configuration.
     pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
-        let c: Self = from_toml(text)?;
-        c.pfc.validate("pfc")?;
-        c.qp.validate("qp")?;
-        c.sequence.validate("sequence")?;
-        if let Some(choice) = &c.choice {
-            choice.validate("choice")?;
-        }
-        Ok(c)
+        parse_validated(text, |c: &Self| {
+            c.pfc.validate("pfc")?;
+            c.qp.validate("qp")?;
+            c.sequence.validate("sequence")?;
+            c.choice
+                .as_ref()
+                .map_or(Ok(()), |choice| choice.validate("choice"))
+        })
     }
 
     /// Reads and validates a configuration file.
