@@ -560,6 +560,7 @@ fn the_high_step_preset_climbs_in_b_and_then_rejoins_the_front_flippers() {
         (d.state, d.rear_angle, d.rear_rejoining),
         (State::B, Some(target), false)
     );
+    assert!(d.rear_climbing());
     // The front flippers' speed does not move the climbing rear ones.
     assert_eq!(d.rear_speed(target, 0.2, 0.24), Some(0.0));
     let rear_at = 1.0 + climb.after_m + for_m;
@@ -572,6 +573,7 @@ fn the_high_step_preset_climbs_in_b_and_then_rejoins_the_front_flippers() {
         (d.state, d.rear_angle, d.rear_rejoining),
         (State::B, Some(0.95), true)
     );
+    assert!(!d.rear_climbing(), "rejoining");
     assert_eq!(d.rear_speed(target, 0.05, 0.24), Some(0.24));
     let near = d.rear_speed(0.94, 0.05, 0.24).unwrap();
     assert!(
@@ -589,6 +591,7 @@ fn the_high_step_preset_climbs_in_b_and_then_rejoins_the_front_flippers() {
         (d.state, d.rear_angle, d.rear_rejoining),
         (State::B, None, false)
     );
+    assert!(!d.rear_climbing(), "rejoined");
     assert_eq!(d.rear_speed(0.9, 0.05, 0.24), None);
     // Level with the four together: C, and at once D (past the latest descent's 1.2 m).
     feed_angles(&mut seq, &mut t, 0.0, rear_at + 0.3, 0.97, 0.97);
