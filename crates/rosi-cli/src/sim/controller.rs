@@ -149,8 +149,10 @@ pub struct ControllerCore {
     max_wheel_speed: f64,
     /// The lift law's flipper speed limit, rad/s (also the rear climb's).
     max_flipper_speed: f64,
-    /// Whether the last period drove the rear flippers to a rear climb's angle.
-    rear_climbing: bool,
+    /// Whether the last period turned the rear flippers on their own: to the rear climb's
+    /// angle or back to the front ones (`Decision::rear_angle`; not `Decision::rear_climbing`,
+    /// which is the first of the two).
+    rear_apart: bool,
     /// Whether the last period levelled the body.
     levelling: bool,
     raising_tip_feedforward: bool,
@@ -197,7 +199,7 @@ impl ControllerCore {
                 .map(|m| m.wheel_velocity_limit)
                 .fold(f64::INFINITY, f64::min),
             max_flipper_speed: config.pfc.max_speed,
-            rear_climbing: false,
+            rear_apart: false,
             levelling: false,
             raising_tip_feedforward: config.drive.raising_tip_feedforward,
             model,
@@ -297,18 +299,18 @@ impl ControllerCore {
         // While the rear flippers turn on their own (climbing or rejoining, and once more
         // after), and while levelling turns front and rear apart, the law's model, which moves
         // all four by its input, restarts from the measured angles every period.
-        let rear_climbing = decision.rear_angle.is_some();
-        if rear_climbing && !self.rear_climbing {
+        let rear_apart = decision.rear_angle.is_some();
+        if rear_apart && !self.rear_apart {
             self.log.rear_climbs.push(input.now_ns);
         }
         let levelling = decision.level_speeds.is_some();
         if levelling && !self.levelling {
             self.log.levellings.push(input.now_ns);
         }
-        if rear_climbing || levelling || self.rear_climbing || self.levelling {
+        if rear_apart || levelling || self.rear_apart || self.levelling {
             self.law.reset();
         }
-        self.rear_climbing = rear_climbing;
+        self.rear_apart = rear_apart;
         self.levelling = levelling;
         let (mut speeds, reference, predicted) = match decision.flippers {
             FlipperAction::Track(p) => {
