@@ -2,6 +2,9 @@
 
 use std::process::Command;
 
+#[path = "../../../tests/support/signal.rs"]
+mod signal;
+
 fn rosi_cli(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_rosi-cli"))
         .args(args)
@@ -519,16 +522,9 @@ fn a_run_stopped_longer_than_the_bus_timeout_carries_on() {
         child.try_wait().expect("child status").is_none(),
         "the run ended before it could be stopped"
     );
-    let signal = |name: &str| {
-        let status = Command::new("kill")
-            .args([format!("-{name}"), child.id().to_string()])
-            .status()
-            .expect("run kill");
-        assert!(status.success(), "kill -{name}");
-    };
-    signal("STOP");
+    signal::send(child.id(), "STOP");
     std::thread::sleep(std::time::Duration::from_secs(11));
-    signal("CONT");
+    signal::send(child.id(), "CONT");
     let stopped = child.wait_with_output().expect("rosi-cli ends");
     assert_eq!(
         stopped.status.code(),

@@ -30,6 +30,8 @@ const ROSI_CLI: &str = env!("CARGO_BIN_EXE_rosi-cli");
 #[path = "../../../tests/support/peers.rs"]
 mod peers;
 use peers::require;
+#[path = "../../../tests/support/signal.rs"]
+mod signal;
 
 /// The python with cyclonedds, or why there is none.
 fn peer_python() -> Result<PathBuf, String> {
@@ -56,11 +58,7 @@ impl Guarded {
 
     /// Sends SIGINT, as Ctrl-C does (`ip netns exec` execs the program: same pid).
     fn interrupt(&self) {
-        let status = Command::new("kill")
-            .args(["-INT", &self.0.id().to_string()])
-            .status()
-            .expect("run kill");
-        assert!(status.success(), "kill -INT failed");
+        signal::send(self.0.id(), "INT");
     }
 }
 

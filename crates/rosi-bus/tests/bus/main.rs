@@ -11,4 +11,6 @@ mod peer;
 mod queue;
 #[path = "../../src/bin/rosi-bus-peer/scenario.rs"]
 mod scenario;
+#[path = "../../../../tests/support/signal.rs"]
+mod signal;
 mod two_process;

@@ -50,11 +50,7 @@ impl Peer {
 
     /// Sends the peer `signal` (a `kill` name: `STOP`, `CONT`, ...).
     pub fn signal(&self, signal: &str) {
-        let status = Command::new("kill")
-            .args([format!("-{signal}"), self.child.id().to_string()])
-            .status()
-            .expect("run kill");
-        assert!(status.success(), "kill -{signal} failed");
+        crate::signal::send(self.child.id(), signal);
     }
 
     /// Kills the peer with SIGKILL (no clean-up runs) and reaps it.
