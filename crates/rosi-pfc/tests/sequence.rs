@@ -8,7 +8,7 @@ mod common;
 use common::{DT, Noise, Plant};
 use rosi_kinematics::{FlipperAngles, RobotGeometry};
 use rosi_pfc::{
-    Cause, FaultCause, FlipperAction, Layout, Pfc, PfcConfig, ProcessModel, Sequence,
+    Cause, Decision, FaultCause, FlipperAction, Layout, Pfc, PfcConfig, ProcessModel, Sequence,
     SequenceConfig, SequenceInput, Setpoint, State,
 };
 
@@ -137,20 +137,47 @@ fn one_degree_of_pitch_noise_does_not_change_the_state() {
     assert!(level_noise(raw, -0.4, 120.0) > 0);
 }
 
-/// Feeds `seq` a constant `pitch_deg` and flipper `angles` for `seconds`, from `*t` on.
-fn feed(seq: &mut Sequence, t: &mut f64, pitch_deg: f64, angles: FlipperAngles, seconds: f64) {
-    for _ in 0..(seconds / DT) as usize {
+/// A valid input stamped `t` (s): pitch `pitch_deg` (REP 103), flipper `angles` (rad, module
+/// order), `lift` (m; NaN where the test does not use it) and `travelled` (m).
+fn input(
+    t: f64,
+    pitch_deg: f64,
+    angles: FlipperAngles,
+    lift: f64,
+    travelled: f64,
+) -> SequenceInput {
+    SequenceInput {
+        stamp_ns: ns(t),
+        pitch: pitch_deg.to_radians(),
+        angles,
+        valid: true,
+        lift,
+        travelled,
+    }
+}
+
+/// Advances `*t` by `periods` control periods, feeding `seq` at each the input `make(seq, t)`
+/// gives (the sequence as it is before the update, the period's time); returns the last
+/// decision.
+fn feed_with(
+    seq: &mut Sequence,
+    t: &mut f64,
+    periods: usize,
+    make: impl Fn(&Sequence, f64) -> SequenceInput,
+) -> Decision {
+    for _ in 0..periods {
         *t += DT;
-        let input = SequenceInput {
-            stamp_ns: ns(*t),
-            pitch: pitch_deg.to_radians(),
-            angles,
-            valid: true,
-            lift: f64::NAN,
-            travelled: 0.0,
-        };
+        let input = make(seq, *t);
         seq.update(ns(*t), &input);
     }
+    seq.decision()
+}
+
+/// Feeds `seq` a constant `pitch_deg` and flipper `angles` for `seconds`, from `*t` on.
+fn feed(seq: &mut Sequence, t: &mut f64, pitch_deg: f64, angles: FlipperAngles, seconds: f64) {
+    feed_with(seq, t, (seconds / DT) as usize, |_, t| {
+        input(t, pitch_deg, angles, f64::NAN, 0.0)
+    });
 }
 
 #[test]
@@ -351,25 +378,13 @@ fn data_exactly_three_periods_old_is_not_stale() {
     assert_eq!(seq.update(now, &input).state, State::A);
 }
 
-/// Feeds the rail preset `pitch_deg` with flippers down (`angle` rad), lift `lift` and distance
-/// `travelled` for `seconds`, starting at `*t`.
+/// Feeds ten periods of `pitch_deg`, lift `lift` (m) and distance `travelled` (m), starting at
+/// `*t`, the flippers raised (-0.3 rad) in A and down (1 rad) after it.
 fn feed_rail(seq: &mut Sequence, t: &mut f64, pitch_deg: f64, lift: f64, travelled: f64) {
-    let mut last = None;
-    for _ in 0..10 {
-        *t += DT;
-        last = Some(seq.update(
-            ns(*t),
-            &SequenceInput {
-                stamp_ns: ns(*t),
-                pitch: pitch_deg.to_radians(),
-                angles: FlipperAngles::repeat(if seq.state() == State::A { -0.3 } else { 1.0 }),
-                valid: true,
-                lift,
-                travelled,
-            },
-        ));
-    }
-    assert!(last.is_some());
+    feed_with(seq, t, 10, |seq, t| {
+        let angle = if seq.state() == State::A { -0.3 } else { 1.0 };
+        input(t, pitch_deg, FlipperAngles::repeat(angle), lift, travelled)
+    });
 }
 
 #[test]
@@ -516,21 +531,10 @@ fn feed_angles(
     front: f64,
     rear: f64,
 ) {
-    for _ in 0..10 {
-        *t += DT;
-        let lift = seq.config().states.b.lift;
-        seq.update(
-            ns(*t),
-            &SequenceInput {
-                stamp_ns: ns(*t),
-                pitch: pitch_deg.to_radians(),
-                angles: FlipperAngles::from([front, rear, front, rear]),
-                valid: true,
-                lift,
-                travelled,
-            },
-        );
-    }
+    let angles = FlipperAngles::from([front, rear, front, rear]);
+    feed_with(seq, t, 10, |seq, t| {
+        input(t, pitch_deg, angles, seq.config().states.b.lift, travelled)
+    });
 }
 
 /// The high-step preset's rear climb: it begins in B (`in_b`), where the robot on a step too
@@ -621,22 +625,11 @@ fn feed_lift(
     pitch_deg: f64,
     lift: f64,
     angles: [f64; 4],
-) -> rosi_pfc::Decision {
-    for _ in 0..10 {
-        *t += DT;
-        seq.update(
-            ns(*t),
-            &SequenceInput {
-                stamp_ns: ns(*t),
-                pitch: pitch_deg.to_radians(),
-                angles: FlipperAngles::from(angles),
-                valid: true,
-                lift,
-                travelled: 1.0 + 0.13 * *t,
-            },
-        );
-    }
-    seq.decision()
+) -> Decision {
+    let angles = FlipperAngles::from(angles);
+    feed_with(seq, t, 10, |_, t| {
+        input(t, pitch_deg, angles, lift, 1.0 + 0.13 * t)
+    })
 }
 
 /// Levelling, the step preset's: in B, once the lift has come within `within` of B's
