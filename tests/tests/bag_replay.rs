@@ -160,14 +160,36 @@ fn a_bag_without_an_index_or_with_a_damaged_one_replays_the_same() {
     let damaged = dir.path().join("damaged-index.mcap");
     std::fs::write(&damaged, &bytes).unwrap();
     assert!(Bag::open(&damaged).unwrap().index().is_err());
-    let ticks = Bag::open(&bag.path).unwrap().info().unwrap();
-    for path in [path, damaged] {
+    // The summary intact, but the first log time of every message index (the clock's too)
+    // u64::MAX ns: paced in real time, the replay had waited 584 years for that tick.
+    let mut bytes = std::fs::read(&bag.path).unwrap();
+    let mut at = 8;
+    while at + 9 <= bytes.len() - 8 {
+        let length = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        // A message index: opcode 0x07, then the channel id (u16), the entries' byte count
+        // (u32) and the entries (log time, offset), u64 each.
+        if bytes[at] == 0x07 && length >= 6 + 16 {
+            let first = at + 9 + 6;
+            bytes[first..first + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+        }
+        at += 9 + length;
+    }
+    let wrong_times = dir.path().join("wrong-times.mcap");
+    std::fs::write(&wrong_times, &bytes).unwrap();
+    assert!(Bag::open(&wrong_times).unwrap().index().is_err());
+    let info = Bag::open(&bag.path).unwrap().info().unwrap();
+    let clock = info.topic("/clock").unwrap();
+    for path in [path, damaged, wrong_times] {
         let report = replay(&ReplayOptions {
             compare: true,
             ..ReplayOptions::fast(&path)
         })
         .unwrap();
-        assert_eq!(report.ticks, ticks.topic("/clock").unwrap().count);
+        assert_eq!(report.ticks, clock.count);
+        // The clock's span and one tick (0.05 s).
+        let span_s = (clock.last_ns - clock.first_ns) as f64 * 1e-9;
+        let beyond = report.duration_s - span_s;
+        assert!((0.0..0.1).contains(&beyond), "{report}");
         assert_eq!(report.comparisons.len(), 3);
         assert!(report.identical(), "{report}");
         let matched = report.comparisons.iter().all(|c| c.matched > 200);

@@ -52,7 +52,9 @@ impl Bag {
     /// statistics record, or the message indexes do not account for every message the
     /// statistics count (messages outside chunks, or indexes not written). Then
     /// [`Bag::messages`] is the way to read it. An index that points outside the file or at
-    /// the wrong kind of record is [`BagError::Corrupted`].
+    /// the wrong kind of record, or that lists a log time outside the span its chunk index
+    /// gives the chunk's messages, is [`BagError::Corrupted`] (a replay paced by such a time
+    /// would wait for it: one damaged `/clock` entry of `u64::MAX` ns is 584 years away).
     pub fn index(&self) -> Result<Option<BagIndex>, BagError> {
         if !self.is_complete() {
             return Ok(None);
@@ -127,6 +129,19 @@ impl Bag {
                     }
                     Err(reason) => return Err(corrupted("message index", at, reason)),
                 };
+                let span = chunk.message_start_time..=chunk.message_end_time;
+                if let Some(entry) = index.records.iter().find(|e| !span.contains(&e.log_time)) {
+                    return Err(corrupted(
+                        "message index",
+                        at,
+                        format!(
+                            "log time {} ns outside its chunk's messages ({}..={} ns)",
+                            entry.log_time,
+                            span.start(),
+                            span.end()
+                        ),
+                    ));
+                }
                 times
                     .entry(id)
                     .or_default()

@@ -669,15 +669,29 @@ fn a_damaged_index_is_named() {
         .iter()
         .next()
         .unwrap();
-    bytes[at as usize] = mcap::records::op::MESSAGE;
-    let err = open_bytes(&bytes, false).unwrap().index().unwrap_err();
-    match &err {
-        BagError::Corrupted { what, offset, .. } => {
-            assert_eq!(*what, "message index");
-            assert_eq!(*offset, at, "channel {channel}");
+    let named = |bytes: &[u8], reason: &str| {
+        let err = open_bytes(bytes, false).unwrap().index().unwrap_err();
+        match &err {
+            BagError::Corrupted { what, offset, .. } => {
+                assert_eq!(*what, "message index");
+                assert_eq!(*offset, at, "channel {channel}");
+                assert!(err.to_string().contains(reason), "{err}");
+            }
+            other => panic!("expected a corrupted message index, got {other}"),
         }
-        other => panic!("expected a corrupted message index, got {other}"),
-    }
+    };
+    // The first entry's log time (after the record's opcode and length, the channel id and
+    // the entries' byte count) past every message of its chunk, then before them.
+    let first_time = at as usize + 9 + 2 + 4;
+    let mut late = bytes.clone();
+    late[first_time..first_time + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+    named(&late, "outside its chunk's messages");
+    let start = summary.chunk_indexes[1].message_start_time;
+    let mut early = bytes.clone();
+    early[first_time..first_time + 8].copy_from_slice(&(start - 1).to_le_bytes());
+    named(&early, "outside its chunk's messages");
+    bytes[at as usize] = mcap::records::op::MESSAGE;
+    named(&bytes, "opcode");
 }
 
 proptest! {
