@@ -9,12 +9,12 @@
 
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use rosi_bag::{Bag, BagTopic};
+use rosi_bag::{Bag, BagTopic, BagWriter};
 use rosi_bus::{
     ControllerStatus, FlipperCommand, Imu, JointState, Odometry, PointCloud, TractionCommand,
 };
 use rosi_cli::record::{RUN_METADATA, RecordedRun};
-use rosi_cli::replay::{ReplayOptions, replay};
+use rosi_cli::replay::{ReplayError, ReplayOptions, replay};
 use rosi_cli::sim::odometry::OdometrySetup;
 use rosi_cli::sim::run::run_recording;
 use rosi_cli::sim::{ControllerKind, RunConfig};
@@ -195,6 +195,68 @@ fn a_bag_without_an_index_or_with_a_damaged_one_replays_the_same() {
         let matched = report.comparisons.iter().all(|c| c.matched > 200);
         assert!(matched, "{report}");
     }
+}
+
+/// The rail bag written again with every message logged after `from_s` (s after its first)
+/// `jump_s` later, without its `/clock` unless `keep_clock`.
+fn with_clock_jump(dir: &Path, from_s: f64, jump_s: f64, keep_clock: bool) -> PathBuf {
+    let bag = Bag::open(&rail_bag().path).unwrap();
+    let path = dir.join(format!("jump-{jump_s}-{keep_clock}.mcap"));
+    let mut writer = BagWriter::create(&path).unwrap();
+    let mut first = None;
+    for msg in bag.messages() {
+        let mut msg = msg.unwrap();
+        if msg.channel.topic == "/clock" && !keep_clock {
+            continue;
+        }
+        let first = *first.get_or_insert(msg.log_time);
+        if msg.log_time - first > (from_s * 1e9) as u64 {
+            msg.log_time += (jump_s * 1e9) as u64;
+        }
+        writer.write_message(&msg).unwrap();
+    }
+    for (name, metadata) in bag.info().unwrap().metadata {
+        writer.write_metadata(&name, metadata).unwrap();
+    }
+    writer.finish().unwrap();
+    path
+}
+
+#[test]
+fn a_bag_whose_clock_jumps_is_refused_with_the_jump() {
+    let dir = tempfile::tempdir().unwrap();
+    // Decades (a robot's clock set by NTP after boot): a tick grid over the jump had been
+    // 283 GB, and the replay aborted allocating it.
+    let decades = 56.0 * 365.25 * 86400.0;
+    for (jump_s, keep_clock, what) in [
+        (decades, false, "the inputs"),
+        (61.0, false, "the inputs"),
+        (decades, true, "the /clock messages"),
+    ] {
+        let path = with_clock_jump(dir.path(), 10.0, jump_s, keep_clock);
+        let err = replay(&ReplayOptions::fast(&path)).unwrap_err();
+        let ReplayError::ClockGap {
+            what: found,
+            after_s,
+            gap_s,
+            ..
+        } = &err
+        else {
+            panic!("expected a clock gap, got {err}");
+        };
+        assert_eq!(*found, what, "{err}");
+        // The gap begins at the last message before the jump, within a tick (0.05 s) of 10 s,
+        // and lasts the jump and that tick.
+        assert!((9.95..=10.0).contains(after_s), "{err}");
+        assert!((*gap_s - jump_s).abs() <= 0.05 + 1e-6 * jump_s, "{err}");
+        assert!(err.to_string().contains("clock jumped"), "{err}");
+    }
+    // Within the limit the replay ticks through the gap: 59 s more at 20 Hz.
+    let path = with_clock_jump(dir.path(), 10.0, 59.0, false);
+    let report = replay(&ReplayOptions::fast(&path)).unwrap();
+    let ticks = Bag::open(&rail_bag().path).unwrap().info().unwrap();
+    let clock = ticks.topic("/clock").unwrap().count;
+    assert_eq!(report.ticks, clock + 59 * 20, "{report}");
 }
 
 #[test]

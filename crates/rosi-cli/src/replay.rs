@@ -14,7 +14,8 @@
 //! commands and odometry, and a bag of `rosi-cli sim` gives back its own bit for bit.
 //!
 //! Times are rebased so that the first tick is at 0 (as in `sim`, whose bags are unchanged by
-//! it); recomputed outputs are matched to recorded ones by stamp.
+//! it); recomputed outputs are matched to recorded ones by stamp. A bag whose tick times stop
+//! for longer than [`MAX_GAP_S`] (its clock jumped) is refused: [`ReplayError::ClockGap`].
 //!
 //! Before the first tick the replay needs the bag's run description (a metadata record),
 //! its clock and which inputs it has: a finished bag's index gives them without
@@ -37,13 +38,21 @@ use rosi_kinematics::RobotGeometry;
 use rosi_pfc::ConfigError;
 use rosi_sim::ScenarioKind;
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::thread::Scope;
 use std::time::{Duration, Instant};
 
 /// How long a node waits for its peer before the replay fails.
 const BUS_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The longest the replay's clock may go without a tick time from the bag, s: between two
+/// `/clock` messages, or in a bag without a clock between two inputs. A running robot's
+/// sensors do not stop for a minute; a longer gap is the bag's clock jumping (a robot whose
+/// clock NTP sets after boot jumps by decades) or a paused recording, which a replay on a
+/// uniform clock would tick through in full: a jump of decades is more ticks than memory
+/// holds, and a paced replay would wait it out.
+pub const MAX_GAP_S: f64 = 60.0;
 
 /// How fast the ticks follow each other.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -93,6 +102,21 @@ pub enum ReplayError {
     /// The bag is unreadable, or a message of it.
     #[error(transparent)]
     Bag(Box<BagError>),
+    /// The bag's clock stops for longer than [`MAX_GAP_S`].
+    #[error(
+        "{path}: {what} stop for {gap_s:.3} s after {after_s:.3} s (the replay follows gaps \
+         of at most {MAX_GAP_S} s): the bag's clock jumped, or its recording was paused"
+    )]
+    ClockGap {
+        /// The bag.
+        path: PathBuf,
+        /// Whose log times stop: "the /clock messages" or "the inputs".
+        what: &'static str,
+        /// When the gap begins, s after the first tick.
+        after_s: f64,
+        /// How long it is, s.
+        gap_s: f64,
+    },
     /// The bag holds none of the topics the controller reads.
     #[error("{path}: nothing to replay: none of {topics} is in the bag")]
     NoInput {
@@ -659,8 +683,8 @@ struct Survey {
     clock: Vec<u64>,
     /// Input topics present.
     present: BTreeSet<&'static str>,
-    /// First and last log time of the inputs, ns.
-    input_span: Option<(u64, u64)>,
+    /// Log times of the inputs, ns, ascending once surveyed.
+    inputs: Vec<u64>,
     /// Topics that are neither inputs, outputs nor the clock, with their types.
     ignored: BTreeMap<String, String>,
     /// The bag's run description, if it has one.
@@ -675,7 +699,7 @@ impl Survey {
         let mut survey = Self {
             clock: Vec::new(),
             present: BTreeSet::new(),
-            input_span: None,
+            inputs: Vec::new(),
             ignored: BTreeMap::new(),
             description: None,
         };
@@ -698,24 +722,24 @@ impl Survey {
         survey.description = metadata
             .into_iter()
             .find_map(|(name, metadata)| (name == RUN_METADATA).then_some(metadata));
+        survey.clock.sort_unstable();
+        survey.clock.dedup();
+        survey.inputs.sort_unstable();
         Ok(survey)
     }
 
-    /// Notes the messages of `channel` logged at `log_times` (ns): a channel's own check, and
-    /// its span, once for all of them.
+    /// Notes the messages of `channel` logged at `log_times` (ns): a channel's own check, once
+    /// for all of them, and their times.
     fn note(&mut self, channel: &ChannelInfo, log_times: &[u64]) -> Result<(), BagError> {
-        let (Some(&first), Some(&last)) = (log_times.iter().min(), log_times.iter().max()) else {
+        if log_times.is_empty() {
             return Ok(());
-        };
+        }
         if channel.topic == rosi_bus::Clock::ROS_TOPIC {
             check_channel::<<rosi_bus::Clock as BagTopic>::Ros>(channel)?;
             self.clock.extend_from_slice(log_times);
         } else if let Some(topic) = Inputs::input_topic(channel)? {
             self.present.insert(topic);
-            self.input_span = Some(
-                self.input_span
-                    .map_or((first, last), |(a, b)| (a.min(first), b.max(last))),
-            );
+            self.inputs.extend_from_slice(log_times);
         } else if !is_output(channel) && !self.ignored.contains_key(&channel.topic) {
             self.ignored
                 .insert(channel.topic.clone(), channel.schema_name.clone());
@@ -724,22 +748,49 @@ impl Survey {
     }
 }
 
-/// The tick times of the replay, ns, ascending: the bag's clock, or every `period_ns` over
-/// the inputs' span `input_span` until the first at or after its end (so that every input is
-/// published).
-fn tick_times(mut clock: Vec<u64>, input_span: Option<(u64, u64)>, period_ns: u64) -> Vec<u64> {
-    if !clock.is_empty() {
-        clock.sort_unstable();
-        clock.dedup();
-        return clock;
+/// The first gap longer than [`MAX_GAP_S`] between consecutive `times` (ns, ascending): its
+/// start after the first time and its length, s.
+fn first_long_gap(times: &[u64]) -> Option<(f64, f64)> {
+    let first = *times.first()?;
+    times.windows(2).find_map(|pair| {
+        let gap_s = (pair[1] - pair[0]) as f64 * 1e-9;
+        (gap_s > MAX_GAP_S).then(|| ((pair[0] - first) as f64 * 1e-9, gap_s))
+    })
+}
+
+/// The tick times of the replay, ns, ascending: the bag's `clock` (ascending, no repeats), or
+/// every `period_ns` from the first of the `inputs` (ascending) until the first tick at or
+/// after their last (so that every input is published); [`ReplayError::ClockGap`] (naming
+/// the bag `path`) where those times stop for longer than [`MAX_GAP_S`].
+fn tick_times(
+    clock: Vec<u64>,
+    inputs: &[u64],
+    period_ns: u64,
+    path: &Path,
+) -> Result<Vec<u64>, ReplayError> {
+    let (what, times) = if clock.is_empty() {
+        ("the inputs", inputs)
+    } else {
+        ("the /clock messages", clock.as_slice())
+    };
+    if let Some((after_s, gap_s)) = first_long_gap(times) {
+        return Err(ReplayError::ClockGap {
+            path: path.to_path_buf(),
+            what,
+            after_s,
+            gap_s,
+        });
     }
-    let Some((first, last)) = input_span else {
-        return Vec::new();
+    if !clock.is_empty() {
+        return Ok(clock);
+    }
+    let (Some(&first), Some(&last)) = (inputs.first(), inputs.last()) else {
+        return Ok(Vec::new());
     };
     let period_ns = period_ns.max(1);
-    (0..=(last - first).div_ceil(period_ns))
+    Ok((0..=(last - first).div_ceil(period_ns))
         .map(|k| first + k * period_ns)
-        .collect()
+        .collect())
 }
 
 /// Replays the bag of `options`.
@@ -763,7 +814,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         path: options.bag.clone(),
         reason,
     })?;
-    if survey.input_span.is_none() {
+    if survey.inputs.is_empty() {
         return Err(ReplayError::NoInput {
             path: options.bag.clone(),
             topics: INPUT_TOPICS.join(", "),
@@ -775,7 +826,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         .filter(|t| !present.contains(t))
         .collect();
     let period_ns = (run.config.pfc.sample_time * 1e9).round() as u64;
-    let ticks = tick_times(survey.clock, survey.input_span, period_ns);
+    let ticks = tick_times(survey.clock, &survey.inputs, period_ns, &options.bag)?;
     let offset = ticks.first().copied().unwrap_or(0);
     let step_ns = match ticks.as_slice() {
         [a, b, ..] => b - a,
