@@ -197,29 +197,66 @@ fn a_bag_without_an_index_or_with_a_damaged_one_replays_the_same() {
     }
 }
 
-/// The rail bag written again with every message logged after `from_s` (s after its first)
-/// `jump_s` later, without its `/clock` unless `keep_clock`.
-fn with_clock_jump(dir: &Path, from_s: f64, jump_s: f64, keep_clock: bool) -> PathBuf {
+/// The rail bag written again as `name` in `dir`, each message changed by `edit` or, where it
+/// returns false, left out.
+fn rail_bag_edited(
+    dir: &Path,
+    name: &str,
+    mut edit: impl FnMut(&mut rosi_bag::BagMessage) -> bool,
+) -> PathBuf {
     let bag = Bag::open(&rail_bag().path).unwrap();
-    let path = dir.join(format!("jump-{jump_s}-{keep_clock}.mcap"));
+    let path = dir.join(name);
     let mut writer = BagWriter::create(&path).unwrap();
-    let mut first = None;
     for msg in bag.messages() {
         let mut msg = msg.unwrap();
-        if msg.channel.topic == "/clock" && !keep_clock {
-            continue;
+        if edit(&mut msg) {
+            writer.write_message(&msg).unwrap();
         }
-        let first = *first.get_or_insert(msg.log_time);
-        if msg.log_time - first > (from_s * 1e9) as u64 {
-            msg.log_time += (jump_s * 1e9) as u64;
-        }
-        writer.write_message(&msg).unwrap();
     }
     for (name, metadata) in bag.info().unwrap().metadata {
         writer.write_metadata(&name, metadata).unwrap();
     }
     writer.finish().unwrap();
     path
+}
+
+/// The rail bag with every message logged after `from_s` (s after its first) `jump_s` later,
+/// without its `/clock` unless `keep_clock`.
+fn with_clock_jump(dir: &Path, from_s: f64, jump_s: f64, keep_clock: bool) -> PathBuf {
+    let mut first = None;
+    let name = format!("jump-{jump_s}-{keep_clock}.mcap");
+    rail_bag_edited(dir, &name, |msg| {
+        let first = *first.get_or_insert(msg.log_time);
+        if msg.log_time - first > (from_s * 1e9) as u64 {
+            msg.log_time += (jump_s * 1e9) as u64;
+        }
+        keep_clock || msg.channel.topic != "/clock"
+    })
+}
+
+#[test]
+fn a_clock_of_another_period_is_followed_at_the_controllers() {
+    // Every other /clock message left out (the last kept): the replay still ticks every
+    // control period, and gives back the recorded commands bit for bit (it had ticked on the
+    // clock messages: half the ticks).
+    let info = Bag::open(&rail_bag().path).unwrap().info().unwrap();
+    let clock = info.topic("/clock").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut k = 0;
+    let path = rail_bag_edited(dir.path(), "sparse-clock.mcap", |msg| {
+        if msg.channel.topic != "/clock" {
+            return true;
+        }
+        k += 1;
+        k % 2 == 1 || k == clock.count
+    });
+    let report = replay(&ReplayOptions {
+        compare: true,
+        ..ReplayOptions::fast(&path)
+    })
+    .unwrap();
+    assert_eq!(report.ticks, clock.count, "{report}");
+    assert!(report.identical(), "{report}");
 }
 
 #[test]

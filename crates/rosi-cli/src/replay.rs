@@ -4,9 +4,9 @@
 //! against the recorded ground truth if there is one); `--compare` sets what it recomputes
 //! against what the bag recorded.
 //!
-//! The replay node is the owner of the lock-step clock. Before tick k (the bag's `/clock`
-//! message k, or for a bag without a clock every control period from its first input until
-//! its last one) it publishes every recorded input (joints, IMU, ground truth, point cloud,
+//! The replay node is the owner of the lock-step clock. It ticks every control period from the
+//! bag's first `/clock` message (or in a bag without a clock its first input) until its last
+//! one; before each tick it publishes every recorded input (joints, IMU, ground truth, point cloud,
 //! laser scan) logged at or before the tick's time, in file order, then ticks; the controller
 //! answers the tick as in `sim`, and the odometry registers the clouds published before it.
 //! `--fast` ticks as fast as the participants answer, `--rate X` paces the ticks at X times
@@ -723,7 +723,6 @@ impl Survey {
             .into_iter()
             .find_map(|(name, metadata)| (name == RUN_METADATA).then_some(metadata));
         survey.clock.sort_unstable();
-        survey.clock.dedup();
         survey.inputs.sort_unstable();
         Ok(survey)
     }
@@ -758,20 +757,24 @@ fn first_long_gap(times: &[u64]) -> Option<(f64, f64)> {
     })
 }
 
-/// The tick times of the replay, ns, ascending: the bag's `clock` (ascending, no repeats), or
-/// every `period_ns` from the first of the `inputs` (ascending) until the first tick at or
-/// after their last (so that every input is published); [`ReplayError::ClockGap`] (naming
-/// the bag `path`) where those times stop for longer than [`MAX_GAP_S`].
+/// The tick times of the replay, ns, ascending: every `period_ns` (the controller's period)
+/// from the first of the bag's `clock` (its `/clock` messages' log times, ascending), or of
+/// its `inputs` (ascending) where it has no clock, until the first tick at or after their
+/// last (so that every input is published). A clock of the controller's period, as `sim`
+/// and `run` record, gives its own times; another (a simulator's at 1 kHz, or one missing a
+/// message) is followed at the controller's period, as the controller ran on the robot.
+/// [`ReplayError::ClockGap`] (naming the bag `path`) where those times stop for longer than
+/// [`MAX_GAP_S`].
 fn tick_times(
-    clock: Vec<u64>,
+    clock: &[u64],
     inputs: &[u64],
     period_ns: u64,
     path: &Path,
-) -> Result<Vec<u64>, ReplayError> {
+) -> Result<Ticks, ReplayError> {
     let (what, times) = if clock.is_empty() {
         ("the inputs", inputs)
     } else {
-        ("the /clock messages", clock.as_slice())
+        ("the /clock messages", clock)
     };
     if let Some((after_s, gap_s)) = first_long_gap(times) {
         return Err(ReplayError::ClockGap {
@@ -781,16 +784,42 @@ fn tick_times(
             gap_s,
         });
     }
-    if !clock.is_empty() {
-        return Ok(clock);
-    }
-    let (Some(&first), Some(&last)) = (inputs.first(), inputs.last()) else {
-        return Ok(Vec::new());
+    let (Some(&first_ns), Some(&last)) = (times.first(), times.last()) else {
+        return Ok(Ticks {
+            first_ns: 0,
+            period_ns,
+            count: 0,
+        });
     };
-    let period_ns = period_ns.max(1);
-    Ok((0..=(last - first).div_ceil(period_ns))
-        .map(|k| first + k * period_ns)
-        .collect())
+    Ok(Ticks {
+        first_ns,
+        period_ns,
+        count: (last - first_ns).div_ceil(period_ns) + 1,
+    })
+}
+
+/// The replay's tick times: `count` ticks every `period_ns` from `first_ns` (ns), made as
+/// they are reached (a long bag at a short period is many ticks, not memory).
+#[derive(Debug, Clone, Copy)]
+struct Ticks {
+    first_ns: u64,
+    period_ns: u64,
+    count: u64,
+}
+
+impl Ticks {
+    /// The tick times, ns, ascending (the last at most `u64::MAX`).
+    fn times(self) -> impl Iterator<Item = u64> {
+        (0..self.count).map(move |k| {
+            self.first_ns
+                .saturating_add(k.saturating_mul(self.period_ns))
+        })
+    }
+
+    /// The time the ticks cover, s: one period each.
+    fn duration_s(self) -> f64 {
+        self.count as f64 * self.period_ns as f64 * 1e-9
+    }
 }
 
 /// Replays the bag of `options`.
@@ -825,13 +854,11 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         .into_iter()
         .filter(|t| !present.contains(t))
         .collect();
-    let period_ns = (run.config.pfc.sample_time * 1e9).round() as u64;
-    let ticks = tick_times(survey.clock, &survey.inputs, period_ns, &options.bag)?;
-    let offset = ticks.first().copied().unwrap_or(0);
-    let step_ns = match ticks.as_slice() {
-        [a, b, ..] => b - a,
-        _ => period_ns,
-    };
+    // At least a nanosecond: a validated configuration's period is positive, but may round
+    // to 0 ns.
+    let step_ns = ((run.config.pfc.sample_time * 1e9).round() as u64).max(1);
+    let ticks = tick_times(&survey.clock, &survey.inputs, step_ns, &options.bag)?;
+    let offset = ticks.first_ns;
 
     let recording = options
         .record
@@ -855,7 +882,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         let mut owner = ClockOwner::lock_step(&bus, &participants, step_ns, BUS_TIMEOUT)?;
         owner.wait_for_participants()?;
         let start = Instant::now();
-        for &t in &ticks {
+        for t in ticks.times() {
             reader.take_due(t, Some(&mut publishers), &mut outputs)?;
             if let Pacing::Rate(rate) = options.pacing {
                 let due = Duration::from_secs_f64((t - offset) as f64 * 1e-9 / rate);
@@ -883,11 +910,8 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     drop(bus);
     Ok(ReplayReport {
         bag: options.bag.clone(),
-        ticks: ticks.len() as u64,
-        duration_s: match (ticks.first(), ticks.last()) {
-            (Some(a), Some(b)) => (b - a + step_ns) as f64 * 1e-9,
-            _ => 0.0,
-        },
+        ticks: ticks.count,
+        duration_s: ticks.duration_s(),
         wall_s: wall.elapsed().as_secs_f64(),
         published: publishers.published,
         missing,
