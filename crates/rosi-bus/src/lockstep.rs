@@ -70,6 +70,10 @@ impl ClockOwner {
         step_ns: u64,
         timeout: Duration,
     ) -> Result<Self, BusError> {
+        // The clock before the acknowledgements' subscribers: a participant that sees its
+        // subscriber (joining) then sees the clock too, and knows the owner gone once the
+        // clock goes, even before the first tick.
+        let clock = bus.publisher()?;
         let members = participants
             .iter()
             .map(|&name| {
@@ -80,25 +84,31 @@ impl ClockOwner {
                 })
             })
             .collect::<Result<Vec<_>, BusError>>()?;
-        Self::new(bus, members, None, step_ns, timeout)
+        Self::new(clock, members, None, step_ns, timeout)
     }
 
     /// A free-running clock: [`tick`](Self::tick) publishes on the wall clock every `step_ns`
     /// (counted from the first tick) and waits for nobody (the real robot, or a simulation in
     /// real time).
     pub fn free_running(bus: &Bus, step_ns: u64) -> Result<Self, BusError> {
-        Self::new(bus, Vec::new(), Some(None), step_ns, Duration::MAX)
+        Self::new(
+            bus.publisher()?,
+            Vec::new(),
+            Some(None),
+            step_ns,
+            Duration::MAX,
+        )
     }
 
     fn new(
-        bus: &Bus,
+        clock: Publisher<Clock>,
         members: Vec<Member>,
         free_running: Option<Option<Instant>>,
         step_ns: u64,
         timeout: Duration,
     ) -> Result<Self, BusError> {
         Ok(Self {
-            clock: bus.publisher()?,
+            clock,
             members,
             waiter: Waiter::new()?,
             free_running,
@@ -227,9 +237,14 @@ impl ClockParticipant {
     /// Create every other port of the component before, so none misses the first tick's data.
     /// Later waits fail if the owner stays silent for `timeout` or dies.
     pub fn join(bus: &Bus, name: &str, timeout: Duration) -> Result<Self, BusError> {
-        let clock = bus.subscriber()?;
+        let mut clock = bus.subscriber()?;
         let mut acks = bus.publisher_on(&ack_topic(name))?;
         acks.wait_for_subscribers(1, timeout)?;
+        // The owner's clock is there (made before the subscriber just seen), and an owner
+        // that waits for its participants keeps it until it has this announcement: noting it now makes its going away `Gone` at the
+        // next wait, even before the first tick. Else a participant that never waited long
+        // for a tick, or whose owner failed before ticking, waited out its timeout.
+        clock.liveness(Duration::MAX);
         acks.publish(&ClockAck {
             header: Header::default(),
             tick: ClockAck::HELLO,

@@ -1,6 +1,7 @@
 //! Lock-step runs are deterministic under CPU load, a run after `kill -9` of a previous one
-//! works, a participant that dies is reported, one stopped and continued carries on, and a
-//! silent one is timed out naming the tick.
+//! works, a participant that dies is reported, one stopped and continued carries on, a
+//! silent one is timed out naming the tick, and an owner gone before its first tick is
+//! reported gone.
 
 use crate::peer::Peer;
 use crate::scenario;
@@ -121,6 +122,31 @@ fn ticking_before_the_participants_joined_is_an_error() {
     match clock.tick() {
         Err(BusError::Protocol(reason)) => assert!(reason.contains("late"), "{reason}"),
         other => panic!("expected a protocol error, got {other:?}"),
+    }
+}
+
+#[test]
+fn an_owner_gone_before_its_first_tick_is_reported_gone() {
+    // A replay that fails on its bag before the first tick drops its clock while its bus
+    // node lives on: the participant had waited out its timeout (10 s in a replay), as it had
+    // never seen the clock while waiting.
+    let prefix = unique_prefix("gone-early");
+    let timeout = Duration::from_secs(30);
+    let owner_bus = Bus::open(&prefix, "owner").unwrap();
+    let mut owner = ClockOwner::lock_step(&owner_bus, &["early"], 1, timeout).unwrap();
+    let participant_prefix = prefix.clone();
+    let participant = std::thread::spawn(move || {
+        let bus = Bus::open(&participant_prefix, "early").unwrap();
+        let mut clock = ClockParticipant::join(&bus, "early", timeout).unwrap();
+        let start = Instant::now();
+        (clock.next_tick().map(|c| c.tick), start.elapsed())
+    });
+    owner.wait_for_participants().unwrap();
+    drop(owner);
+    let (result, waited) = participant.join().unwrap();
+    match result {
+        Err(BusError::Gone { what }) => assert!(what.contains("clock owner"), "{what}"),
+        other => panic!("expected the owner gone, got {other:?} after {waited:?}"),
     }
 }
 
