@@ -281,11 +281,25 @@ impl FieldReader {
     }
 }
 
-/// Writes the points of `msg` into the bus cloud `out`, stamped `stamp_ns`: fields `x`, `y`,
-/// `z` (m) required; `intensity`, `ring` and `time` (s after the stamp, as the Velodyne
-/// driver writes it) used when present. Points with a non-finite coordinate (the holes of a
-/// non-dense cloud) are left out. Sizes must agree: `data` is `row_step * height` bytes and
-/// a row holds `width` points of `point_step` bytes.
+/// The farthest a point's time may lie from its cloud's stamp, s. A VLP-16 revolution lasts
+/// 0.05-0.2 s; a point timed further off is damaged, and deskewing by it would throw it (and
+/// the revolution's time) far.
+pub const MAX_POINT_TIME_S: f64 = 1.0;
+
+/// Writes the points of `msg` into the bus cloud `out`, stamped `stamp_ns` (ns): fields `x`,
+/// `y`, `z` (m) required; `intensity`, `ring` and the point's time used when present, `time`
+/// (s after the stamp, as the Velodyne driver writes it) or else `t` (ns, as Ouster's does).
+/// Points with a non-finite coordinate (the holes of a non-dense cloud), or a time that is
+/// not finite or lies beyond [`MAX_POINT_TIME_S`] of the stamp, are left out.
+///
+/// A bus cloud is stamped at its first firing, its points' offsets from it non-negative.
+/// Where points precede the stamp (the ROS velodyne driver stamps a revolution at its last
+/// packet unless `timestamp_first_packet`, and its times then run from about -0.1 s to 0),
+/// the cloud is stamped at the earliest and the offsets count from it; clamped to 0 instead,
+/// every point of such a revolution had the same time, and the odometry deskewed none.
+///
+/// Sizes must agree: `data` is `row_step * height` bytes and a row holds `width` points of
+/// `point_step` bytes.
 pub fn fill_point_cloud(
     msg: &PointCloud2,
     stamp_ns: u64,
@@ -312,26 +326,38 @@ pub fn fill_point_cloud(
     let (x, y, z) = (x?, y?, z?);
     let intensity = FieldReader::find(msg, "intensity")?;
     let ring = FieldReader::find(msg, "ring")?;
-    let time = FieldReader::find(msg, "time")?;
+    let time = match FieldReader::find(msg, "time")? {
+        Some(seconds) => Some((seconds, 1.0)),
+        None => FieldReader::find(msg, "t")?.map(|nanoseconds| (nanoseconds, 1e-9)),
+    };
+    let points = || {
+        (0..height).flat_map(move |r| msg.data[r * row..r * row + width * step].chunks_exact(step))
+    };
+    let position = |point: &[u8]| [x.read(point), y.read(point), z.read(point)];
+    // A usable point: its coordinates finite and its time (s after the stamp) in range.
+    let usable = |point: &[u8]| {
+        let time_s = time.map_or(0.0, |(field, unit)| field.read(point) * unit);
+        (position(point).iter().all(|c| c.is_finite())
+            && time_s.is_finite()
+            && time_s.abs() <= MAX_POINT_TIME_S)
+            .then_some(time_s)
+    };
+    let earliest_s = points().filter_map(usable).fold(0.0, f64::min);
     out.clear();
-    out.header = rosi_bus::Header::at(stamp_ns);
-    for r in 0..height {
-        let row_bytes = &msg.data[r * row..r * row + width * step];
-        for point in row_bytes.chunks_exact(step) {
-            let position = [x.read(point), y.read(point), z.read(point)];
-            if position.iter().any(|c| !c.is_finite()) {
-                continue;
-            }
-            let time_s = time.map_or(0.0, |t| t.read(point));
-            out.push(CloudPoint {
-                position: position.map(|c| c as f32),
-                intensity: intensity.map_or(0.0, |f| f.read(point) as f32),
-                time_offset_ns: (time_s * 1e9).clamp(0.0, f64::from(u32::MAX)) as u32,
-                ring: ring
-                    .map_or(0.0, |f| f.read(point))
-                    .clamp(0.0, f64::from(u16::MAX)) as u16,
-            })?;
-        }
+    out.header = rosi_bus::Header::at(stamp_ns.saturating_sub((-earliest_s * 1e9).round() as u64));
+    for point in points() {
+        let Some(time_s) = usable(point) else {
+            continue;
+        };
+        out.push(CloudPoint {
+            position: position(point).map(|c| c as f32),
+            intensity: intensity.map_or(0.0, |f| f.read(point) as f32),
+            // At most 2 s: within u32 nanoseconds.
+            time_offset_ns: ((time_s - earliest_s) * 1e9) as u32,
+            ring: ring
+                .map_or(0.0, |f| f.read(point))
+                .clamp(0.0, f64::from(u16::MAX)) as u16,
+        })?;
     }
     Ok(())
 }
@@ -539,16 +565,23 @@ mod tests {
         }
     }
 
-    /// A Velodyne-style cloud: x y z intensity (f32), ring (u16), time (f32), 22 bytes.
+    /// A Velodyne-style cloud: x y z intensity (f32), ring (u16), time (f32), 22 bytes; every
+    /// point 1 ms after the stamp.
     fn velodyne(points: &[[f32; 3]]) -> PointCloud2 {
+        let timed: Vec<_> = points.iter().map(|&p| (p, 1e-3)).collect();
+        velodyne_timed(&timed)
+    }
+
+    /// The same with each point's time (s after the stamp).
+    fn velodyne_timed(points: &[([f32; 3], f32)]) -> PointCloud2 {
         let mut data = Vec::new();
-        for (i, p) in points.iter().enumerate() {
+        for (i, (p, time)) in points.iter().enumerate() {
             for v in p {
                 data.extend(v.to_le_bytes());
             }
             data.extend(10.0f32.to_le_bytes());
             data.extend((i as u16).to_le_bytes());
-            data.extend(1e-3f32.to_le_bytes());
+            data.extend(time.to_le_bytes());
         }
         PointCloud2 {
             height: 1,
@@ -579,6 +612,83 @@ mod tests {
         assert_eq!((p.intensity, p.ring), (10.0, 2));
         assert!((i64::from(p.time_offset_ns) - 1_000_000).abs() <= 1);
         assert_eq!(out.header.stamp_ns, 9);
+    }
+
+    #[test]
+    fn a_revolution_stamped_at_its_last_packet_is_stamped_at_its_first_firing() {
+        // The ROS velodyne driver's default: times from -0.1 s to 0 before the stamp.
+        let p = [1.0, 0.0, 0.0];
+        let msg = velodyne_timed(&[(p, -0.1), (p, -0.05), (p, 0.0)]);
+        let mut out = rosi_bus::PointCloud::new_boxed();
+        let stamp_ns = 5_000_000_000;
+        fill_point_cloud(&msg, stamp_ns, &mut out).unwrap();
+        // -0.1 s as f32 is -0.100000001 s: within 2 ns of 0.1 s (f32 rounding, truncation).
+        let within = |a: u64, b: u64| a.abs_diff(b) <= 2;
+        assert!(
+            within(out.header.stamp_ns, stamp_ns - 100_000_000),
+            "{}",
+            out.header.stamp_ns
+        );
+        let offsets: Vec<u64> = out
+            .points()
+            .iter()
+            .map(|p| p.time_offset_ns.into())
+            .collect();
+        for (got, expected) in offsets.iter().zip([0, 50_000_000, 100_000_000]) {
+            assert!(within(*got, expected), "{offsets:?}");
+        }
+        // The same times as seen from the new stamp: each point keeps its absolute time.
+        for (got, time) in offsets.iter().zip([-0.1f32, -0.05, 0.0]) {
+            let absolute = (out.header.stamp_ns + got) as f64 * 1e-9;
+            assert!(
+                (absolute - (5.0 + f64::from(time))).abs() < 1e-8,
+                "{offsets:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn points_timed_out_of_range_are_left_out() {
+        let p = [1.0, 0.0, 0.0];
+        let msg = velodyne_timed(&[(p, 0.02), (p, f32::NAN), (p, 5.0), (p, -3.0), (p, 0.04)]);
+        let mut out = rosi_bus::PointCloud::new_boxed();
+        fill_point_cloud(&msg, 7, &mut out).unwrap();
+        // The two in range, the stamp kept (no point before it).
+        assert_eq!(out.len(), 2);
+        assert_eq!(out.header.stamp_ns, 7);
+        let rings: Vec<u16> = out.points().iter().map(|p| p.ring).collect();
+        assert_eq!(rings, [0, 4]);
+    }
+
+    #[test]
+    fn an_ouster_cloud_is_timed_by_its_nanoseconds() {
+        // x y z (f32), t (u32 ns).
+        let mut data = Vec::new();
+        for t in [0u32, 25_000_000] {
+            for v in [1.0f32, 2.0, 3.0] {
+                data.extend(v.to_le_bytes());
+            }
+            data.extend(t.to_le_bytes());
+        }
+        let msg = PointCloud2 {
+            height: 1,
+            width: 2,
+            fields: vec![
+                field("x", 0, PointField::FLOAT32),
+                field("y", 4, PointField::FLOAT32),
+                field("z", 8, PointField::FLOAT32),
+                field("t", 12, PointField::UINT32),
+            ],
+            point_step: 16,
+            row_step: 32,
+            data,
+            ..PointCloud2::default()
+        };
+        let mut out = rosi_bus::PointCloud::new_boxed();
+        fill_point_cloud(&msg, 11, &mut out).unwrap();
+        let offsets: Vec<u32> = out.points().iter().map(|p| p.time_offset_ns).collect();
+        assert_eq!(offsets, [0, 25_000_000]);
+        assert_eq!(out.header.stamp_ns, 11);
     }
 
     #[test]
