@@ -125,22 +125,37 @@ fn ticking_before_the_participants_joined_is_an_error() {
     }
 }
 
+/// A lock-step owner (waiting `timeout` for its participant) on a fresh prefix of `tag`, its
+/// bus, and the participant `name` joined with `participant_timeout` in a thread of its own
+/// that runs `body` on its clock.
+fn owner_and_participant<R: Send + 'static>(
+    tag: &str,
+    name: &'static str,
+    timeout: Duration,
+    participant_timeout: Duration,
+    body: impl FnOnce(ClockParticipant) -> R + Send + 'static,
+) -> (Bus, ClockOwner, std::thread::JoinHandle<R>) {
+    let prefix = unique_prefix(tag);
+    let owner_bus = Bus::open(&prefix, "owner").unwrap();
+    let owner = ClockOwner::lock_step(&owner_bus, &[name], 1, timeout).unwrap();
+    let participant = std::thread::spawn(move || {
+        let bus = Bus::open(&prefix, name).unwrap();
+        body(ClockParticipant::join(&bus, name, participant_timeout).unwrap())
+    });
+    (owner_bus, owner, participant)
+}
+
 #[test]
 fn an_owner_gone_before_its_first_tick_is_reported_gone() {
     // A replay that fails on its bag before the first tick drops its clock while its bus
     // node lives on: the participant had waited out its timeout (10 s in a replay), as it had
     // never seen the clock while waiting.
-    let prefix = unique_prefix("gone-early");
     let timeout = Duration::from_secs(30);
-    let owner_bus = Bus::open(&prefix, "owner").unwrap();
-    let mut owner = ClockOwner::lock_step(&owner_bus, &["early"], 1, timeout).unwrap();
-    let participant_prefix = prefix.clone();
-    let participant = std::thread::spawn(move || {
-        let bus = Bus::open(&participant_prefix, "early").unwrap();
-        let mut clock = ClockParticipant::join(&bus, "early", timeout).unwrap();
-        let start = Instant::now();
-        (clock.next_tick().map(|c| c.tick), start.elapsed())
-    });
+    let (_bus, mut owner, participant) =
+        owner_and_participant("gone-early", "early", timeout, timeout, |mut clock| {
+            let start = Instant::now();
+            (clock.next_tick().map(|c| c.tick), start.elapsed())
+        });
     owner.wait_for_participants().unwrap();
     drop(owner);
     let (result, waited) = participant.join().unwrap();
@@ -152,22 +167,17 @@ fn an_owner_gone_before_its_first_tick_is_reported_gone() {
 
 #[test]
 fn a_silent_peer_is_timed_out_naming_the_tick_awaited() {
-    let prefix = unique_prefix("silent");
     let timeout = Duration::from_millis(200);
-    let owner_bus = Bus::open(&prefix, "owner").unwrap();
-    let mut owner = ClockOwner::lock_step(&owner_bus, &["quiet"], 1, timeout).unwrap();
     // The participant answers tick 0, receives tick 1 without answering it, then waits for
     // tick 2, which the owner (still there, timing out on tick 1) never sends. It waits
     // longer than the owner, so that the owner times out on it and does not see it leave.
-    let participant_prefix = prefix.clone();
-    let participant = std::thread::spawn(move || {
-        let bus = Bus::open(&participant_prefix, "quiet").unwrap();
-        let mut clock = ClockParticipant::join(&bus, "quiet", 3 * timeout).unwrap();
-        let first = clock.next_tick().unwrap();
-        clock.ack(&first).unwrap();
-        let second = clock.next_tick().unwrap();
-        ((first.tick, second.tick), clock.next_tick().map(|c| c.tick))
-    });
+    let (_bus, mut owner, participant) =
+        owner_and_participant("silent", "quiet", timeout, 3 * timeout, |mut clock| {
+            let first = clock.next_tick().unwrap();
+            clock.ack(&first).unwrap();
+            let second = clock.next_tick().unwrap();
+            ((first.tick, second.tick), clock.next_tick().map(|c| c.tick))
+        });
     owner.wait_for_participants().unwrap();
     assert_eq!(owner.tick().unwrap().tick, 0);
     let owner_result = owner.tick();
