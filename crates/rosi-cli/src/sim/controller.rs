@@ -694,7 +694,6 @@ mod tests {
             (state % n as u64) as usize
         };
         let geometry = RobotGeometry::rosi();
-        let wheel_limit = geometry.modules[0].wheel_velocity_limit;
         let mut deep = 0;
         for case in 0..120 {
             let kind = [ControllerKind::Pfc, ControllerKind::Qp][case % 2];
@@ -733,7 +732,8 @@ mod tests {
                 let wheels_ok = out
                     .wheel_speeds
                     .iter()
-                    .all(|w| w.abs() <= wheel_limit + 1e-9);
+                    .zip(&geometry.modules)
+                    .all(|(w, m)| w.abs() <= m.wheel_velocity_limit + 1e-9);
                 assert!(
                     flippers_ok && wheels_ok,
                     "case {case} period {seq}: {out:?} from {input:?}"
