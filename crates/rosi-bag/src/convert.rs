@@ -400,7 +400,8 @@ impl BagTopic for PointCloud {
                     f.name == name && f.offset == offset && f.datatype == datatype && f.count == 1
                 });
         if !ours {
-            // Another layout: the driver's general reader.
+            // Another layout: the driver's general reader (which thins a cloud larger than a
+            // bus cloud to fit, as on the robot).
             mapping::fill_point_cloud(ros, stamp_ns, out)?;
             return Ok(());
         }

@@ -429,6 +429,7 @@ impl TelemetryIn {
         let (t, j) = (&self.profile.topics, &self.profile.joints);
         let mut state = JointState::default();
         let mut wheel_angles = WheelAngles::default();
+        let mut thinned_warned = false;
         while !stop.load(Ordering::SeqCst) {
             if let Err(e) = poll.poll(&mut events, Some(TELEMETRY_TICK))
                 && e.kind() != std::io::ErrorKind::Interrupted
@@ -463,7 +464,15 @@ impl TelemetryIn {
             });
             drain(&self.cloud, &t.point_cloud, &stats.point_cloud, |msg| {
                 let mut loan = cloud_out.loan()?;
-                mapping::fill_point_cloud(&msg, monotonic_ns(), &mut loan)?;
+                let every = mapping::fill_point_cloud(&msg, monotonic_ns(), &mut loan)?;
+                if every > 1 && !std::mem::replace(&mut thinned_warned, true) {
+                    log::warn!(
+                        "{}: clouds of {} points, more than the bus holds: every {every}th \
+                         point kept (this warning is not repeated)",
+                        t.point_cloud,
+                        msg.width as usize * msg.height as usize
+                    );
+                }
                 loan.send()?;
                 Ok::<(), InError>(())
             });

@@ -10,7 +10,7 @@ use crate::msg::rosi_interfaces::{RosiJoint, RosiJointArray};
 use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2, PointField};
 use crate::msg::std_msgs::Header;
 use crate::profile::JointMap;
-use rosi_bus::{CapacityError, CloudPoint};
+use rosi_bus::{CapacityError, CloudPoint, POINT_CLOUD_CAPACITY};
 use thiserror::Error;
 
 /// A message that does not fit the profile or is inconsistent in itself.
@@ -298,13 +298,18 @@ pub const MAX_POINT_TIME_S: f64 = 1.0;
 /// the cloud is stamped at the earliest and the offsets count from it; clamped to 0 instead,
 /// every point of such a revolution had the same time, and the odometry deskewed none.
 ///
+/// A cloud of more usable points than a bus cloud holds ([`POINT_CLOUD_CAPACITY`]: a VLP-16
+/// at 5 Hz gives 57,600, 0.1 deg apart) keeps every k-th of them, the least k that fits, in
+/// their order (a VLP-16 at 5 Hz then has the 10 Hz revolution's 0.2 deg); it had been
+/// refused whole. Returns k: 1 where every usable point is kept.
+///
 /// Sizes must agree: `data` is `row_step * height` bytes and a row holds `width` points of
 /// `point_step` bytes.
 pub fn fill_point_cloud(
     msg: &PointCloud2,
     stamp_ns: u64,
     out: &mut rosi_bus::PointCloud,
-) -> Result<(), MappingError> {
+) -> Result<usize, MappingError> {
     let (step, width, height) = (
         msg.point_step as usize,
         msg.width as usize,
@@ -342,13 +347,18 @@ pub fn fill_point_cloud(
             && time_s.abs() <= MAX_POINT_TIME_S)
             .then_some(time_s)
     };
-    let earliest_s = points().filter_map(usable).fold(0.0, f64::min);
+    let (count, earliest_s) = points()
+        .filter_map(usable)
+        .fold((0usize, 0.0), |(n, earliest), t| {
+            (n + 1, f64::min(earliest, t))
+        });
+    let every = count.div_ceil(POINT_CLOUD_CAPACITY).max(1);
     out.clear();
     out.header = rosi_bus::Header::at(stamp_ns.saturating_sub((-earliest_s * 1e9).round() as u64));
-    for point in points() {
-        let Some(time_s) = usable(point) else {
-            continue;
-        };
+    let kept = points()
+        .filter_map(|point| Some((point, usable(point)?)))
+        .step_by(every);
+    for (point, time_s) in kept {
         out.push(CloudPoint {
             position: position(point).map(|c| c as f32),
             intensity: intensity.map_or(0.0, |f| f.read(point) as f32),
@@ -359,7 +369,7 @@ pub fn fill_point_cloud(
                 .clamp(0.0, f64::from(u16::MAX)) as u16,
         })?;
     }
-    Ok(())
+    Ok(every)
 }
 
 #[cfg(test)]
@@ -658,6 +668,32 @@ mod tests {
         assert_eq!(out.header.stamp_ns, 7);
         let rings: Vec<u16> = out.points().iter().map(|p| p.ring).collect();
         assert_eq!(rings, [0, 4]);
+    }
+
+    #[test]
+    fn a_cloud_larger_than_a_bus_cloud_keeps_every_kth_point() {
+        let mut out = rosi_bus::PointCloud::new_boxed();
+        // Exactly full: every point. One more, or a VLP-16 at 5 Hz (57,600 points): every
+        // other one, in order, with its own time.
+        for (points, every) in [
+            (POINT_CLOUD_CAPACITY, 1),
+            (POINT_CLOUD_CAPACITY + 1, 2),
+            (57_600, 2),
+        ] {
+            let cloud: Vec<_> = (0..points)
+                .map(|i| ([1.0, 0.0, 0.0], i as f32 * 1e-6))
+                .collect();
+            let msg = velodyne_timed(&cloud);
+            assert_eq!(fill_point_cloud(&msg, 0, &mut out).unwrap(), every);
+            assert_eq!(out.len(), points.div_ceil(every), "{points} points");
+            for (k, p) in out.points().iter().enumerate() {
+                // The ring is the point's index (mod 2^16), its time 1 us per index.
+                let index = k * every;
+                assert_eq!(p.ring, index as u16, "{points} points");
+                let expected_ns = (index as f32 * 1e-6) as f64 * 1e9;
+                assert!((f64::from(p.time_offset_ns) - expected_ns).abs() <= 1.0);
+            }
+        }
     }
 
     #[test]
