@@ -478,9 +478,11 @@ impl BagTopic for LaserScan {
         metadata: &ChannelMetadata,
         out: &mut Self,
     ) -> Result<(), ConvertError> {
-        mapping::fill_laser_scan(ros, bus_header(ros.header.stamp)?.stamp_ns, out)?;
+        // A scan of more beams than a bus scan holds keeps every `every`-th beam.
+        let every = mapping::fill_laser_scan(ros, bus_header(ros.header.stamp)?.stamp_ns, out)?;
         out.angle_min = exact_angle(metadata, ANGLE_MIN_KEY, ros.angle_min);
-        out.angle_increment = exact_angle(metadata, ANGLE_INCREMENT_KEY, ros.angle_increment);
+        out.angle_increment =
+            exact_angle(metadata, ANGLE_INCREMENT_KEY, ros.angle_increment) * every as f64;
         Ok(())
     }
 }

@@ -735,3 +735,26 @@ thread_local! {
         std::fs::read(path).unwrap()
     };
 }
+
+/// A foreign bag's scan of more beams than a bus scan holds (a SICK microScan3: 2751, 0.1 deg
+/// apart) is read as every other beam at twice the increment, each at its own angle; the
+/// exact angles of a bag of this crate's metadata did not undo the thinning.
+#[test]
+fn a_scan_larger_than_a_bus_scan_is_read_thinned_at_its_own_angles() {
+    let increment = 0.1f32.to_radians();
+    let ros = rosi_driver::msg::sensor_msgs::LaserScan {
+        angle_min: -2.4,
+        angle_increment: increment,
+        range_max: 40.0,
+        ranges: (0..2751).map(|i| i as f32).collect(),
+        ..Default::default()
+    };
+    let mut out = LaserScan::default();
+    LaserScan::fill_from_ros(&ros, &BTreeMap::new(), &mut out).unwrap();
+    assert_eq!(out.ranges().len(), 1376);
+    for (k, &beam) in out.ranges().iter().enumerate() {
+        // The range is the beam's index in the scan.
+        let expected = f64::from(-2.4f32) + f64::from(beam) * f64::from(increment);
+        assert!((out.angle(k) - expected).abs() < 1e-12, "beam {beam}");
+    }
+}

@@ -353,6 +353,17 @@ impl Drop for Bridge {
     }
 }
 
+/// Warns, the first time only (`warned`), that the messages on `topic`, of `size` `what`s,
+/// keep every `every`-th to fit the bus (nothing when `every` is 1).
+fn warn_thinned(warned: &mut bool, topic: &str, size: usize, what: &str, every: usize) {
+    if every > 1 && !std::mem::replace(warned, true) {
+        log::warn!(
+            "{topic}: messages of {size} {what}s, more than the bus holds: every {every}th \
+             {what} kept (this warning is not repeated)"
+        );
+    }
+}
+
 /// Counts a dropped message and logs it (the first ten, then every hundredth).
 fn drop_message(topic: &str, stats: &TopicStats, reason: &dyn Display) {
     let n = count(&stats.dropped);
@@ -429,7 +440,7 @@ impl TelemetryIn {
         let (t, j) = (&self.profile.topics, &self.profile.joints);
         let mut state = JointState::default();
         let mut wheel_angles = WheelAngles::default();
-        let mut thinned_warned = false;
+        let (mut cloud_thinned, mut scan_thinned) = (false, false);
         while !stop.load(Ordering::SeqCst) {
             if let Err(e) = poll.poll(&mut events, Some(TELEMETRY_TICK))
                 && e.kind() != std::io::ErrorKind::Interrupted
@@ -465,20 +476,21 @@ impl TelemetryIn {
             drain(&self.cloud, &t.point_cloud, &stats.point_cloud, |msg| {
                 let mut loan = cloud_out.loan()?;
                 let every = mapping::fill_point_cloud(&msg, monotonic_ns(), &mut loan)?;
-                if every > 1 && !std::mem::replace(&mut thinned_warned, true) {
-                    log::warn!(
-                        "{}: clouds of {} points, more than the bus holds: every {every}th \
-                         point kept (this warning is not repeated)",
-                        t.point_cloud,
-                        msg.width as usize * msg.height as usize
-                    );
-                }
+                let points = msg.width as usize * msg.height as usize;
+                warn_thinned(&mut cloud_thinned, &t.point_cloud, points, "point", every);
                 loan.send()?;
                 Ok::<(), InError>(())
             });
             drain(&self.scan, &t.laser_scan, &stats.laser_scan, |msg| {
                 let mut loan = scan_out.loan()?;
-                mapping::fill_laser_scan(&msg, monotonic_ns(), &mut loan)?;
+                let every = mapping::fill_laser_scan(&msg, monotonic_ns(), &mut loan)?;
+                warn_thinned(
+                    &mut scan_thinned,
+                    &t.laser_scan,
+                    msg.ranges.len(),
+                    "beam",
+                    every,
+                );
                 loan.send()?;
                 Ok::<(), InError>(())
             });

@@ -10,7 +10,7 @@ use crate::msg::rosi_interfaces::{RosiJoint, RosiJointArray};
 use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2, PointField};
 use crate::msg::std_msgs::Header;
 use crate::profile::JointMap;
-use rosi_bus::{CapacityError, CloudPoint, POINT_CLOUD_CAPACITY};
+use rosi_bus::{CapacityError, CloudPoint, LASER_SCAN_CAPACITY, POINT_CLOUD_CAPACITY};
 use thiserror::Error;
 
 /// A message that does not fit the profile or is inconsistent in itself.
@@ -174,12 +174,15 @@ pub fn laser_scan_from_bus(scan: &rosi_bus::LaserScan, header: Header) -> LaserS
 }
 
 /// Writes the LaserScan `msg` into the bus scan `out`, stamped `stamp_ns`. Intensities must
-/// be absent or one per range; more ranges than the bus holds is an error.
+/// be absent or one per range. A scan of more beams than a bus scan holds
+/// ([`LASER_SCAN_CAPACITY`]; a SICK microScan3 gives 2751, 0.1 deg apart) keeps every k-th
+/// beam from the first, the least k that fits, its increment k times the scan's; it had been
+/// refused whole. Returns k: 1 where every beam is kept.
 pub fn fill_laser_scan(
     msg: &LaserScan,
     stamp_ns: u64,
     out: &mut rosi_bus::LaserScan,
-) -> Result<(), MappingError> {
+) -> Result<usize, MappingError> {
     if !msg.intensities.is_empty() && msg.intensities.len() != msg.ranges.len() {
         return Err(MappingError::Size(format!(
             "{} intensities for {} ranges",
@@ -190,13 +193,19 @@ pub fn fill_laser_scan(
     if !(msg.angle_min.is_finite() && msg.angle_increment.is_finite()) {
         return Err(MappingError::Size("non-finite beam angles".into()));
     }
-    out.set_ranges(&msg.ranges)?;
+    let every = msg.ranges.len().div_ceil(LASER_SCAN_CAPACITY).max(1);
+    if every == 1 {
+        out.set_ranges(&msg.ranges)?;
+    } else {
+        let kept: Vec<f32> = msg.ranges.iter().copied().step_by(every).collect();
+        out.set_ranges(&kept)?;
+    }
     out.header = rosi_bus::Header::at(stamp_ns);
     out.angle_min = f64::from(msg.angle_min);
-    out.angle_increment = f64::from(msg.angle_increment);
+    out.angle_increment = f64::from(msg.angle_increment) * every as f64;
     out.range_min = msg.range_min;
     out.range_max = msg.range_max;
-    Ok(())
+    Ok(every)
 }
 
 /// One field of a point: where it is and how to read it.
@@ -559,11 +568,20 @@ mod tests {
             Err(MappingError::Size(_))
         ));
         scan.intensities.clear();
-        scan.ranges = vec![1.0; rosi_bus::LASER_SCAN_CAPACITY + 1];
-        assert!(matches!(
-            fill_laser_scan(&scan, 7, &mut out),
-            Err(MappingError::Capacity(_))
-        ));
+        // More beams than a bus scan holds: every k-th from the first, at k times the
+        // increment, each at its own angle (one over the capacity, and a SICK microScan3's
+        // 2751 at 0.1 deg, both every other one).
+        for beams in [LASER_SCAN_CAPACITY + 1, 2751] {
+            scan.ranges = (0..beams).map(|i| i as f32).collect();
+            assert_eq!(fill_laser_scan(&scan, 7, &mut out).unwrap(), 2);
+            assert_eq!(out.ranges().len(), beams.div_ceil(2));
+            assert_eq!(out.angle_increment, 1.0);
+            for (k, &r) in out.ranges().iter().enumerate() {
+                // The range is the beam's index in the scan.
+                assert_eq!(r, (2 * k) as f32);
+                assert_eq!(out.angle(k), -1.0 + r as f64 * 0.5);
+            }
+        }
     }
 
     fn field(name: &str, offset: u32, datatype: u8) -> PointField {
