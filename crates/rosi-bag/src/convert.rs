@@ -327,7 +327,7 @@ impl BagTopic for Imu {
         _: &ChannelMetadata,
         out: &mut Self,
     ) -> Result<(), ConvertError> {
-        *out = mapping::imu_to_bus(ros, bus_header(ros.header.stamp)?.stamp_ns);
+        *out = mapping::imu_to_bus(ros, bus_header(ros.header.stamp)?.stamp_ns)?;
         Ok(())
     }
 }

@@ -470,7 +470,7 @@ impl TelemetryIn {
                 },
             );
             drain(&self.imu, &t.imu, &stats.imu, |msg| {
-                imu_out.publish(&mapping::imu_to_bus(&msg, monotonic_ns()))?;
+                imu_out.publish(&mapping::imu_to_bus(&msg, monotonic_ns())?)?;
                 Ok::<(), InError>(())
             });
             drain(&self.cloud, &t.point_cloud, &stats.point_cloud, |msg| {

@@ -47,6 +47,12 @@ pub enum MappingError {
     /// More points or ranges than a bus message holds.
     #[error(transparent)]
     Capacity(#[from] CapacityError),
+    /// An IMU message without an orientation estimate.
+    #[error(
+        "the IMU reports no orientation (orientation_covariance[0] = -1), and the controller \
+         reads the body pitch from it"
+    )]
+    NoOrientation,
 }
 
 /// The raw values of a joint array in module order, keyed by the node ids of `maps`; the
@@ -121,15 +127,25 @@ pub fn angles_to_raw(angles: [f64; 4], maps: &[JointMap; 4], header: Header) -> 
 
 /// The bus IMU message of a ROS IMU message (the IMU frame is taken as aligned with
 /// `base_link`), stamped `stamp_ns` on the bus clock.
-pub fn imu_to_bus(msg: &Imu, stamp_ns: u64) -> rosi_bus::Imu {
+///
+/// An IMU without an orientation estimate (raw gyroscope and accelerometer), which ROS marks
+/// by -1 in element 0 of the orientation covariance, is [`MappingError::NoOrientation`]: the
+/// sequence reads the body pitch from the orientation, and such a driver's zero quaternion
+/// faults the controller for a reason it cannot name, its identity one reads a robot that
+/// never pitches (the sequence would drive into the obstacle). Dropped, the messages leave
+/// the controller without an IMU, which stops the robot as stale data.
+pub fn imu_to_bus(msg: &Imu, stamp_ns: u64) -> Result<rosi_bus::Imu, MappingError> {
+    if msg.orientation_covariance[0] == -1.0 {
+        return Err(MappingError::NoOrientation);
+    }
     let q = msg.orientation;
     let (w, a) = (msg.angular_velocity, msg.linear_acceleration);
-    rosi_bus::Imu {
+    Ok(rosi_bus::Imu {
         header: rosi_bus::Header::at(stamp_ns),
         orientation: [q.x, q.y, q.z, q.w],
         angular_velocity: [w.x, w.y, w.z],
         linear_acceleration: [a.x, a.y, a.z],
-    }
+    })
 }
 
 /// The ROS IMU message of a bus IMU message, the inverse of [`imu_to_bus`] (covariances
@@ -498,11 +514,19 @@ mod tests {
             z: 3.0,
         };
         msg.linear_acceleration.z = 9.81;
-        let bus = imu_to_bus(&msg, 42);
+        let bus = imu_to_bus(&msg, 42).unwrap();
         assert_eq!(bus.header.stamp_ns, 42);
         assert_eq!(bus.orientation, [0.0, 0.0, 0.6, 0.8]);
         assert_eq!(bus.angular_velocity, [1.0, 2.0, 3.0]);
         assert_eq!(bus.linear_acceleration, [0.0, 0.0, 9.81]);
+        // An IMU without orientation (ROS: -1 in element 0 of its covariance) is refused.
+        msg.orientation_covariance[0] = -1.0;
+        assert_eq!(imu_to_bus(&msg, 42), Err(MappingError::NoOrientation));
+        assert!(
+            MappingError::NoOrientation
+                .to_string()
+                .contains("body pitch")
+        );
     }
 
     #[test]
@@ -515,7 +539,7 @@ mod tests {
         };
         let ros = imu_from_bus(&bus, Header::default());
         assert_eq!(ros.orientation.w, 0.9);
-        assert_eq!(imu_to_bus(&ros, 5), bus);
+        assert_eq!(imu_to_bus(&ros, 5), Ok(bus));
     }
 
     #[test]
