@@ -209,6 +209,13 @@ pub fn fill_laser_scan(
     if !(msg.angle_min.is_finite() && msg.angle_increment.is_finite()) {
         return Err(MappingError::Size("non-finite beam angles".into()));
     }
+    // Every range is compared with them: a NaN limit would make every beam "no return".
+    if !(msg.range_min >= 0.0 && msg.range_min <= msg.range_max) {
+        return Err(MappingError::Size(format!(
+            "range limits {} .. {} m (need 0 <= min <= max)",
+            msg.range_min, msg.range_max
+        )));
+    }
     let every = msg.ranges.len().div_ceil(LASER_SCAN_CAPACITY).max(1);
     if every == 1 {
         out.set_ranges(&msg.ranges)?;
@@ -592,6 +599,22 @@ mod tests {
             Err(MappingError::Size(_))
         ));
         scan.intensities.clear();
+        // Range limits every beam would fail: NaN, negative, inverted. An unbounded maximum
+        // is usable.
+        for (min, max) in [(f32::NAN, 30.0), (0.1, f32::NAN), (-0.1, 30.0), (5.0, 1.0)] {
+            let bad = LaserScan {
+                range_min: min,
+                range_max: max,
+                ..scan.clone()
+            };
+            let err = fill_laser_scan(&bad, 7, &mut out).unwrap_err();
+            assert!(err.to_string().contains("range limits"), "{err}");
+        }
+        let unbounded = LaserScan {
+            range_max: f32::INFINITY,
+            ..scan.clone()
+        };
+        assert_eq!(fill_laser_scan(&unbounded, 7, &mut out), Ok(1));
         // More beams than a bus scan holds: every k-th from the first, at k times the
         // increment, each at its own angle (one over the capacity, and a SICK microScan3's
         // 2751 at 0.1 deg, both every other one).
