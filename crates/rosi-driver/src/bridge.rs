@@ -358,8 +358,8 @@ impl Drop for Bridge {
 fn warn_thinned(warned: &mut bool, topic: &str, size: usize, what: &str, every: usize) {
     if every > 1 && !std::mem::replace(warned, true) {
         log::warn!(
-            "{topic}: messages of {size} {what}s, more than the bus holds: every {every}th \
-             {what} kept (this warning is not repeated)"
+            "{topic}: messages of {size} {what}s, more than the bus holds: one {what} in \
+             {every} kept (this warning is not repeated)"
         );
     }
 }
