@@ -44,6 +44,9 @@ pub enum MappingError {
     /// Sizes that do not agree (data length, steps, counts).
     #[error("inconsistent sizes: {0}")]
     Size(String),
+    /// A laser scan's beam angles or range limits that no beam could be read with.
+    #[error("unusable scan geometry: {0}")]
+    ScanGeometry(String),
     /// More points or ranges than a bus message holds.
     #[error(transparent)]
     Capacity(#[from] CapacityError),
@@ -207,11 +210,11 @@ pub fn fill_laser_scan(
         )));
     }
     if !(msg.angle_min.is_finite() && msg.angle_increment.is_finite()) {
-        return Err(MappingError::Size("non-finite beam angles".into()));
+        return Err(MappingError::ScanGeometry("non-finite beam angles".into()));
     }
     // Every range is compared with them: a NaN limit would make every beam "no return".
     if !(msg.range_min >= 0.0 && msg.range_min <= msg.range_max) {
-        return Err(MappingError::Size(format!(
+        return Err(MappingError::ScanGeometry(format!(
             "range limits {} .. {} m (need 0 <= min <= max)",
             msg.range_min, msg.range_max
         )));
