@@ -9,7 +9,7 @@
 
 #![allow(clippy::unwrap_used, clippy::panic)]
 
-use rosi_bag::{Bag, BagTopic, BagWriter};
+use rosi_bag::{Bag, BagInfo, BagTopic, BagWriter, TopicInfo};
 use rosi_bus::{
     ControllerStatus, FlipperCommand, Imu, JointState, Odometry, PointCloud, TractionCommand,
 };
@@ -32,10 +32,19 @@ mod peers;
 use bags::assert_nothing_lost;
 use peers::require;
 
-/// The rail run's bag, recorded once for all tests of this file.
+/// The rail run's bag, recorded once for all tests of this file, and what a full read of it
+/// found (topics, counts, times, metadata).
 struct RailBag {
     _dir: tempfile::TempDir,
     path: PathBuf,
+    info: BagInfo,
+}
+
+impl RailBag {
+    /// The bag's `/clock` topic: one message per control period.
+    fn clock(&self) -> &TopicInfo {
+        self.info.topic("/clock").unwrap()
+    }
 }
 
 fn rail_bag() -> &'static RailBag {
@@ -66,7 +75,11 @@ fn rail_bag() -> &'static RailBag {
         ] {
             assert_eq!(info.topic(topic).unwrap().count, ticks, "{topic}");
         }
-        RailBag { _dir: dir, path }
+        RailBag {
+            _dir: dir,
+            path,
+            info,
+        }
     })
 }
 
@@ -177,8 +190,7 @@ fn a_bag_without_an_index_or_with_a_damaged_one_replays_the_same() {
     let wrong_times = dir.path().join("wrong-times.mcap");
     std::fs::write(&wrong_times, &bytes).unwrap();
     assert!(Bag::open(&wrong_times).unwrap().index().is_err());
-    let info = Bag::open(&bag.path).unwrap().info().unwrap();
-    let clock = info.topic("/clock").unwrap();
+    let clock = bag.clock();
     for path in [path, damaged, wrong_times] {
         let report = replay(&ReplayOptions {
             compare: true,
@@ -213,8 +225,8 @@ fn rail_bag_edited(
             writer.write_message(&msg).unwrap();
         }
     }
-    for (name, metadata) in bag.info().unwrap().metadata {
-        writer.write_metadata(&name, metadata).unwrap();
+    for (name, metadata) in &rail_bag().info.metadata {
+        writer.write_metadata(name, metadata.clone()).unwrap();
     }
     writer.finish().unwrap();
     path
@@ -239,8 +251,7 @@ fn a_clock_of_another_period_is_followed_at_the_controllers() {
     // Every other /clock message left out (the last kept): the replay still ticks every
     // control period, and gives back the recorded commands bit for bit (it had ticked on the
     // clock messages: half the ticks).
-    let info = Bag::open(&rail_bag().path).unwrap().info().unwrap();
-    let clock = info.topic("/clock").unwrap();
+    let clock = rail_bag().clock();
     let dir = tempfile::tempdir().unwrap();
     let mut k = 0;
     let path = rail_bag_edited(dir.path(), "sparse-clock.mcap", |msg| {
@@ -291,9 +302,7 @@ fn a_bag_whose_clock_jumps_is_refused_with_the_jump() {
     // Within the limit the replay ticks through the gap: 59 s more at 20 Hz.
     let path = with_clock_jump(dir.path(), 10.0, 59.0, false);
     let report = replay(&ReplayOptions::fast(&path)).unwrap();
-    let ticks = Bag::open(&rail_bag().path).unwrap().info().unwrap();
-    let clock = ticks.topic("/clock").unwrap().count;
-    assert_eq!(report.ticks, clock + 59 * 20, "{report}");
+    assert_eq!(report.ticks, rail_bag().clock().count + 59 * 20, "{report}");
 }
 
 #[test]
