@@ -206,10 +206,18 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
     // Cyclone DDS on the namespace's loopback, multicast enabled.
     let cyclone = "<CycloneDDS><Domain><General><Interfaces>\
         <NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>";
+    let bag = scratch.0.join("interop.mcap");
     let run = rosi_cli_run(
         &ns,
         &scratch.profile(),
-        &["--preset", "step", "--speed", &INTEROP_SPEED.to_string()],
+        &[
+            "--preset",
+            "step",
+            "--speed",
+            &INTEROP_SPEED.to_string(),
+            "--record",
+            &bag.to_string_lossy(),
+        ],
     );
     // Raw angles of nodes 1..4, raw 120 deg (project 30 deg) but node 4 at its upper limit
     // (raw 160 deg, project 70 deg), where a push toward the ground would drive it past the
@@ -223,6 +231,11 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
     let mut peer = ns.command(&python);
     peer.arg(script)
         .args(["--domain", &domain.to_string(), "--angles", &angles])
+        .args([
+            "--imu-age",
+            &IMU_AGE_S.to_string(),
+            "--zero-traction-stamps",
+        ])
         .env("CYCLONEDDS_URI", cyclone);
     let peer = finish(
         Guarded::spawn(peer, "the cyclonedds peer"),
@@ -279,7 +292,10 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
     }
 
     // Silence: the first zero within 100 ms of the first missed telemetry (one period after
-    // the last), not before the watchdog's 100 ms, and nothing but zeros afterwards.
+    // the last), not before the newest sample is 100 ms old by its stamp (the controller's
+    // staleness limit and the watchdog's timeout; the IMU's samples are `IMU_AGE_S` old on
+    // publication), and nothing but zeros afterwards.
+    let earliest_ms = 95.0 - IMU_AGE_S * 1e3;
     for (name, stream) in [("flipper", &report.arms), ("traction", &report.traction)] {
         let first_zero = stream
             .after_silence
@@ -291,7 +307,10 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
             at <= report.period_ms + 100.0,
             "{name}: first zero at {at} ms\n{context}"
         );
-        assert!(at >= 95.0, "{name}: zero too early, at {at} ms\n{context}");
+        assert!(
+            at >= earliest_ms,
+            "{name}: zero too early, at {at} ms\n{context}"
+        );
         assert!(
             stream.after_silence[first_zero..]
                 .iter()
@@ -327,6 +346,70 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
         run.err.contains("speeds held at zero: telemetry is"),
         "{context}"
     );
+    check_stamps(&bag, &run, &context).unwrap_or_else(|e| panic!("{e}\n{context}"));
+}
+
+/// How long before its publication the peer stamps each IMU message (its sample time), s:
+/// well within the controller's 0.1 s staleness limit with the 40 Hz telemetry's period.
+const IMU_AGE_S: f64 = 0.04;
+
+/// The bus stamps of the interop run's bag (`rosi_driver::stamp`): the IMU, stamped
+/// [`IMU_AGE_S`] before its publication, lies that much before the flipper positions
+/// published with it (stamped at reception, it had lain with them); the track speeds, whose
+/// stamps are 0, are stamped at reception, and the log says which topic is stamped how.
+fn check_stamps(
+    bag: &Path,
+    run: &Finished,
+    context: &str,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let bag = Bag::open(bag)?;
+    let (mut joints, mut imu) = (Vec::new(), Vec::new());
+    for msg in bag.messages() {
+        let msg = msg?;
+        if msg.is::<JointState>() {
+            joints.push(msg.decode::<JointState>()?.header.stamp_ns as i64);
+        } else if msg.is::<Imu>() {
+            imu.push(msg.decode::<Imu>()?.header.stamp_ns as i64);
+        }
+    }
+    assert!(joints.len() >= 20 && imu.len() >= 20, "{context}");
+    let age_ns = (IMU_AGE_S * 1e9) as i64;
+    // Each IMU stamp's offset to the flipper positions' stamp nearest its publication.
+    let offsets: Vec<i64> = imu
+        .iter()
+        .filter_map(|&s| {
+            let published = s + age_ns;
+            let nearest = joints.iter().min_by_key(|&&j| (j - published).abs())?;
+            Some(nearest - s)
+        })
+        .collect();
+    // The two stamps of a pair come from one header: they differ by the age to within the
+    // two readings of the clocks (microseconds); the telemetry's period is 25 ms.
+    let worst = offsets
+        .iter()
+        .map(|&d| (d - age_ns).abs())
+        .max()
+        .unwrap_or(0);
+    assert!(
+        worst < 1_000_000,
+        "IMU stamps before their flipper positions' by {:?} ms, not {} ms\n{context}",
+        offsets.iter().map(|&d| d as f64 * 1e-6).collect::<Vec<_>>(),
+        IMU_AGE_S * 1e3
+    );
+    eprintln!(
+        "{} IMU stamps {IMU_AGE_S} s before their flipper positions' to within {:.3} ms",
+        offsets.len(),
+        worst as f64 * 1e-6
+    );
+    for line in [
+        "/rosi/sensors/imu: stamped by its headers",
+        "/rosi/telemetry/arms_joints_position: stamped by its headers",
+        "/rosi/telemetry/traction_joints_velocity: stamped at reception",
+    ] {
+        assert!(run.err.contains(line), "no log line {line:?}\n{context}");
+    }
+    assert!(run.out.contains(" imu.late=0 "), "{context}");
+    Ok(())
 }
 
 /// The end-to-end case: scenario, its `rosi-cli run` preset (the table chosen from the 2D

@@ -9,9 +9,11 @@
 //!   (on each flipper-position message, with the latest track speeds and the wheel angles
 //!   integrated from them, [`crate::wheel_angles`]; the flipper speeds, which ROSI does not
 //!   report, stay zero), `Imu`, `PointCloud` and
-//!   `LaserScan`, stamped with the bus clock ([`crate::clock`]) at reception. A message
-//!   that does not decode or does not fit the profile is counted ([`BridgeStats`]) and
-//!   dropped with a log line naming the topic.
+//!   `LaserScan`, stamped on the bus clock at the time of their headers' stamps where these
+//!   are on this machine's wall clock, else at reception ([`crate::stamp`]; the topic's
+//!   choice is logged once, and a message more than a second old on arrival is counted
+//!   late). A message that does not decode or does not fit the profile is counted
+//!   ([`BridgeStats`]) and dropped with a log line naming the topic.
 //! - **commands**: `FlipperCommand` and `TractionCommand` from the bus, each through its
 //!   [`Watchdog`] (fed by the bus `JointState` and by the commands) and the profile's
 //!   [`Limits`], then mapped to raw speeds and published. While a watchdog stops, zero speeds
@@ -20,14 +22,15 @@
 //! [`Bridge::shutdown`] sends zero speeds before it returns. DDS discovery takes seconds and
 //! volatile topics lose what was sent before a match: the robot simply sees zeros first.
 
-use crate::clock::monotonic_ns;
 use crate::mapping::{self, MappingError};
 use crate::msg::RosMessage;
+use crate::msg::builtin_interfaces::Time;
 use crate::msg::rosi_interfaces::RosiJointArray;
 use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2};
 use crate::msg::std_msgs::Header;
 use crate::profile::{Distribution, JointMap, Profile, Reliability, TopicQos};
 use crate::safety::{Limited, Limits};
+use crate::stamp::{Decision, Reception, Stamper};
 use crate::watchdog::{Gate, Watchdog};
 use crate::wheel_angles::WheelAngles;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
@@ -88,6 +91,9 @@ pub struct TopicStats {
     pub received: AtomicU64,
     /// Messages dropped: undecodable, or not fitting the profile or the bus.
     pub dropped: AtomicU64,
+    /// Messages stamped by their headers more than [`crate::stamp::MAX_AGE_S`] before their
+    /// reception (forwarded, with that stamp).
+    pub late: AtomicU64,
 }
 
 /// What the bridge has done so far; shared with its threads, read at any time.
@@ -113,8 +119,8 @@ pub struct BridgeStats {
     pub limited_commands: AtomicU64,
 }
 
-/// One line `stats: KEY=VALUE ...`: received and dropped messages per subscribed topic, then
-/// the command counters (what a run prints when it ends).
+/// One line `stats: KEY=VALUE ...`: received, dropped and late messages per subscribed topic,
+/// then the command counters (what a run prints when it ends).
 impl std::fmt::Display for BridgeStats {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let topics = [
@@ -128,9 +134,10 @@ impl std::fmt::Display for BridgeStats {
         for (name, t) in topics {
             write!(
                 f,
-                " {name}.received={} {name}.dropped={}",
+                " {name}.received={} {name}.dropped={} {name}.late={}",
                 t.received.load(Ordering::Relaxed),
-                t.dropped.load(Ordering::Relaxed)
+                t.dropped.load(Ordering::Relaxed),
+                t.late.load(Ordering::Relaxed)
             )?;
         }
         write!(
@@ -364,6 +371,43 @@ fn warn_thinned(warned: &mut bool, topic: &str, size: usize, what: &str, every: 
     }
 }
 
+/// The bus stamp of a message on `topic` whose header is stamped `header`, received now
+/// ([`crate::stamp`]): logs the topic's decision between its headers and its reception, and
+/// counts and logs a late message (the first ten, then every hundredth).
+fn bus_stamp(topic: &str, stats: &TopicStats, stamper: &mut Stamper, header: Time) -> u64 {
+    let at = Reception::now();
+    let stamped = stamper.stamp(header, at);
+    match stamped.decision {
+        Some(Decision::Header { age_s }) => log::info!(
+            "{topic}: stamped by its headers (on this machine's wall clock; the first was \
+             {:.1} ms old on arrival)",
+            age_s * 1e3
+        ),
+        Some(Decision::Reception { age_s }) => {
+            let off = age_s.map_or_else(
+                || "not a valid time".to_owned(),
+                |age| format!("{age:.3} s behind the wall clock"),
+            );
+            log::warn!(
+                "{topic}: stamped at reception: its header stamps are on another clock ({off}: \
+                 simulated time, a computer not synchronised with this one, or no stamps)"
+            );
+        }
+        None => {}
+    }
+    if stamped.late {
+        let n = count(&stats.late);
+        if n <= 10 || n.is_multiple_of(100) {
+            let age_s = at.monotonic_ns.saturating_sub(stamped.stamp_ns) as f64 * 1e-9;
+            log::warn!(
+                "late message on {topic}: stamped {age_s:.3} s before its reception (a lagging \
+                 link, or the wall clock stepped; {n} late on this topic)"
+            );
+        }
+    }
+    stamped.stamp_ns
+}
+
 /// Counts a dropped message and logs it (the first ten, then every hundredth).
 fn drop_message(topic: &str, stats: &TopicStats, reason: &dyn Display) {
     let n = count(&stats.dropped);
@@ -441,6 +485,13 @@ impl TelemetryIn {
         let mut state = JointState::default();
         let mut wheel_angles = WheelAngles::default();
         let (mut cloud_thinned, mut scan_thinned) = (false, false);
+        let [
+            mut arms_stamps,
+            mut traction_stamps,
+            mut imu_stamps,
+            mut cloud_stamps,
+            mut scan_stamps,
+        ] = std::array::from_fn::<Stamper, 5, _>(|_| Stamper::default());
         while !stop.load(Ordering::SeqCst) {
             if let Err(e) = poll.poll(&mut events, Some(TELEMETRY_TICK))
                 && e.kind() != std::io::ErrorKind::Interrupted
@@ -453,7 +504,10 @@ impl TelemetryIn {
                 &stats.traction_joints_velocity,
                 |msg| {
                     let speeds = mapping::speeds_from_raw(&msg, &j.wheels)?;
-                    state.wheels.position = wheel_angles.update(monotonic_ns(), speeds);
+                    let topic = &t.traction_joints_velocity;
+                    let stats = &stats.traction_joints_velocity;
+                    let stamp = bus_stamp(topic, stats, &mut traction_stamps, msg.header.stamp);
+                    state.wheels.position = wheel_angles.update(stamp, speeds);
                     state.wheels.velocity = speeds;
                     Ok::<(), InError>(())
                 },
@@ -464,18 +518,28 @@ impl TelemetryIn {
                 &stats.arms_joints_position,
                 |msg| {
                     state.flippers.position = mapping::angles_from_raw(&msg, &j.flippers)?;
-                    state.header = rosi_bus::Header::at(monotonic_ns());
+                    let topic = &t.arms_joints_position;
+                    let stats = &stats.arms_joints_position;
+                    let stamp = bus_stamp(topic, stats, &mut arms_stamps, msg.header.stamp);
+                    state.header = rosi_bus::Header::at(stamp);
                     joints_out.publish(&state)?;
                     Ok::<(), InError>(())
                 },
             );
             drain(&self.imu, &t.imu, &stats.imu, |msg| {
-                imu_out.publish(&mapping::imu_to_bus(&msg, monotonic_ns())?)?;
+                let stamp = bus_stamp(&t.imu, &stats.imu, &mut imu_stamps, msg.header.stamp);
+                imu_out.publish(&mapping::imu_to_bus(&msg, stamp)?)?;
                 Ok::<(), InError>(())
             });
             drain(&self.cloud, &t.point_cloud, &stats.point_cloud, |msg| {
                 let mut loan = cloud_out.loan()?;
-                let every = mapping::fill_point_cloud(&msg, monotonic_ns(), &mut loan)?;
+                let stamp = bus_stamp(
+                    &t.point_cloud,
+                    &stats.point_cloud,
+                    &mut cloud_stamps,
+                    msg.header.stamp,
+                );
+                let every = mapping::fill_point_cloud(&msg, stamp, &mut loan)?;
                 let points = msg.width as usize * msg.height as usize;
                 warn_thinned(&mut cloud_thinned, &t.point_cloud, points, "point", every);
                 loan.send()?;
@@ -483,7 +547,13 @@ impl TelemetryIn {
             });
             drain(&self.scan, &t.laser_scan, &stats.laser_scan, |msg| {
                 let mut loan = scan_out.loan()?;
-                let every = mapping::fill_laser_scan(&msg, monotonic_ns(), &mut loan)?;
+                let stamp = bus_stamp(
+                    &t.laser_scan,
+                    &stats.laser_scan,
+                    &mut scan_stamps,
+                    msg.header.stamp,
+                );
+                let every = mapping::fill_laser_scan(&msg, stamp, &mut loan)?;
                 warn_thinned(
                     &mut scan_thinned,
                     &t.laser_scan,

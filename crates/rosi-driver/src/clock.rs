@@ -1,5 +1,5 @@
 //! The clock of bus stamps on a real robot: `CLOCK_MONOTONIC`, shared by every process of
-//! the machine.
+//! the machine; and the wall clock that ROS 2 stamps its messages with.
 
 /// Nanoseconds of `CLOCK_MONOTONIC` (time since boot, never jumps), ns.
 pub fn monotonic_ns() -> u64 {
@@ -15,6 +15,14 @@ pub fn monotonic_ns() -> u64 {
     let sec = u64::try_from(ts.tv_sec).unwrap_or(0);
     let nsec = u64::try_from(ts.tv_nsec).unwrap_or(0);
     sec * 1_000_000_000 + nsec
+}
+
+/// Nanoseconds of the wall clock (`CLOCK_REALTIME`, since the Unix epoch; NTP may step it),
+/// the clock ROS 2 nodes stamp their messages with, ns. 0 before the epoch.
+pub fn wall_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@
 //! - [`mapping`]: raw robot joints and ROS sensor messages to bus messages and back.
 //! - [`safety`]: the speed and angle limits every outgoing command passes through.
 //! - [`watchdog`]: zero speeds while telemetry or controller commands are stale.
+//! - [`stamp`]: the bus stamps of the robot's messages, from their headers' stamps.
 //! - [`bridge`]: the node that runs all of it between DDS and the bus.
 //! - [`robot`]: the robot's side of the same interface, for a simulated robot behind ROS 2.
 //!
@@ -34,6 +35,7 @@ pub mod netns;
 pub mod profile;
 pub mod robot;
 pub mod safety;
+pub mod stamp;
 pub mod watchdog;
 pub mod wheel_angles;
 

@@ -7,7 +7,8 @@
 //! robot, and over DDS the simulated rail run stayed in C on its flippers for good, past the
 //! rail. The bridge integrates the speeds between two traction messages, each speed held until
 //! the next message (zero-order hold), for at most [`MAX_HOLD_NS`] across a gap in the
-//! telemetry, on the bridge's monotonic receive clock.
+//! telemetry, at the messages' bus stamps ([`crate::stamp`]: their headers' time, or their
+//! reception where the headers are on another clock).
 
 /// Longest a reported speed is held across a gap in the traction telemetry, ns (ten periods
 /// of ROSI's 40 Hz loop): beyond it the speed is not known, and the angles stop.
@@ -27,21 +28,21 @@ pub const MAX_HOLD_NS: u64 = 250_000_000;
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct WheelAngles {
     angles: [f64; 4],
-    /// The last message: its receive time, ns, and its speeds, rad/s.
+    /// The last message: its bus stamp, ns, and its speeds, rad/s.
     last: Option<(u64, [f64; 4])>,
 }
 
 impl WheelAngles {
-    /// Takes the speeds (rad/s, finite, module order) of a traction message received at
-    /// `now_ns` and returns the wheel angles then, rad.
-    pub fn update(&mut self, now_ns: u64, speeds: [f64; 4]) -> [f64; 4] {
+    /// Takes the speeds (rad/s, finite, module order) of a traction message stamped `stamp_ns`
+    /// (bus clock, ns) and returns the wheel angles then, rad.
+    pub fn update(&mut self, stamp_ns: u64, speeds: [f64; 4]) -> [f64; 4] {
         if let Some((then, held)) = self.last {
-            let dt = now_ns.saturating_sub(then).min(MAX_HOLD_NS) as f64 * 1e-9;
+            let dt = stamp_ns.saturating_sub(then).min(MAX_HOLD_NS) as f64 * 1e-9;
             for (angle, speed) in self.angles.iter_mut().zip(held) {
                 *angle += speed * dt;
             }
         }
-        self.last = Some((now_ns, speeds));
+        self.last = Some((stamp_ns, speeds));
         self.angles
     }
 }

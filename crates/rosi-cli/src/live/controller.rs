@@ -57,12 +57,13 @@ impl FreeRunning {
         }
     }
 
-    /// Takes a flipper-position reading (stamped on the bus clock at reception).
+    /// Takes a flipper-position reading (stamped on the bus clock when it was taken:
+    /// `rosi_driver::stamp`).
     pub fn joints(&mut self, joints: JointState) {
         self.joints = Some(joints);
     }
 
-    /// Takes an IMU reading (stamped on the bus clock at reception).
+    /// Takes an IMU reading (stamped on the bus clock when it was taken).
     pub fn imu(&mut self, imu: Imu) {
         self.imu = Some(imu);
     }

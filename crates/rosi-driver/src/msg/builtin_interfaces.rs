@@ -43,10 +43,7 @@ impl Time {
 
     /// The wall-clock time now (the time ROS 2 nodes stamp with).
     pub fn now() -> Self {
-        let ns = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
-        Self::from_nanos(ns)
+        Self::from_nanos(crate::clock::wall_ns())
     }
 }
 

@@ -1,7 +1,8 @@
 """A Cyclone DDS participant that plays ROSI for the rosi-driver interop test.
 
 It publishes flipper positions, track speeds and IMU on the profile's topics with the ROS 2
-type names (best effort, like sensor data), subscribes to the flipper and traction speed
+type names (best effort, like sensor data; the IMU optionally stamped some time before its
+publication, the track speeds optionally with stamps of 0), subscribes to the flipper and traction speed
 commands (reliable), injects two bad messages on the flipper-position topic (one with three
 joints, one truncated), then goes silent and watches the commands drop to zero.
 
@@ -91,6 +92,12 @@ def now_header():
     return Header(Time(int(t), int((t % 1) * 1e9)), "")
 
 
+def earlier(h, seconds):
+    """The header `h` stamped `seconds` earlier, to the nanosecond."""
+    ns = h.stamp.sec * 1_000_000_000 + h.stamp.nanosec - round(seconds * 1e9)
+    return Header(Time(ns // 1_000_000_000, ns % 1_000_000_000), h.frame_id)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--domain", type=int, required=True)
@@ -104,6 +111,10 @@ def main():
     p.add_argument("--discovery-timeout", type=float, default=30.0)
     p.add_argument("--alive", type=float, default=1.5, help="s of steady state after the first non-zero command")
     p.add_argument("--silent", type=float, default=0.6, help="s to watch after going silent")
+    p.add_argument("--imu-age", type=float, default=0.0,
+                   help="s before its publication that each IMU message is stamped (its sample time)")
+    p.add_argument("--zero-traction-stamps", action="store_true",
+                   help="leave the track speeds' header stamps at 0, as a robot without stamps does")
     args = p.parse_args()
     angles = [float(a) for a in args.angles.split(",")]
 
@@ -128,8 +139,9 @@ def main():
     def publish():
         h = now_header()
         arms_w.write(RosiJointArray(h, [RosiJoint(i + 1, a) for i, a in enumerate(angles)]))
-        traction_w.write(RosiJointArray(h, [RosiJoint(i + 1, 0.5) for i in range(4)]))
-        imu_w.write(Imu(h, Quaternion(0.0, 0.0, 0.0, 1.0), [0.0] * 9, Vector3(0.0, 0.0, 0.1), [0.0] * 9,
+        traction_h = Header(Time(0, 0), "") if args.zero_traction_stamps else h
+        traction_w.write(RosiJointArray(traction_h, [RosiJoint(i + 1, 0.5) for i in range(4)]))
+        imu_w.write(Imu(earlier(h, args.imu_age), Quaternion(0.0, 0.0, 0.0, 1.0), [0.0] * 9, Vector3(0.0, 0.0, 0.1), [0.0] * 9,
                         Vector3(0.0, 0.0, 9.81), [0.0] * 9))
 
     def collect():
