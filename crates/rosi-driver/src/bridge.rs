@@ -24,15 +24,14 @@
 
 use crate::mapping::{self, MappingError};
 use crate::msg::RosMessage;
-use crate::msg::builtin_interfaces::Time;
 use crate::msg::rosi_interfaces::RosiJointArray;
 use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2};
 use crate::msg::std_msgs::Header;
 use crate::profile::{Distribution, JointMap, Profile, Reliability, TopicQos};
 use crate::safety::{Limited, Limits};
-use crate::stamp::{Decision, Reception, Stamper};
+use crate::stamp::{Decision, Reception, Stamped};
+use crate::telemetry::Telemetry;
 use crate::watchdog::{Gate, Watchdog};
-use crate::wheel_angles::WheelAngles;
 use ros2_client::dds::rustdds::mio1::{Events, Interest, Poll, Token};
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{
@@ -371,12 +370,10 @@ fn warn_thinned(warned: &mut bool, topic: &str, size: usize, what: &str, every: 
     }
 }
 
-/// The bus stamp of a message on `topic` whose header is stamped `header`, received now
-/// ([`crate::stamp`]): logs the topic's decision between its headers and its reception, and
-/// counts and logs a late message (the first ten, then every hundredth).
-fn bus_stamp(topic: &str, stats: &TopicStats, stamper: &mut Stamper, header: Time) -> u64 {
-    let at = Reception::now();
-    let stamped = stamper.stamp(header, at);
+/// Logs the decision of `topic`'s stamps between its headers and its reception if `stamped`
+/// made it, and counts and logs `stamped` if it is late (the first ten, then every
+/// hundredth).
+fn note_stamp((topic, stats): (&str, &TopicStats), stamped: Stamped) {
     match stamped.decision {
         Some(Decision::Header { age_s }) => log::info!(
             "{topic}: stamped by its headers (on this machine's wall clock; the first was \
@@ -395,17 +392,15 @@ fn bus_stamp(topic: &str, stats: &TopicStats, stamper: &mut Stamper, header: Tim
         }
         None => {}
     }
-    if stamped.late {
+    if let Some(age_s) = stamped.late_by_s {
         let n = count(&stats.late);
         if n <= 10 || n.is_multiple_of(100) {
-            let age_s = at.monotonic_ns.saturating_sub(stamped.stamp_ns) as f64 * 1e-9;
             log::warn!(
                 "late message on {topic}: stamped {age_s:.3} s before its reception (a lagging \
                  link, or the wall clock stepped; {n} late on this topic)"
             );
         }
     }
-    stamped.stamp_ns
 }
 
 /// Counts a dropped message and logs it (the first ten, then every hundredth).
@@ -481,86 +476,53 @@ impl TelemetryIn {
         register(registry.register(&mut self.cloud, Token(3), Interest::READABLE))?;
         register(registry.register(&mut self.scan, Token(4), Interest::READABLE))?;
         let mut events = Events::with_capacity(16);
-        let (t, j) = (&self.profile.topics, &self.profile.joints);
-        let mut state = JointState::default();
-        let mut wheel_angles = WheelAngles::default();
+        let t = &self.profile.topics;
+        let mut telemetry = Telemetry::new(self.profile.joints);
         let (mut cloud_thinned, mut scan_thinned) = (false, false);
-        let [
-            mut arms_stamps,
-            mut traction_stamps,
-            mut imu_stamps,
-            mut cloud_stamps,
-            mut scan_stamps,
-        ] = std::array::from_fn::<Stamper, 5, _>(|_| Stamper::default());
         while !stop.load(Ordering::SeqCst) {
             if let Err(e) = poll.poll(&mut events, Some(TELEMETRY_TICK))
                 && e.kind() != std::io::ErrorKind::Interrupted
             {
                 return Err(BridgeError::Thread(format!("poll: {e}")));
             }
-            drain(
-                &self.traction,
-                &t.traction_joints_velocity,
+            let traction = (
+                t.traction_joints_velocity.as_str(),
                 &stats.traction_joints_velocity,
-                |msg| {
-                    let speeds = mapping::speeds_from_raw(&msg, &j.wheels)?;
-                    let topic = &t.traction_joints_velocity;
-                    let stats = &stats.traction_joints_velocity;
-                    let stamp = bus_stamp(topic, stats, &mut traction_stamps, msg.header.stamp);
-                    state.wheels.position = wheel_angles.update(stamp, speeds);
-                    state.wheels.velocity = speeds;
-                    Ok::<(), InError>(())
-                },
             );
-            drain(
-                &self.arms,
-                &t.arms_joints_position,
-                &stats.arms_joints_position,
-                |msg| {
-                    state.flippers.position = mapping::angles_from_raw(&msg, &j.flippers)?;
-                    let topic = &t.arms_joints_position;
-                    let stats = &stats.arms_joints_position;
-                    let stamp = bus_stamp(topic, stats, &mut arms_stamps, msg.header.stamp);
-                    state.header = rosi_bus::Header::at(stamp);
-                    joints_out.publish(&state)?;
-                    Ok::<(), InError>(())
-                },
-            );
-            drain(&self.imu, &t.imu, &stats.imu, |msg| {
-                let stamp = bus_stamp(&t.imu, &stats.imu, &mut imu_stamps, msg.header.stamp);
-                imu_out.publish(&mapping::imu_to_bus(&msg, stamp)?)?;
+            drain(&self.traction, traction.0, traction.1, |msg| {
+                note_stamp(traction, telemetry.traction(&msg, Reception::now())?);
                 Ok::<(), InError>(())
             });
-            drain(&self.cloud, &t.point_cloud, &stats.point_cloud, |msg| {
+            let arms = (t.arms_joints_position.as_str(), &stats.arms_joints_position);
+            drain(&self.arms, arms.0, arms.1, |msg| {
+                let (state, stamped) = telemetry.arms(&msg, Reception::now())?;
+                note_stamp(arms, stamped);
+                joints_out.publish(&state)?;
+                Ok::<(), InError>(())
+            });
+            let imu = (t.imu.as_str(), &stats.imu);
+            drain(&self.imu, imu.0, imu.1, |msg| {
+                let (bus_imu, stamped) = telemetry.imu(&msg, Reception::now())?;
+                note_stamp(imu, stamped);
+                imu_out.publish(&bus_imu)?;
+                Ok::<(), InError>(())
+            });
+            let cloud = (t.point_cloud.as_str(), &stats.point_cloud);
+            drain(&self.cloud, cloud.0, cloud.1, |msg| {
                 let mut loan = cloud_out.loan()?;
-                let stamp = bus_stamp(
-                    &t.point_cloud,
-                    &stats.point_cloud,
-                    &mut cloud_stamps,
-                    msg.header.stamp,
-                );
-                let every = mapping::fill_point_cloud(&msg, stamp, &mut loan)?;
+                let (every, stamped) = telemetry.point_cloud(&msg, Reception::now(), &mut loan)?;
+                note_stamp(cloud, stamped);
                 let points = msg.width as usize * msg.height as usize;
-                warn_thinned(&mut cloud_thinned, &t.point_cloud, points, "point", every);
+                warn_thinned(&mut cloud_thinned, cloud.0, points, "point", every);
                 loan.send()?;
                 Ok::<(), InError>(())
             });
-            drain(&self.scan, &t.laser_scan, &stats.laser_scan, |msg| {
+            let scan = (t.laser_scan.as_str(), &stats.laser_scan);
+            drain(&self.scan, scan.0, scan.1, |msg| {
                 let mut loan = scan_out.loan()?;
-                let stamp = bus_stamp(
-                    &t.laser_scan,
-                    &stats.laser_scan,
-                    &mut scan_stamps,
-                    msg.header.stamp,
-                );
-                let every = mapping::fill_laser_scan(&msg, stamp, &mut loan)?;
-                warn_thinned(
-                    &mut scan_thinned,
-                    &t.laser_scan,
-                    msg.ranges.len(),
-                    "beam",
-                    every,
-                );
+                let (every, stamped) = telemetry.laser_scan(&msg, Reception::now(), &mut loan)?;
+                note_stamp(scan, stamped);
+                warn_thinned(&mut scan_thinned, scan.0, msg.ranges.len(), "beam", every);
                 loan.send()?;
                 Ok::<(), InError>(())
             });

@@ -11,10 +11,11 @@
 //! - [`safety`]: the speed and angle limits every outgoing command passes through.
 //! - [`watchdog`]: zero speeds while telemetry or controller commands are stale.
 //! - [`stamp`]: the bus stamps of the robot's messages, from their headers' stamps.
+//! - [`telemetry`]: the robot's messages as the bus messages the bridge publishes.
 //! - [`bridge`]: the node that runs all of it between DDS and the bus.
 //! - [`robot`]: the robot's side of the same interface, for a simulated robot behind ROS 2.
 //!
-//! The cores (mapping, safety, watchdog) are pure functions and structs; only [`bridge`]
+//! The cores (mapping, stamp, telemetry, safety, watchdog) are pure functions and structs; only [`bridge`]
 //! and [`robot`] do I/O. The driver holds no control logic: it forwards, maps, limits and stops.
 //!
 //! # Conventions
@@ -36,6 +37,7 @@ pub mod profile;
 pub mod robot;
 pub mod safety;
 pub mod stamp;
+pub mod telemetry;
 pub mod watchdog;
 pub mod wheel_angles;
 

@@ -92,8 +92,9 @@ pub enum Decision {
 pub struct Stamped {
     /// Bus stamp, ns (`CLOCK_MONOTONIC`).
     pub stamp_ns: u64,
-    /// Stamped by its header more than [`MAX_AGE_S`] before its reception.
-    pub late: bool,
+    /// How long before its reception its header stamps it, s, where that is more than
+    /// [`MAX_AGE_S`] (a late message); `None` otherwise.
+    pub late_by_s: Option<f64>,
     /// The topic's stamps were decided with this message.
     pub decision: Option<Decision>,
 }
@@ -111,7 +112,7 @@ pub struct Stamped {
 /// assert_eq!(imu.stamp(header, at).stamp_ns, 49_996_000_000);
 /// assert_eq!(imu.source(), StampSource::Header);
 /// ```
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Stamper {
     source: StampSource,
     /// Messages in a row stamped outside the bounds while undecided.
@@ -151,7 +152,7 @@ impl Stamper {
         }
         let at_reception = Stamped {
             stamp_ns: at.monotonic_ns,
-            late: false,
+            late_by_s: None,
             decision,
         };
         match (self.source, age_ns) {
@@ -159,7 +160,7 @@ impl Stamper {
                 let behind = u64::try_from(age.max(0)).unwrap_or(u64::MAX);
                 Stamped {
                     stamp_ns: at.monotonic_ns.saturating_sub(behind),
-                    late: age > seconds_ns(MAX_AGE_S),
+                    late_by_s: (age > seconds_ns(MAX_AGE_S)).then_some(age as f64 * 1e-9),
                     decision,
                 }
             }
@@ -199,13 +200,13 @@ mod tests {
         let first = cloud.stamp(aged(10_000, 100), at(10_000));
         assert_eq!(first.stamp_ns, 9_900 * MS);
         assert_eq!(first.decision, Some(Decision::Header { age_s: 0.1 }));
-        assert!(!first.late);
+        assert_eq!(first.late_by_s, None);
         let next = cloud.stamp(aged(10_100, 103), at(10_100));
         assert_eq!((next.stamp_ns, next.decision), (9_997 * MS, None));
         // Held up on the link for 3 s: late, and its stamp says so.
         let late = cloud.stamp(aged(13_200, 3_000), at(13_200));
         assert_eq!(late.stamp_ns, 10_200 * MS);
-        assert!(late.late);
+        assert_eq!(late.late_by_s, Some(3.0));
         // A stamp ahead of the wall clock is taken as the reception: never after it.
         let ahead = cloud.stamp(aged(13_300, -40), at(13_300));
         assert_eq!(ahead.stamp_ns, 13_300 * MS);
@@ -238,7 +239,7 @@ mod tests {
             for k in 1..=u64::from(DECIDE_AFTER) {
                 let s = imu.stamp(header(k), at(k * 50));
                 assert_eq!(s.stamp_ns, k * 50 * MS, "{what}: at reception meanwhile");
-                assert!(!s.late, "{what}");
+                assert_eq!(s.late_by_s, None, "{what}");
                 let decided = k == u64::from(DECIDE_AFTER);
                 assert_eq!(
                     matches!(s.decision, Some(Decision::Reception { .. })),
