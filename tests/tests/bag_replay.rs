@@ -2,7 +2,7 @@
 //! `--fast --compare` to zero difference, and so does one of `sim --scenario rail --odom`
 //! with the odometry node recomputing `/odom` from the recorded clouds; the python `mcap` and
 //! `rosbags` readers decode every message of it with its schemas; a bag written by `rosbags`
-//! is replayed.
+//! is replayed, and so is one of the robot's own topics, read through the robot's profile.
 //!
 //! The python peers (crates/rosi-bag/ci/install-peers.sh) are skipped with a reason when
 //! missing, unless `ROSI_REQUIRE_PEERS=1`.
@@ -268,6 +268,128 @@ fn a_clock_of_another_period_is_followed_at_the_controllers() {
     .unwrap();
     assert_eq!(report.ticks, clock.count, "{report}");
     assert!(report.identical(), "{report}");
+}
+
+/// The wall clock at the rail bag's time 0 in [`robot_bag`], ns (2026-12-25).
+const WALL_NS: u64 = 1_798_156_800_000_000_000;
+
+/// The rail bag as `ros2 bag record` on the robot would have recorded the same run, written
+/// as `name` in `dir`: the robot's own topics of the shipped profile (flipper positions and
+/// track speeds as raw joint arrays, the IMU), headers stamped on the wall clock at the
+/// samples' times, logged 2 ms later (their reception), without the bus topics, the clock,
+/// the run description or the commands. Each topic's messages are numbered from 1 (their MCAP
+/// sequence); the flipper-position message `three_joints` (if any) has only three joints.
+fn robot_bag(dir: &Path, name: &str, three_joints: Option<u32>) -> PathBuf {
+    use rosi_bag::Qos;
+    use rosi_driver::mapping::{angles_to_raw, imu_from_bus, speeds_to_raw};
+    use rosi_driver::msg::builtin_interfaces::Time;
+    use rosi_driver::msg::std_msgs::Header;
+    let profile = rosi_driver::Profile::rosi().unwrap();
+    let (t, maps) = (&profile.topics, &profile.joints);
+    let path = dir.join(name);
+    let mut writer = BagWriter::create(&path).unwrap();
+    let (mut joint_seq, mut imu_seq) = (0, 0);
+    for msg in Bag::open(&rail_bag().path).unwrap().messages() {
+        let msg = msg.unwrap();
+        let header = |stamp_ns: u64| Header {
+            stamp: Time::from_nanos(WALL_NS + stamp_ns),
+            frame_id: String::new(),
+        };
+        let logged = WALL_NS + msg.log_time + 2_000_000;
+        if msg.is::<JointState>() {
+            joint_seq += 1;
+            let seq = joint_seq;
+            let joints: JointState = msg.decode().unwrap();
+            let h = header(joints.header.stamp_ns);
+            let speeds = speeds_to_raw(joints.wheels.velocity, &maps.wheels, h.clone());
+            let mut arms = angles_to_raw(joints.flippers.position, &maps.flippers, h);
+            if three_joints == Some(seq) {
+                arms.joint_array.pop();
+            }
+            let w = &mut writer;
+            w.write_ros(
+                &t.traction_joints_velocity,
+                Qos::Sensor,
+                &speeds,
+                seq,
+                logged,
+            )
+            .unwrap();
+            w.write_ros(&t.arms_joints_position, Qos::Sensor, &arms, seq, logged)
+                .unwrap();
+        } else if msg.is::<Imu>() {
+            imu_seq += 1;
+            let seq = imu_seq;
+            let imu: Imu = msg.decode().unwrap();
+            let ros = imu_from_bus(&imu, header(imu.header.stamp_ns));
+            writer
+                .write_ros(&t.imu, Qos::Sensor, &ros, seq, logged)
+                .unwrap();
+        }
+    }
+    writer.finish().unwrap();
+    path
+}
+
+#[test]
+fn a_bag_of_the_robots_own_topics_replays_through_its_profile() {
+    let dir = tempfile::tempdir().unwrap();
+    let bus = replay(&ReplayOptions::fast(&rail_bag().path)).unwrap();
+    let path = robot_bag(dir.path(), "robot.mcap", None);
+    let report = replay(&ReplayOptions::fast(&path)).unwrap();
+    eprint!("{report}");
+    let profile = rosi_driver::Profile::rosi().unwrap();
+    let t = &profile.topics;
+    assert_eq!(
+        report.robot_topics,
+        [
+            (t.arms_joints_position.clone(), "/joint_states"),
+            (t.traction_joints_velocity.clone(), "/joint_states"),
+            (t.imu.clone(), "/rosi/sensors/imu"),
+        ]
+    );
+    assert!(report.dropped.is_empty(), "{report}");
+    let count = |topic: &str| rail_bag().info.topic(topic).unwrap().count;
+    assert_eq!(report.published["/joint_states"], count("/joint_states"));
+    assert_eq!(
+        report.published["/rosi/sensors/imu"],
+        count("/rosi/sensors/imu")
+    );
+    // The controller goes through the bus bag's sequence. Its distances come from wheel
+    // angles integrated from the track speeds (held between the 20 Hz messages), not from
+    // the simulated encoders: each change comes within a control period or two of the bus
+    // replay's (the ticks of the robot's bag start 2 ms after the bus bag's, at its first
+    // message's reception).
+    let changes = |log: &rosi_cli::sim::controller::ControllerLog| {
+        log.transitions
+            .iter()
+            .map(|c| (c.from, c.to, c.at_ns as f64 * 1e-9))
+            .collect::<Vec<_>>()
+    };
+    let (want, got) = (changes(&bus.controller), changes(&report.controller));
+    eprintln!("transitions (from, to, s): {got:?}, the bus bag's {want:?}");
+    assert_eq!(want.len(), 4, "{want:?}");
+    assert_eq!(got.len(), want.len(), "{got:?} against {want:?}");
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!((g.0, g.1), (w.0, w.1), "{got:?} against {want:?}");
+        assert!((g.2 - w.2).abs() <= 0.1 + 1e-9, "{got:?} against {want:?}");
+    }
+    // A flipper-position message the bridge would drop is dropped, named and counted.
+    let damaged = robot_bag(dir.path(), "damaged.mcap", Some(200));
+    let report = replay(&ReplayOptions::fast(&damaged)).unwrap();
+    eprint!("{report}");
+    assert_eq!(report.dropped.len(), 1, "{report}");
+    let (topic, dropped) = &report.dropped[0];
+    assert_eq!(topic, &t.arms_joints_position);
+    assert_eq!(dropped.count, 1);
+    assert!(
+        dropped.first_reason.starts_with("message 200: "),
+        "{dropped:?}"
+    );
+    assert_eq!(
+        report.published["/joint_states"],
+        count("/joint_states") - 1
+    );
 }
 
 #[test]

@@ -45,8 +45,9 @@ enum BagCommand {
 /// Arguments of `rosi-cli replay`.
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
-    /// The bag (of `rosi-cli sim --record`, or of ROS 2 tools with sensor_msgs on the
-    /// profile's topics).
+    /// The bag: of `rosi-cli sim --record` or `run --record`, of ROS 2 tools with the bus
+    /// topics, or recorded from the robot's own topics (`ros2 bag record` on the robot), read
+    /// through --profile.
     file: PathBuf,
     /// Replay at this multiple of the recorded speed.
     #[arg(
@@ -69,6 +70,10 @@ pub struct ReplayArgs {
     /// Do not run the odometry node on the bag's VLP-16 clouds (it runs when there are any).
     #[arg(long)]
     no_odom: bool,
+    /// The robot profile through whose topics a bag recorded from the robot's own topics is
+    /// read, as the bridge reads them (default: the shipped ROSI profile).
+    #[arg(long)]
+    profile: Option<PathBuf>,
 }
 
 /// Why a bag command failed.
@@ -136,6 +141,7 @@ pub fn replay_command(args: &ReplayArgs) -> Result<bool, BagCommandError> {
         compare: args.compare,
         record: args.record.clone(),
         odometry: !args.no_odom,
+        profile: args.profile.clone(),
         ..ReplayOptions::fast(&args.file)
     };
     let report = replay(&options)?;

@@ -17,6 +17,9 @@
 //! it); recomputed outputs are matched to recorded ones by stamp. A bag whose tick times stop
 //! for longer than [`MAX_GAP_S`] (its clock jumped) is refused: [`ReplayError::ClockGap`].
 //!
+//! A bag recorded from the robot's own topics (`ros2 bag record` on the robot) is read through
+//! the robot's profile, as the bridge reads them live ([`robot`]).
+//!
 //! Before the first tick the replay needs the bag's run description (a metadata record),
 //! its clock and which inputs it has: a finished bag's index gives them without
 //! decompressing it ([`Bag::index`]); a bag without one (of a writer that wrote no message
@@ -25,15 +28,20 @@
 //! holds the bag's compressed bytes but not its decompressed inputs, which for VLP-16 clouds
 //! are several times larger.
 
+pub mod robot;
+
 use crate::record::{RUN_METADATA, RecordedRun, Recording, RecordingError};
 use crate::sim::controller::{self, ControllerCore, ControllerLog};
 use crate::sim::odometry::{self, OdometryError, OdometryResult, OdometryThread};
+pub use robot::Dropped;
+use robot::{RobotInputs, RobotTopic, RobotTopics};
 use rosi_bag::recorder::RecordSummary;
 use rosi_bag::{Bag, BagError, BagMessage, BagTopic, ChannelInfo, check_channel};
 use rosi_bus::{
     Bus, BusError, ClockOwner, ControllerStatus, FlipperCommand, GroundTruth, Imu, JointState,
     LaserScan, Odometry, PointCloud, Publisher, Subscriber, TractionCommand, unique_prefix,
 };
+use rosi_driver::{Profile, ProfileError};
 use rosi_kinematics::RobotGeometry;
 use rosi_pfc::ConfigError;
 use rosi_sim::ScenarioKind;
@@ -79,6 +87,9 @@ pub struct ReplayOptions {
     pub fallback_scenario: ScenarioKind,
     /// Run the odometry node on the recorded clouds, if the bag has any.
     pub odometry: bool,
+    /// The robot profile through whose topics a bag recorded from the robot's own topics is
+    /// read ([`robot`]; default: the shipped ROSI profile).
+    pub profile: Option<PathBuf>,
 }
 
 impl ReplayOptions {
@@ -92,6 +103,7 @@ impl ReplayOptions {
             record: None,
             fallback_scenario: ScenarioKind::Rail,
             odometry: true,
+            profile: None,
         }
     }
 }
@@ -136,6 +148,9 @@ pub enum ReplayError {
     /// The controller refused its configuration.
     #[error("controller configuration: {0}")]
     Config(#[from] ConfigError),
+    /// The robot profile is unusable.
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
     /// The replay node's bus failed.
     #[error("replay node: {0}")]
     Bus(#[from] BusError),
@@ -200,6 +215,11 @@ pub struct ReplayReport {
     pub wall_s: f64,
     /// Messages published per input topic.
     pub published: BTreeMap<&'static str, u64>,
+    /// The robot's topics read through its profile, each with the input topic it feeds
+    /// (empty unless the bag was recorded from the robot's own topics).
+    pub robot_topics: Vec<(String, &'static str)>,
+    /// Messages of the robot's topics dropped, as the bridge would have dropped them.
+    pub dropped: Vec<(String, Dropped)>,
     /// Input topics the bag lacks (the controller runs without them).
     pub missing: Vec<&'static str>,
     /// Topics of the bag neither replayed nor compared, with their types.
@@ -235,6 +255,19 @@ impl std::fmt::Display for ReplayReport {
         )?;
         for (topic, n) in &self.published {
             writeln!(f, "  published {topic:40} {n:>7}")?;
+        }
+        for (topic, input) in &self.robot_topics {
+            writeln!(
+                f,
+                "  robot     {topic} -> {input} (read through the profile)"
+            )?;
+        }
+        for (topic, d) in &self.dropped {
+            writeln!(
+                f,
+                "  dropped   {topic:40} {:>7} (the first: {})",
+                d.count, d.first_reason
+            )?;
         }
         for topic in &self.missing {
             writeln!(f, "  missing   {topic} (not in the bag)")?;
@@ -273,6 +306,8 @@ struct Inputs {
     cloud: Publisher<PointCloud>,
     scan: Publisher<LaserScan>,
     published: BTreeMap<&'static str, u64>,
+    /// The robot's topics on their way to the bus, for a bag recorded from them.
+    robot: Option<RobotInputs>,
 }
 
 /// The input topics, bag names.
@@ -305,11 +340,42 @@ fn publish<T: BagTopic>(
 }
 
 /// A message of the bag as the replay uses it: an input to publish (a cloud comes decoded and
-/// rebased), or a recorded output to compare.
+/// rebased), one of the robot's topics to read through its profile, or a recorded output to
+/// compare.
 enum Recorded {
     Input(BagMessage),
     Cloud(Box<PointCloud>),
+    Robot(RobotTopic, BagMessage),
     Output(BagMessage),
+}
+
+/// Where the replay takes a bag's input messages.
+enum Route {
+    /// A bus input.
+    Bus,
+    /// One of the robot's topics.
+    Robot(RobotTopic),
+}
+
+/// How the replay takes a bag's messages: as bus inputs, and for a bag recorded from the
+/// robot's own topics (`robot`) those topics through its profile.
+struct Routes {
+    robot: Option<RobotTopics>,
+}
+
+impl Routes {
+    /// The input that `channel` is, its type checked; `None` if it is none.
+    fn route(&self, channel: &ChannelInfo) -> Result<Option<Route>, BagError> {
+        if let Some(topics) = &self.robot {
+            if let Some(topic) = topics.topic(channel) {
+                return Ok(Some(Route::Robot(topic)));
+            }
+            if topics.is_profile_topic(&channel.topic) {
+                return Ok(None);
+            }
+        }
+        Ok(Inputs::input_topic(channel)?.map(|_| Route::Bus))
+    }
 }
 
 /// Messages read ahead of the one being used: about a second of a bag's 20 Hz joints, IMU
@@ -342,6 +408,7 @@ impl Reader {
     fn start<'scope>(
         scope: &'scope Scope<'scope, '_>,
         bag: &'scope Bag,
+        routes: &'scope Routes,
         offset: u64,
         outputs: bool,
     ) -> Self {
@@ -350,9 +417,13 @@ impl Reader {
         scope.spawn(move || {
             for msg in bag.messages() {
                 let recorded = msg.and_then(|msg| {
-                    if Inputs::input_topic(&msg.channel)?.is_none() {
+                    let route = routes.route(&msg.channel)?;
+                    let Some(route) = route else {
                         let output = outputs && is_output(&msg.channel);
                         return Ok(output.then_some((msg.log_time, Recorded::Output(msg))));
+                    };
+                    if let Route::Robot(topic) = route {
+                        return Ok(Some((msg.log_time, Recorded::Robot(topic, msg))));
                     }
                     if !msg.is::<PointCloud>() {
                         return Ok(Some((msg.log_time, Recorded::Input(msg))));
@@ -415,8 +486,11 @@ impl Reader {
             match (&recorded, inputs.as_deref_mut()) {
                 (Recorded::Input(msg), Some(inputs)) => inputs.publish(msg, self.offset)?,
                 (Recorded::Cloud(cloud), Some(inputs)) => inputs.publish_cloud(cloud)?,
+                (Recorded::Robot(topic, msg), Some(inputs)) => {
+                    inputs.publish_robot(*topic, msg, self.offset)?;
+                }
                 (Recorded::Output(msg), _) => outputs.offer(msg)?,
-                (Recorded::Input(_) | Recorded::Cloud(_), None) => {}
+                (Recorded::Input(_) | Recorded::Cloud(_) | Recorded::Robot(..), None) => {}
             }
             if let Recorded::Cloud(cloud) = recorded {
                 // The reader may have finished: then the cloud is not needed any more.
@@ -436,6 +510,7 @@ impl Inputs {
             cloud: bus.publisher()?,
             scan: bus.publisher()?,
             published: BTreeMap::new(),
+            robot: None,
         })
     }
 
@@ -454,6 +529,21 @@ impl Inputs {
             LaserScan::ROS_TOPIC => checked::<LaserScan>(channel),
             _ => Ok(None),
         }
+    }
+
+    /// Publishes what the robot's message `msg` on `topic` becomes, rebased by `offset` ns.
+    fn publish_robot(
+        &mut self,
+        topic: RobotTopic,
+        msg: &BagMessage,
+        offset: u64,
+    ) -> Result<(), ReplayError> {
+        let Some(mut robot) = self.robot.take() else {
+            return Ok(());
+        };
+        let result = robot.publish(topic, msg, offset, self);
+        self.robot = Some(robot);
+        result
     }
 
     /// Publishes a decoded (and rebased) cloud.
@@ -681,32 +771,47 @@ impl Outputs {
 struct Survey {
     /// Log times of the `/clock` messages, ns.
     clock: Vec<u64>,
-    /// Input topics present.
-    present: BTreeSet<&'static str>,
-    /// Log times of the inputs, ns, ascending once surveyed.
-    inputs: Vec<u64>,
-    /// Topics that are neither inputs, outputs nor the clock, with their types.
+    /// Log times of the bus inputs, per bag topic, ns.
+    bus: BTreeMap<&'static str, Vec<u64>>,
+    /// Log times of the robot profile's topics (of their types), ns.
+    robot: BTreeMap<RobotTopic, Vec<u64>>,
+    /// Topics that are neither inputs, outputs, the clock nor the profile's, with their types.
     ignored: BTreeMap<String, String>,
     /// The bag's run description, if it has one.
     description: Option<BTreeMap<String, String>>,
 }
 
+/// What the replay takes from a bag as its inputs, decided from its [`Survey`].
+struct Plan {
+    /// How its messages are taken.
+    routes: Routes,
+    /// The bus inputs fed.
+    present: BTreeSet<&'static str>,
+    /// Their log times, ns, ascending.
+    inputs: Vec<u64>,
+    /// The robot's topics read through its profile, each with the input it feeds.
+    robot_topics: Vec<(String, &'static str)>,
+    /// Topics neither replayed nor compared, with their types.
+    ignored: BTreeMap<String, String>,
+}
+
 impl Survey {
-    /// Surveys `bag`: from its index if it has one, else by reading it through (also when the
-    /// index is damaged: the messages are what is replayed, and reading them checks every
-    /// chunk). Either way the type of every input and clock channel is checked.
-    fn of(bag: &Bag) -> Result<Self, BagError> {
+    /// Surveys `bag` for the bus inputs and the topics of the robot of `topics`: from its
+    /// index if it has one, else by reading it through (also when the index is damaged: the
+    /// messages are what is replayed, and reading them checks every chunk). Either way the type
+    /// of every input and clock channel is checked.
+    fn of(bag: &Bag, topics: &RobotTopics) -> Result<Self, BagError> {
         let mut survey = Self {
             clock: Vec::new(),
-            present: BTreeSet::new(),
-            inputs: Vec::new(),
+            bus: BTreeMap::new(),
+            robot: BTreeMap::new(),
             ignored: BTreeMap::new(),
             description: None,
         };
         let metadata = match bag.index().ok().flatten() {
             Some(index) => {
                 for indexed in &index.channels {
-                    survey.note(&indexed.channel, &indexed.log_times)?;
+                    survey.note(&indexed.channel, &indexed.log_times, topics)?;
                 }
                 index.metadata
             }
@@ -714,7 +819,7 @@ impl Survey {
                 let mut messages = bag.messages();
                 for msg in messages.by_ref() {
                     let msg = msg?;
-                    survey.note(&msg.channel, &[msg.log_time])?;
+                    survey.note(&msg.channel, &[msg.log_time], topics)?;
                 }
                 messages.metadata().to_vec()
             }
@@ -723,27 +828,87 @@ impl Survey {
             .into_iter()
             .find_map(|(name, metadata)| (name == RUN_METADATA).then_some(metadata));
         survey.clock.sort_unstable();
-        survey.inputs.sort_unstable();
         Ok(survey)
     }
 
     /// Notes the messages of `channel` logged at `log_times` (ns): a channel's own check, once
     /// for all of them, and their times.
-    fn note(&mut self, channel: &ChannelInfo, log_times: &[u64]) -> Result<(), BagError> {
+    fn note(
+        &mut self,
+        channel: &ChannelInfo,
+        log_times: &[u64],
+        topics: &RobotTopics,
+    ) -> Result<(), BagError> {
         if log_times.is_empty() {
             return Ok(());
         }
         if channel.topic == rosi_bus::Clock::ROS_TOPIC {
             check_channel::<<rosi_bus::Clock as BagTopic>::Ros>(channel)?;
             self.clock.extend_from_slice(log_times);
-        } else if let Some(topic) = Inputs::input_topic(channel)? {
-            self.present.insert(topic);
-            self.inputs.extend_from_slice(log_times);
-        } else if !is_output(channel) && !self.ignored.contains_key(&channel.topic) {
-            self.ignored
-                .insert(channel.topic.clone(), channel.schema_name.clone());
+            return Ok(());
+        }
+        let robot = topics.topic(channel);
+        if let Some(topic) = robot {
+            self.robot
+                .entry(topic)
+                .or_default()
+                .extend_from_slice(log_times);
+        }
+        match Inputs::input_topic(channel) {
+            Ok(Some(topic)) => self
+                .bus
+                .entry(topic)
+                .or_default()
+                .extend_from_slice(log_times),
+            Ok(None) if robot.is_none() && !is_output(channel) => {
+                self.ignored
+                    .entry(channel.topic.clone())
+                    .or_insert_with(|| channel.schema_name.clone());
+            }
+            Ok(None) => {}
+            // A bus topic of another type is the robot's if it is of the robot's type.
+            Err(e) if robot.is_none() => return Err(e),
+            Err(_) => {}
         }
         Ok(())
+    }
+
+    /// The inputs: the bus topics, or for a bag recorded from the robot's own topics (its
+    /// flipper positions and no bus joint states) those topics read through the profile of
+    /// `topics`, with the bus topics that are not the profile's.
+    fn plan(&self, topics: RobotTopics) -> Plan {
+        let robot_bag = self.robot.contains_key(&RobotTopic::Arms)
+            && !self.bus.contains_key(JointState::ROS_TOPIC);
+        let mut ignored = self.ignored.clone();
+        let mut present = BTreeSet::new();
+        let mut inputs = Vec::new();
+        let mut robot_topics = Vec::new();
+        for (&topic, times) in &self.bus {
+            if !(robot_bag && topics.is_profile_topic(topic)) {
+                present.insert(topic);
+                inputs.extend_from_slice(times);
+            }
+        }
+        for (&topic, times) in &self.robot {
+            let name = topics.name(topic);
+            if robot_bag {
+                present.insert(topic.bus_topic());
+                inputs.extend_from_slice(times);
+                robot_topics.push((name.to_owned(), topic.bus_topic()));
+            } else if !self.bus.contains_key(name) {
+                ignored.insert(name.to_owned(), topic.type_name());
+            }
+        }
+        inputs.sort_unstable();
+        Plan {
+            routes: Routes {
+                robot: robot_bag.then_some(topics),
+            },
+            present,
+            inputs,
+            robot_topics,
+            ignored,
+        }
     }
 }
 
@@ -830,7 +995,15 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let bus = Bus::open(&prefix, "replay")?;
     let mut publishers = Inputs::new(&bus)?;
     let mut outputs = Outputs::new(&bus)?;
-    let survey = Survey::of(&bag)?;
+    let profile = match &options.profile {
+        Some(path) => Profile::load(path)?,
+        None => Profile::rosi()?,
+    };
+    let topics = RobotTopics::of(profile);
+    let arms_topic = topics.name(RobotTopic::Arms).to_owned();
+    let survey = Survey::of(&bag, &topics)?;
+    let plan = survey.plan(topics);
+    publishers.robot = plan.routes.robot.as_ref().map(RobotInputs::new);
     let description = survey.description.as_ref();
     let run =
         RecordedRun::from_metadata(description, options.fallback_scenario).map_err(|reason| {
@@ -843,13 +1016,16 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         path: options.bag.clone(),
         reason,
     })?;
-    if survey.inputs.is_empty() {
+    if plan.inputs.is_empty() {
         return Err(ReplayError::NoInput {
             path: options.bag.clone(),
-            topics: INPUT_TOPICS.join(", "),
+            topics: format!(
+                "{} (or, from the robot's own topics, the profile's {arms_topic})",
+                INPUT_TOPICS.join(", ")
+            ),
         });
     }
-    let present = &survey.present;
+    let present = &plan.present;
     let missing = INPUT_TOPICS
         .into_iter()
         .filter(|t| !present.contains(t))
@@ -857,7 +1033,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     // At least a nanosecond: a validated configuration's period is positive, but may round
     // to 0 ns.
     let step_ns = ((run.config.pfc.sample_time * 1e9).round() as u64).max(1);
-    let ticks = tick_times(&survey.clock, &survey.inputs, step_ns, &options.bag)?;
+    let ticks = tick_times(&survey.clock, &plan.inputs, step_ns, &options.bag)?;
     let offset = ticks.first_ns;
 
     let recording = options
@@ -878,7 +1054,7 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         .then(|| odometry::spawn(&prefix, run.odometry_config(), BUS_TIMEOUT));
     let participants = crate::record::participants(recording.as_ref(), odometry.as_ref());
     let result = std::thread::scope(|scope| -> Result<(), ReplayError> {
-        let mut reader = Reader::start(scope, &bag, offset, options.compare);
+        let mut reader = Reader::start(scope, &bag, &plan.routes, offset, options.compare);
         let mut owner = ClockOwner::lock_step(&bus, &participants, step_ns, BUS_TIMEOUT)?;
         owner.wait_for_participants()?;
         let start = Instant::now();
@@ -913,9 +1089,14 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
         ticks: ticks.count,
         duration_s: ticks.duration_s(),
         wall_s: wall.elapsed().as_secs_f64(),
+        dropped: publishers
+            .robot
+            .map(|robot| robot.dropped.into_iter().collect())
+            .unwrap_or_default(),
         published: publishers.published,
+        robot_topics: plan.robot_topics,
         missing,
-        ignored: survey.ignored.into_iter().collect(),
+        ignored: plan.ignored.into_iter().collect(),
         comparisons: if options.compare {
             outputs.finish()
         } else {
