@@ -990,15 +990,15 @@ impl Ticks {
 /// Replays the bag of `options`.
 pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let wall = Instant::now();
+    let profile = match &options.profile {
+        Some(path) => Profile::load(path)?,
+        None => Profile::rosi()?,
+    };
     let bag = Bag::open(&options.bag)?;
     let prefix = unique_prefix("replay");
     let bus = Bus::open(&prefix, "replay")?;
     let mut publishers = Inputs::new(&bus)?;
     let mut outputs = Outputs::new(&bus)?;
-    let profile = match &options.profile {
-        Some(path) => Profile::load(path)?,
-        None => Profile::rosi()?,
-    };
     let topics = RobotTopics::of(profile);
     let arms_topic = topics.name(RobotTopic::Arms).to_owned();
     let survey = Survey::of(&bag, &topics)?;

@@ -386,6 +386,10 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
             "--rate inf must be a positive finite number",
         ),
         (vec!["replay", file, "--rate", "0"], "--rate 0 must be"),
+        (
+            vec!["replay", file, "--profile", file],
+            &format!("profile {file}: TOML parse error"),
+        ),
     ] {
         let out = rosi_cli(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
