@@ -414,7 +414,7 @@ fn validate_ros(
 }
 
 /// The four joint maps of `key`, indexed by module; each module exactly once, distinct node
-/// ids, sign +-1, finite offsets.
+/// ids, sign +-1, offsets within a turn.
 fn joint_maps(
     key: &str,
     entries: impl Iterator<Item = (u8, i64, i8, f64)>,
@@ -435,10 +435,12 @@ fn joint_maps(
                 format!("{sign} is not 1 or -1"),
             ));
         }
-        if !offset_deg.is_finite() {
+        // A joint's zero lies within a turn of the project's; more is a unit or sign slip,
+        // which would have put every reading outside the joint limits.
+        if !(offset_deg.is_finite() && offset_deg.abs() <= 360.0) {
             return Err(invalid(
                 &format!("{entry}.offset_deg"),
-                "is not finite".into(),
+                format!("{offset_deg} is not within -360 to 360 deg"),
             ));
         }
         if maps.iter().flatten().any(|m| m.node_id == node_id) {
@@ -675,6 +677,11 @@ mod tests {
                 "module = 4\nnode_id = 4\nsign = 1\n\n",
                 "module = 4\nnode_id = 1\nsign = 1\n\n",
                 "joints.wheel[3].node_id",
+            ),
+            (
+                "module = 3\nnode_id = 3\nsign = 1\noffset_deg = -90.0",
+                "module = 3\nnode_id = 3\nsign = 1\noffset_deg = -5156.6",
+                "joints.flipper[2].offset_deg",
             ),
         ];
         for (from, to, key) in cases {
