@@ -105,6 +105,9 @@ impl Loader<'_> {
                 JointType::Fixed,
                 &flipper_link.name,
             )?;
+            for joint in [wheel_joint, flipper_joint, tip_joint] {
+                self.finite_origin(&format!("joint {}/origin", joint.name), &joint.origin)?;
+            }
             let (arm, axis) = self.flipper_arm(flipper_joint, tip_joint)?;
             let wheel_limits = self.limits(wheel_joint, false)?;
             modules.push(TractionModule {
@@ -286,9 +289,12 @@ impl Loader<'_> {
     }
 
     fn collision_geometry<'l>(&self, link: &'l Link) -> Result<&'l Geometry, ModelError> {
-        link.collision.first().map(|c| &c.geometry).ok_or_else(|| {
+        let collision = link.collision.first().ok_or_else(|| {
             self.bad_element(format!("link {}/collision", link.name), "missing".into())
-        })
+        })?;
+        let element = format!("link {}/collision/origin", link.name);
+        self.finite_origin(&element, &collision.origin)?;
+        Ok(&collision.geometry)
     }
 
     fn cylinder(&self, link: &Link) -> Result<(f64, f64), ModelError> {
@@ -325,22 +331,46 @@ impl Loader<'_> {
         }
     }
 
+    /// `Ok` if every number of `origin` (xyz, m; rpy, rad) is finite; else names `element`.
+    fn finite_origin(&self, element: &str, origin: &urdf_rs::Pose) -> Result<(), ModelError> {
+        let (xyz, rpy) = (origin.xyz.0, origin.rpy.0);
+        if xyz.iter().chain(&rpy).all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.bad_element(
+                element.to_string(),
+                format!("must be finite, found xyz {xyz:?} rpy {rpy:?}"),
+            ))
+        }
+    }
+
+    /// The inertial of `link`: a positive mass, a finite centre of mass and a positive
+    /// definite inertia tensor (every physical one is; a simulator given another spins the
+    /// body up from nothing).
     fn inertia(&self, link: &Link) -> Result<LinkInertia, ModelError> {
         let i = &link.inertial;
         let mass = self.positive(
             format!("link {}/inertial/mass@value", link.name),
             i.mass.value,
         )?;
+        self.finite_origin(&format!("link {}/inertial/origin", link.name), &i.origin)?;
         let t = &i.inertia;
         for (name, v) in [("ixx", t.ixx), ("iyy", t.iyy), ("izz", t.izz)] {
             self.positive(format!("link {}/inertial/inertia@{name}", link.name), v)?;
         }
+        let inertia = Matrix3::new(
+            t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+        );
+        if !inertia.iter().all(|v| v.is_finite()) || inertia.cholesky().is_none() {
+            return Err(self.bad_element(
+                format!("link {}/inertial/inertia", link.name),
+                format!("must be a finite, positive definite tensor, found {inertia:?}"),
+            ));
+        }
         Ok(LinkInertia {
             mass,
             center_of_mass: Vector3::from(i.origin.xyz.0),
-            inertia: Matrix3::new(
-                t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
-            ),
+            inertia,
         })
     }
 
@@ -375,6 +405,7 @@ impl Loader<'_> {
             .find(|j| j.child.link == link)
             .ok_or_else(|| self.bad_joint(&format!("<joint to {link}>"), "missing".into()))?;
         let joint = self.joint(&joint.name, JointType::Fixed, "base_link")?;
+        self.finite_origin(&format!("joint {}/origin", joint.name), &joint.origin)?;
         Ok(Pose::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0))
     }
 

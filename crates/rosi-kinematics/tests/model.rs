@@ -171,6 +171,65 @@ fn non_positive_lengths_masses_and_limits_are_rejected() {
 }
 
 #[test]
+fn non_finite_origins_and_unphysical_inertias_are_rejected() {
+    let cases = [
+        // A wheel centre at NaN.
+        (
+            URDF.replacen(
+                "<origin xyz=\"0.3152 -0.288 -0.0993\" rpy=\"0 0 0\"/>",
+                "<origin xyz=\"NaN -0.288 -0.0993\" rpy=\"0 0 0\"/>",
+                1,
+            ),
+            "joint wheel_joint_1/origin",
+        ),
+        // The IMU infinitely far.
+        (
+            URDF.replace(
+                "<child link=\"imu_link\"/>\n    <origin xyz=\"0 0 0\"",
+                "<child link=\"imu_link\"/>\n    <origin xyz=\"0 0 inf\"",
+            ),
+            "joint imu_joint/origin",
+        ),
+        // The chassis' centre of mass at NaN.
+        (
+            URDF.replacen(
+                "<origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n      <mass value=\"44.0\"/>",
+                "<origin xyz=\"0 0 NaN\" rpy=\"0 0 0\"/>\n      <mass value=\"44.0\"/>",
+                1,
+            ),
+            "link base_link/inertial/origin",
+        ),
+        // A wheel's collision cylinder turned by NaN.
+        (
+            URDF.replacen("rpy=\"1.5707963267948966 0 0\"", "rpy=\"NaN 0 0\"", 1),
+            "link wheel_1/collision/origin",
+        ),
+        // Products of inertia no body has (the tensor not positive definite).
+        (
+            URDF.replacen("ixy=\"0\"", "ixy=\"5\"", 1),
+            "link base_link/inertial/inertia",
+        ),
+        (
+            URDF.replacen("ixy=\"0\"", "ixy=\"NaN\"", 1),
+            "link base_link/inertial/inertia",
+        ),
+    ];
+    for (text, element) in cases {
+        assert_ne!(
+            text, URDF,
+            "the case for {element} did not change the model"
+        );
+        let err = load(&text).unwrap_err();
+        assert!(
+            matches!(err, ModelError::BadElement { .. }),
+            "{element}: {err:?}"
+        );
+        let msg = err.to_string();
+        assert!(msg.contains(element) && msg.contains("test.urdf"), "{msg}");
+    }
+}
+
+#[test]
 fn missing_or_unreadable_drive_parameters_are_named() {
     let text = URDF.replace("<rosi_drive", "<other_drive");
     match load(&text).unwrap_err() {
