@@ -41,6 +41,15 @@ pub(super) enum RobotTopic {
 }
 
 impl RobotTopic {
+    /// Every topic, in this order.
+    const ALL: [Self; 5] = [
+        Self::Arms,
+        Self::Traction,
+        Self::Imu,
+        Self::PointCloud,
+        Self::LaserScan,
+    ];
+
     /// The bus input (its bag topic) that this topic's messages become; the track speeds go
     /// into the joint states.
     pub(super) fn bus_topic(self) -> &'static str {
@@ -74,47 +83,43 @@ impl RobotTopic {
     }
 }
 
-/// The topic names of a robot's profile.
+/// The topics of a robot's profile.
 #[derive(Debug, Clone)]
 pub(super) struct RobotTopics {
-    names: [(RobotTopic, String); 5],
     profile: Profile,
 }
 
 impl RobotTopics {
     /// The topics of `profile`.
     pub(super) fn of(profile: Profile) -> Self {
-        let t = &profile.topics;
-        let names = [
-            (RobotTopic::Arms, t.arms_joints_position.clone()),
-            (RobotTopic::Traction, t.traction_joints_velocity.clone()),
-            (RobotTopic::Imu, t.imu.clone()),
-            (RobotTopic::PointCloud, t.point_cloud.clone()),
-            (RobotTopic::LaserScan, t.laser_scan.clone()),
-        ];
-        Self { names, profile }
+        Self { profile }
+    }
+
+    /// The profile's name of `topic`.
+    pub(super) fn name(&self, topic: RobotTopic) -> &str {
+        let t = &self.profile.topics;
+        match topic {
+            RobotTopic::Arms => &t.arms_joints_position,
+            RobotTopic::Traction => &t.traction_joints_velocity,
+            RobotTopic::Imu => &t.imu,
+            RobotTopic::PointCloud => &t.point_cloud,
+            RobotTopic::LaserScan => &t.laser_scan,
+        }
     }
 
     /// The profile's topic that `channel` is, if it carries that topic's type.
     pub(super) fn topic(&self, channel: &ChannelInfo) -> Option<RobotTopic> {
-        self.names
-            .iter()
-            .find(|(_, name)| *name == channel.topic)
-            .map(|&(topic, _)| topic)
+        RobotTopic::ALL
+            .into_iter()
+            .find(|&topic| self.name(topic) == channel.topic)
             .filter(|topic| topic.carries(channel))
     }
 
     /// Whether `name` is one of the profile's topics (whatever the type).
     pub(super) fn is_profile_topic(&self, name: &str) -> bool {
-        self.names.iter().any(|(_, n)| n == name)
-    }
-
-    /// The topic name of `topic`.
-    pub(super) fn name(&self, topic: RobotTopic) -> &str {
-        self.names
-            .iter()
-            .find(|(t, _)| *t == topic)
-            .map_or("", |(_, name)| name.as_str())
+        RobotTopic::ALL
+            .into_iter()
+            .any(|topic| self.name(topic) == name)
     }
 }
 
