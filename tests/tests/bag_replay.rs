@@ -390,6 +390,36 @@ fn a_bag_of_the_robots_own_topics_replays_through_its_profile() {
         report.published["/joint_states"],
         count("/joint_states") - 1
     );
+    // The bag has no run description: it replays with the run it is given (as `rosi-cli run`
+    // takes it), and its replay's recording describes that run.
+    let given = RecordedRun::live(
+        ControllerKind::Qp,
+        rosi_cli::live::Preset::Step,
+        Some(0.1),
+        None,
+        Default::default(),
+    )
+    .unwrap();
+    let again = dir.path().join("again.mcap");
+    replay(&ReplayOptions {
+        run: Some(given.clone()),
+        record: Some(again.clone()),
+        ..ReplayOptions::fast(&path)
+    })
+    .unwrap();
+    let info = Bag::open(&again).unwrap().info().unwrap();
+    let described = RecordedRun::from_metadata(info.metadata(RUN_METADATA), None).unwrap();
+    assert_eq!(described, given);
+    // A bag that describes its own run refuses another.
+    let err = replay(&ReplayOptions {
+        run: Some(given),
+        ..ReplayOptions::fast(&rail_bag().path)
+    })
+    .unwrap_err();
+    assert!(
+        matches!(&err, ReplayError::Description { reason, .. } if reason.contains("describes its run")),
+        "{err}"
+    );
 }
 
 #[test]
@@ -453,12 +483,12 @@ fn the_rail_bag_with_odometry_replays_bit_for_bit() {
     let info = Bag::open(&path).unwrap().info().unwrap();
     let meta = info.metadata(RUN_METADATA).unwrap();
     assert!(
-        RecordedRun::from_metadata(Some(meta), ScenarioKind::Flat)
+        RecordedRun::from_metadata(Some(meta), None)
             .unwrap()
             .odometry
     );
     assert_eq!(meta["lidar_azimuth_resolution_deg"], "1.0");
-    let described = RecordedRun::from_metadata(Some(meta), ScenarioKind::Flat).unwrap();
+    let described = RecordedRun::from_metadata(Some(meta), None).unwrap();
     assert_eq!(described.odometry_parameters, parameters);
     let clouds = info.topic(PointCloud::ROS_TOPIC).unwrap().count;
     assert!(clouds > 200, "{clouds} clouds");

@@ -1,9 +1,14 @@
 //! The `bag` and `replay` subcommands: arguments, output and exit status.
 
+use crate::cli_sim::{ControllerArg, PresetArg, file_argument_error, read_file_arg};
 use clap::{Args, Subcommand};
 use rosi_bag::Bag;
 use rosi_cli::bag_states::state_timeline;
+use rosi_cli::record::RecordedRun;
 use rosi_cli::replay::{Pacing, ReplayOptions, replay};
+use rosi_cli::sim::mission::SpeedError;
+use rosi_odom::odom3d::Odometry3dConfig;
+use rosi_pfc::{Config, ConfigError};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rosi-cli bag`.
@@ -74,6 +79,48 @@ pub struct ReplayArgs {
     /// read, as the bridge reads them (default: the shipped ROSI profile).
     #[arg(long)]
     profile: Option<PathBuf>,
+    /// For a bag without a run description (of ROS 2 tools, or recorded from the robot's own
+    /// topics): the flipper control law, as `rosi-cli run` takes it (default pfc; the run
+    /// without any of these four: `sim --scenario rail`'s).
+    #[arg(long, value_enum)]
+    controller: Option<ControllerArg>,
+    /// For a bag without a run description: the sequence table, as `rosi-cli run` takes it
+    /// (default rail).
+    #[arg(long, value_enum)]
+    preset: Option<PresetArg>,
+    /// For a bag without a run description: the forward speed, m/s (default the preset's).
+    #[arg(long, allow_negative_numbers = true)]
+    speed: Option<f64>,
+    /// For a bag without a run description: a controller configuration (TOML, see rosi-pfc)
+    /// instead of the preset's.
+    #[arg(long)]
+    config: Option<PathBuf>,
+}
+
+impl ReplayArgs {
+    /// The run of `--controller`, `--preset`, `--speed` and `--config`, if any is given.
+    fn run(&self) -> Result<Option<RecordedRun>, BagCommandError> {
+        if self.controller.is_none()
+            && self.preset.is_none()
+            && self.speed.is_none()
+            && self.config.is_none()
+        {
+            return Ok(None);
+        }
+        let config = read_file_arg(
+            self.config.as_deref(),
+            |p| Config::from_file(p),
+            |path, source| BagCommandError::Config { path, source },
+        )?;
+        let run = RecordedRun::live(
+            self.controller.unwrap_or(ControllerArg::Pfc).into(),
+            self.preset.unwrap_or(PresetArg::Rail).into(),
+            self.speed,
+            config,
+            Odometry3dConfig::default(),
+        )?;
+        Ok(Some(run))
+    }
 }
 
 /// Why a bag command failed.
@@ -88,6 +135,17 @@ pub enum BagCommandError {
     /// A bad argument.
     #[error("{0}")]
     Argument(String),
+    /// The `--config` file could not be used.
+    #[error("{}", file_argument_error("--config", path, source))]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: ConfigError,
+    },
+    /// The `--speed` is not one ROSI can drive.
+    #[error("--speed: {0}")]
+    Speed(#[from] SpeedError),
 }
 
 /// Opens the bag at `file`, an unfinished one up to its last complete chunk with `recover`.
@@ -142,6 +200,7 @@ pub fn replay_command(args: &ReplayArgs) -> Result<bool, BagCommandError> {
         record: args.record.clone(),
         odometry: !args.no_odom,
         profile: args.profile.clone(),
+        run: args.run()?,
         ..ReplayOptions::fast(&args.file)
     };
     let report = replay(&options)?;

@@ -3,8 +3,9 @@
 //! ([`FreeRecording`]), and the run's description in the bag (so that `rosi-cli replay`
 //! rebuilds the same controller and knows whether the odometry ran).
 
+use crate::live::Preset;
 use crate::sim::controller::{CONTROLLER_NODE, ControllerKind};
-use crate::sim::mission::{Mission, forward_speed};
+use crate::sim::mission::{Mission, SpeedError, forward_speed};
 use crate::sim::odometry::{ODOMETRY_NODE, OdometryThread};
 use crate::sim::run::RunConfig;
 use rosi_bag::recorder::{self, Mode, RECORDER_NODE, RecordError, RecordSummary, Recorder};
@@ -224,22 +225,58 @@ pub struct RecordedRun {
 }
 
 impl RecordedRun {
-    /// The run of a bag's description (its [`RUN_METADATA`] record), or, for a bag without
-    /// one (of ROS 2 tools), the default run of `fallback`.
+    /// The run of `rosi-cli run`: the control law `controller` with the configuration
+    /// `config`, or the defaults with the sequence table of `preset`, at `speed` (m/s; default
+    /// the preset's), the odometry with `odometry_parameters`. A replay of a bag without a run
+    /// description (one of ROS 2 tools, or recorded from the robot's own topics) can be given
+    /// it.
+    pub fn live(
+        controller: ControllerKind,
+        preset: Preset,
+        speed: Option<f64>,
+        config: Option<Config>,
+        odometry_parameters: Odometry3dConfig,
+    ) -> Result<Self, SpeedError> {
+        Ok(Self {
+            scenario: preset.scenario(),
+            controller,
+            speed: forward_speed(speed.unwrap_or(preset.speed()), &RobotGeometry::rosi())?,
+            config: config.unwrap_or_else(|| preset.config()),
+            odometry: true,
+            odometry_parameters,
+        })
+    }
+
+    /// The run of a bag's description (its [`RUN_METADATA`] record); for a bag without one (of
+    /// ROS 2 tools, or recorded from the robot's own topics) `given`, or the default run of
+    /// `sim --scenario rail`. A bag with a description refuses a `given` run: it says how it
+    /// was run.
     pub fn from_metadata(
         description: Option<&BTreeMap<String, String>>,
-        fallback: ScenarioKind,
+        given: Option<&RecordedRun>,
     ) -> Result<Self, String> {
-        let Some(meta) = description else {
-            let config = RunConfig::new(fallback, ControllerKind::Pfc);
-            return Ok(Self {
-                scenario: fallback,
-                controller: ControllerKind::Pfc,
-                speed: config.speed(),
-                config: config.controller_config(),
-                odometry: false,
-                odometry_parameters: Odometry3dConfig::default(),
-            });
+        let meta = match (description, given) {
+            (Some(_), Some(_)) => {
+                return Err(
+                    "the bag describes its run (controller, speed, sequence table), so \
+                            it is replayed as it was run: a controller, preset, speed or \
+                            configuration is for a bag without a description"
+                        .to_owned(),
+                );
+            }
+            (None, Some(run)) => return Ok(run.clone()),
+            (None, None) => {
+                let config = RunConfig::new(ScenarioKind::Rail, ControllerKind::Pfc);
+                return Ok(Self {
+                    scenario: ScenarioKind::Rail,
+                    controller: ControllerKind::Pfc,
+                    speed: config.speed(),
+                    config: config.controller_config(),
+                    odometry: false,
+                    odometry_parameters: Odometry3dConfig::default(),
+                });
+            }
+            (Some(meta), None) => meta,
         };
         let get = |key: &str| {
             meta.get(key)
@@ -333,15 +370,30 @@ mod tests {
 
     #[test]
     fn a_description_round_trips_and_a_bad_speed_in_it_is_refused() {
-        let run = RecordedRun::from_metadata(None, ScenarioKind::Rail).unwrap();
+        let run = RecordedRun::from_metadata(None, None).unwrap();
         let mut meta = run.metadata().unwrap();
         assert_eq!(
-            RecordedRun::from_metadata(Some(&meta), ScenarioKind::Step),
-            Ok(run)
+            RecordedRun::from_metadata(Some(&meta), None),
+            Ok(run.clone())
         );
+        // A run given for a bag that describes its own is refused.
+        let given = RecordedRun::live(
+            ControllerKind::Qp,
+            Preset::Step,
+            None,
+            None,
+            Odometry3dConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            RecordedRun::from_metadata(None, Some(&given)),
+            Ok(given.clone())
+        );
+        let e = RecordedRun::from_metadata(Some(&meta), Some(&given)).unwrap_err();
+        assert!(e.contains("the bag describes its run"), "{e}");
         for bad in ["NaN", "-0.1", "0.0", "7.5"] {
             meta.insert("speed_m_s".to_owned(), bad.to_owned());
-            let e = RecordedRun::from_metadata(Some(&meta), ScenarioKind::Rail).unwrap_err();
+            let e = RecordedRun::from_metadata(Some(&meta), None).unwrap_err();
             assert!(
                 e.starts_with("speed_m_s: invalid forward speed"),
                 "{bad}: {e}"

@@ -44,7 +44,6 @@ use rosi_bus::{
 use rosi_driver::{Profile, ProfileError};
 use rosi_kinematics::RobotGeometry;
 use rosi_pfc::ConfigError;
-use rosi_sim::ScenarioKind;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{self, Receiver, Sender};
@@ -82,9 +81,10 @@ pub struct ReplayOptions {
     pub compare: bool,
     /// Record the replay into this bag.
     pub record: Option<PathBuf>,
-    /// The scenario whose controller runs when the bag has no run description (a bag of ROS 2
-    /// tools).
-    pub fallback_scenario: ScenarioKind,
+    /// The run for a bag without a run description (a bag of ROS 2 tools, or one recorded from
+    /// the robot's own topics; [`RecordedRun::live`]); `None`: the default run of
+    /// `sim --scenario rail`. A bag with a description refuses it.
+    pub run: Option<RecordedRun>,
     /// Run the odometry node on the recorded clouds, if the bag has any.
     pub odometry: bool,
     /// The robot profile through whose topics a bag recorded from the robot's own topics is
@@ -101,7 +101,7 @@ impl ReplayOptions {
             pacing: Pacing::Fast,
             compare: false,
             record: None,
-            fallback_scenario: ScenarioKind::Rail,
+            run: None,
             odometry: true,
             profile: None,
         }
@@ -1005,13 +1005,12 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let plan = survey.plan(topics);
     publishers.robot = plan.routes.robot.as_ref().map(RobotInputs::new);
     let description = survey.description.as_ref();
-    let run =
-        RecordedRun::from_metadata(description, options.fallback_scenario).map_err(|reason| {
-            ReplayError::Description {
-                path: options.bag.clone(),
-                reason,
-            }
-        })?;
+    let run = RecordedRun::from_metadata(description, options.run.as_ref()).map_err(|reason| {
+        ReplayError::Description {
+            path: options.bag.clone(),
+            reason,
+        }
+    })?;
     let mission = run.mission().map_err(|reason| ReplayError::Description {
         path: options.bag.clone(),
         reason,

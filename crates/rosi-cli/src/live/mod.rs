@@ -20,7 +20,7 @@ pub mod controller;
 
 use crate::record::{self, FreeRecording, RecordedRun, RecordingError};
 use crate::sim::controller::{ControllerKind, ControllerLog};
-use crate::sim::mission::{SpeedError, forward_speed};
+use crate::sim::mission::SpeedError;
 use crate::sim::run::{RAIL_SPEED, STEP_SPEED};
 use crate::sim::{ControllerCore, Mission};
 use controller::{FreeRunStats, FreeRunning};
@@ -156,19 +156,22 @@ pub fn run(
     options: &RunOptions,
     stop: &AtomicBool,
 ) -> Result<RunSummary, LiveError> {
-    let config = options
-        .config
-        .clone()
-        .unwrap_or_else(|| options.preset.config());
+    let run = RecordedRun::live(
+        options.controller,
+        options.preset,
+        options.speed,
+        options.config.clone(),
+        options.odometry.clone(),
+    )?;
+    let (config, speed) = (&run.config, run.speed);
     let geometry = RobotGeometry::rosi();
-    let speed = forward_speed(options.speed.unwrap_or(options.preset.speed()), &geometry)?;
     let period = Duration::try_from_secs_f64(config.pfc.sample_time)
         .ok()
         .filter(|p| !p.is_zero())
         .ok_or(LiveError::SampleTime(config.pfc.sample_time))?;
     let core = ControllerCore::new(
         options.controller,
-        &config,
+        config,
         &geometry,
         Mission::Straight { speed },
     )?;
@@ -176,17 +179,7 @@ pub fn run(
     let writer = options
         .record
         .as_deref()
-        .map(|path| {
-            let run = RecordedRun {
-                scenario: options.preset.scenario(),
-                controller: options.controller,
-                speed,
-                config: config.clone(),
-                odometry: true,
-                odometry_parameters: options.odometry.clone(),
-            };
-            record::create_bag(path, run.metadata()?)
-        })
+        .map(|path| record::create_bag(path, run.metadata()?))
         .transpose()?;
     log::info!(
         "rosi-cli run: {} controller at {:.0} Hz, {speed} m/s, on DDS domain {}",
