@@ -11,6 +11,7 @@
 //! Each topic is stamped by its own [`Stamper`] ([`crate::stamp`]).
 
 use crate::mapping::{self, MappingError};
+use crate::msg::builtin_interfaces::Time;
 use crate::msg::rosi_interfaces::RosiJointArray;
 use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2};
 use crate::profile::JointMaps;
@@ -52,8 +53,9 @@ impl Telemetry {
         msg: &RosiJointArray,
         at: Reception,
     ) -> Result<Stamped, MappingError> {
-        let speeds = mapping::speeds_from_raw(msg, &self.joints.wheels)?;
-        let stamped = self.traction.stamp(msg.header.stamp, at);
+        let (speeds, stamped) = stamp_if(&mut self.traction, msg.header.stamp, at, |_| {
+            mapping::speeds_from_raw(msg, &self.joints.wheels)
+        })?;
         self.state.wheels.position = self.wheel_angles.update(stamped.stamp_ns, speeds);
         self.state.wheels.velocity = speeds;
         Ok(stamped)
@@ -65,8 +67,10 @@ impl Telemetry {
         msg: &RosiJointArray,
         at: Reception,
     ) -> Result<(JointState, Stamped), MappingError> {
-        self.state.flippers.position = mapping::angles_from_raw(msg, &self.joints.flippers)?;
-        let stamped = self.arms.stamp(msg.header.stamp, at);
+        let (angles, stamped) = stamp_if(&mut self.arms, msg.header.stamp, at, |_| {
+            mapping::angles_from_raw(msg, &self.joints.flippers)
+        })?;
+        self.state.flippers.position = angles;
         self.state.header = rosi_bus::Header::at(stamped.stamp_ns);
         Ok((self.state, stamped))
     }
@@ -77,12 +81,9 @@ impl Telemetry {
         msg: &Imu,
         at: Reception,
     ) -> Result<(rosi_bus::Imu, Stamped), MappingError> {
-        // Mapped at a stamp of 0 first: a refused message does not count for its topic's
-        // stamps.
-        let mut imu = mapping::imu_to_bus(msg, 0)?;
-        let stamped = self.imu.stamp(msg.header.stamp, at);
-        imu.header.stamp_ns = stamped.stamp_ns;
-        Ok((imu, stamped))
+        stamp_if(&mut self.imu, msg.header.stamp, at, |stamp| {
+            mapping::imu_to_bus(msg, stamp)
+        })
     }
 
     /// Writes the cloud of `msg`, received `at`, into `out`; returns the thinning
@@ -93,11 +94,9 @@ impl Telemetry {
         at: Reception,
         out: &mut rosi_bus::PointCloud,
     ) -> Result<(usize, Stamped), MappingError> {
-        let mut stamper = self.cloud;
-        let stamped = stamper.stamp(msg.header.stamp, at);
-        let every = mapping::fill_point_cloud(msg, stamped.stamp_ns, out)?;
-        self.cloud = stamper;
-        Ok((every, stamped))
+        stamp_if(&mut self.cloud, msg.header.stamp, at, |stamp| {
+            mapping::fill_point_cloud(msg, stamp, out)
+        })
     }
 
     /// Writes the scan of `msg`, received `at`, into `out`; returns the thinning
@@ -108,18 +107,31 @@ impl Telemetry {
         at: Reception,
         out: &mut rosi_bus::LaserScan,
     ) -> Result<(usize, Stamped), MappingError> {
-        let mut stamper = self.scan;
-        let stamped = stamper.stamp(msg.header.stamp, at);
-        let every = mapping::fill_laser_scan(msg, stamped.stamp_ns, out)?;
-        self.scan = stamper;
-        Ok((every, stamped))
+        stamp_if(&mut self.scan, msg.header.stamp, at, |stamp| {
+            mapping::fill_laser_scan(msg, stamp, out)
+        })
     }
+}
+
+/// Maps a message stamped `header`, received `at`, with `map` (given its bus stamp, ns), on
+/// `stamper`'s stamps; a message `map` refuses leaves `stamper` as it was, so that it does
+/// not count toward the decision of its topic's stamps.
+fn stamp_if<T>(
+    stamper: &mut Stamper,
+    header: Time,
+    at: Reception,
+    map: impl FnOnce(u64) -> Result<T, MappingError>,
+) -> Result<(T, Stamped), MappingError> {
+    let mut trial = *stamper;
+    let stamped = trial.stamp(header, at);
+    let value = map(stamped.stamp_ns)?;
+    *stamper = trial;
+    Ok((value, stamped))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::msg::builtin_interfaces::Time;
     use crate::msg::std_msgs::Header;
     use crate::profile::Profile;
     use crate::stamp::StampSource;

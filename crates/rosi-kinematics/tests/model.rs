@@ -155,18 +155,24 @@ fn non_positive_lengths_masses_and_limits_are_rejected() {
             "base_link",
         ),
     ];
+    assert_refused(&cases, |e| matches!(e, ModelError::NonPositive { .. }));
+}
+
+/// Each model of `cases` (the bundled one changed) is refused with an error that `kind`
+/// accepts, naming its element and the file.
+fn assert_refused(cases: &[(String, &str)], kind: impl Fn(&ModelError) -> bool) {
     for (text, element) in cases {
         assert_ne!(
             text, URDF,
             "the case for {element} did not change the model"
         );
-        let err = load(&text).unwrap_err();
-        assert!(
-            matches!(err, ModelError::NonPositive { .. }),
-            "{element}: {err:?}"
-        );
-        let msg = err.to_string();
-        assert!(msg.contains(element) && msg.contains("test.urdf"), "{msg}");
+        let result = load(text);
+        assert!(result.is_err(), "the case for {element} was accepted");
+        if let Err(err) = result {
+            assert!(kind(&err), "{element}: {err:?}");
+            let msg = err.to_string();
+            assert!(msg.contains(element) && msg.contains("test.urdf"), "{msg}");
+        }
     }
 }
 
@@ -214,19 +220,7 @@ fn non_finite_origins_and_unphysical_inertias_are_rejected() {
             "link base_link/inertial/inertia",
         ),
     ];
-    for (text, element) in cases {
-        assert_ne!(
-            text, URDF,
-            "the case for {element} did not change the model"
-        );
-        let err = load(&text).unwrap_err();
-        assert!(
-            matches!(err, ModelError::BadElement { .. }),
-            "{element}: {err:?}"
-        );
-        let msg = err.to_string();
-        assert!(msg.contains(element) && msg.contains("test.urdf"), "{msg}");
-    }
+    assert_refused(&cases, |e| matches!(e, ModelError::BadElement { .. }));
 }
 
 #[test]
