@@ -11,7 +11,8 @@
 
 use rosi_bag::{Bag, BagInfo, BagTopic, BagWriter, TopicInfo};
 use rosi_bus::{
-    ControllerStatus, FlipperCommand, Imu, JointState, Odometry, PointCloud, TractionCommand,
+    ControllerStatus, FlipperCommand, GroundTruth, Imu, JointState, Odometry, PointCloud,
+    TractionCommand,
 };
 use rosi_cli::record::{RUN_METADATA, RecordedRun};
 use rosi_cli::replay::{ReplayError, ReplayOptions, replay};
@@ -273,13 +274,15 @@ fn a_clock_of_another_period_is_followed_at_the_controllers() {
 /// The wall clock at the rail bag's time 0 in [`robot_bag`], ns (2026-12-25).
 const WALL_NS: u64 = 1_798_156_800_000_000_000;
 
-/// The rail bag as `ros2 bag record` on the robot would have recorded the same run, written
-/// as `name` in `dir`: the robot's own topics of the shipped profile (flipper positions and
-/// track speeds as raw joint arrays, the IMU), headers stamped on the wall clock at the
-/// samples' times, logged 2 ms later (their reception), without the bus topics, the clock,
-/// the run description or the commands. Each topic's messages are numbered from 1 (their MCAP
-/// sequence); the flipper-position message `three_joints` (if any) has only three joints.
-fn robot_bag(dir: &Path, name: &str, three_joints: Option<u32>) -> PathBuf {
+/// The bag at `source` as `ros2 bag record` on the robot would have recorded the same run,
+/// written as `name` in `dir`: the robot's own topics of the shipped profile (flipper
+/// positions and track speeds as raw joint arrays, the IMU, the VLP-16's clouds), headers
+/// stamped on the wall clock at the samples' times, logged 2 ms later (their reception),
+/// without the other bus topics, the clock, the run description or the commands; but with the
+/// ground truth (on the same wall clock), which a robot has not, for the odometry's evaluation.
+/// Each topic's messages are numbered from 1 (their MCAP sequence); the flipper-position
+/// message `three_joints` (if any) has only three joints.
+fn robot_bag(source: &Path, dir: &Path, name: &str, three_joints: Option<u32>) -> PathBuf {
     use rosi_bag::Qos;
     use rosi_driver::mapping::{angles_to_raw, imu_from_bus, speeds_to_raw};
     use rosi_driver::msg::builtin_interfaces::Time;
@@ -288,43 +291,50 @@ fn robot_bag(dir: &Path, name: &str, three_joints: Option<u32>) -> PathBuf {
     let (t, maps) = (&profile.topics, &profile.joints);
     let path = dir.join(name);
     let mut writer = BagWriter::create(&path).unwrap();
-    let (mut joint_seq, mut imu_seq) = (0, 0);
-    for msg in Bag::open(&rail_bag().path).unwrap().messages() {
+    let mut sequences: BTreeMap<String, u32> = BTreeMap::new();
+    for msg in Bag::open(source).unwrap().messages() {
         let msg = msg.unwrap();
-        let header = |stamp_ns: u64| Header {
-            stamp: Time::from_nanos(WALL_NS + stamp_ns),
-            frame_id: String::new(),
-        };
         let logged = WALL_NS + msg.log_time + 2_000_000;
+        let seq = sequences.entry(msg.channel.topic.clone()).or_default();
+        *seq += 1;
+        let seq = *seq;
         if msg.is::<JointState>() {
-            joint_seq += 1;
-            let seq = joint_seq;
             let joints: JointState = msg.decode().unwrap();
-            let h = header(joints.header.stamp_ns);
+            let h = Header {
+                stamp: Time::from_nanos(WALL_NS + joints.header.stamp_ns),
+                frame_id: String::new(),
+            };
             let speeds = speeds_to_raw(joints.wheels.velocity, &maps.wheels, h.clone());
             let mut arms = angles_to_raw(joints.flippers.position, &maps.flippers, h);
             if three_joints == Some(seq) {
                 arms.joint_array.pop();
             }
-            let w = &mut writer;
-            w.write_ros(
-                &t.traction_joints_velocity,
-                Qos::Sensor,
-                &speeds,
-                seq,
-                logged,
-            )
-            .unwrap();
-            w.write_ros(&t.arms_joints_position, Qos::Sensor, &arms, seq, logged)
-                .unwrap();
+            for (topic, array) in [
+                (&t.traction_joints_velocity, &speeds),
+                (&t.arms_joints_position, &arms),
+            ] {
+                writer
+                    .write_ros(topic, Qos::Sensor, array, seq, logged)
+                    .unwrap();
+            }
         } else if msg.is::<Imu>() {
-            imu_seq += 1;
-            let seq = imu_seq;
-            let imu: Imu = msg.decode().unwrap();
-            let ros = imu_from_bus(&imu, header(imu.header.stamp_ns));
+            let mut imu: Imu = msg.decode().unwrap();
+            imu.header.stamp_ns += WALL_NS;
+            let ros = imu_from_bus(&imu, imu.to_ros().header);
             writer
                 .write_ros(&t.imu, Qos::Sensor, &ros, seq, logged)
                 .unwrap();
+        } else if msg.is::<PointCloud>() {
+            let mut cloud = PointCloud::new_boxed();
+            msg.decode_into(&mut *cloud).unwrap();
+            cloud.header.stamp_ns += WALL_NS;
+            writer
+                .write_ros(&t.point_cloud, Qos::Sensor, &cloud.to_ros(), seq, logged)
+                .unwrap();
+        } else if msg.is::<GroundTruth>() {
+            let mut truth: GroundTruth = msg.decode().unwrap();
+            truth.header.stamp_ns += WALL_NS;
+            writer.write(&truth).unwrap();
         }
     }
     writer.finish().unwrap();
@@ -335,7 +345,7 @@ fn robot_bag(dir: &Path, name: &str, three_joints: Option<u32>) -> PathBuf {
 fn a_bag_of_the_robots_own_topics_replays_through_its_profile() {
     let dir = tempfile::tempdir().unwrap();
     let bus = replay(&ReplayOptions::fast(&rail_bag().path)).unwrap();
-    let path = robot_bag(dir.path(), "robot.mcap", None);
+    let path = robot_bag(&rail_bag().path, dir.path(), "robot.mcap", None);
     let report = replay(&ReplayOptions::fast(&path)).unwrap();
     eprint!("{report}");
     let profile = rosi_driver::Profile::rosi().unwrap();
@@ -375,7 +385,7 @@ fn a_bag_of_the_robots_own_topics_replays_through_its_profile() {
         assert!((g.2 - w.2).abs() <= 0.1 + 1e-9, "{got:?} against {want:?}");
     }
     // A flipper-position message the bridge would drop is dropped, named and counted.
-    let damaged = robot_bag(dir.path(), "damaged.mcap", Some(200));
+    let damaged = robot_bag(&rail_bag().path, dir.path(), "damaged.mcap", Some(200));
     let report = replay(&ReplayOptions::fast(&damaged)).unwrap();
     eprint!("{report}");
     assert_eq!(report.dropped.len(), 1, "{report}");
@@ -528,6 +538,21 @@ fn the_rail_bag_with_odometry_replays_bit_for_bit() {
     }
     // The evaluation against the recorded ground truth is the run's own, every figure and
     // both trajectories.
+    assert_eq!(report.odometry.as_ref(), Some(recorded_odometry));
+
+    // The same run as the robot's own bag would hold it (the clouds as the robot's raw
+    // PointCloud2, everything stamped on the wall clock: `robot_bag`), replayed with the run
+    // the bag described: the clouds go through the bridge's core, and the odometry on them
+    // gives the run's own figures and trajectories: the clouds' points and stamps, and the
+    // wheels' speeds the odometry integrates, come through unchanged.
+    let robot = robot_bag(&path, dir.path(), "rail-odom-robot.mcap", None);
+    let report = replay(&ReplayOptions {
+        run: Some(described),
+        ..ReplayOptions::fast(&robot)
+    })
+    .unwrap();
+    eprint!("{report}");
+    assert_eq!(report.published[PointCloud::ROS_TOPIC], clouds);
     assert_eq!(report.odometry.as_ref(), Some(recorded_odometry));
 }
 
