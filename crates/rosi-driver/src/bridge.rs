@@ -370,33 +370,65 @@ fn warn_thinned(warned: &mut bool, topic: &str, size: usize, what: &str, every: 
     }
 }
 
+/// A subscribed topic, for the log and the counters.
+#[derive(Clone, Copy)]
+struct TopicIn<'a> {
+    name: &'a str,
+    stats: &'a TopicStats,
+    /// The age beyond which its data holds the robot (flipper positions and IMU).
+    fresh_within: Option<Duration>,
+}
+
+impl<'a> TopicIn<'a> {
+    fn new(name: &'a str, stats: &'a TopicStats, fresh_within: Option<Duration>) -> Self {
+        Self {
+            name,
+            stats,
+            fresh_within,
+        }
+    }
+}
+
 /// Logs the decision of `topic`'s stamps between its headers and its reception if `stamped`
-/// made it, and counts and logs `stamped` if it is late (the first ten, then every
-/// hundredth).
-fn note_stamp((topic, stats): (&str, &TopicStats), stamped: Stamped) {
+/// made it (a warning where its first message arrived too old for the controller), and
+/// counts and logs `stamped` if it is late (the first ten, then every hundredth).
+fn note_stamp(topic: &TopicIn<'_>, stamped: Stamped) {
+    let name = topic.name;
     match stamped.decision {
-        Some(Decision::Header { age_s }) => log::info!(
-            "{topic}: stamped by its headers (on this machine's wall clock; the first was \
-             {:.1} ms old on arrival)",
-            age_s * 1e3
-        ),
+        Some(Decision::Header { age_s }) => {
+            log::info!(
+                "{name}: stamped by its headers (on this machine's wall clock; the first was \
+                 {:.1} ms old on arrival)",
+                age_s * 1e3
+            );
+            if let Some(fresh) = topic.fresh_within.filter(|f| age_s > f.as_secs_f64()) {
+                log::warn!(
+                    "{name}: its first message was {:.1} ms old on arrival, more than the \
+                     {} ms after which the robot is held for stale telemetry: if the \
+                     robot's clock differs from this machine's, synchronise them, or stamp at \
+                     reception (`[stamps] source = \"reception\"` in the profile)",
+                    age_s * 1e3,
+                    fresh.as_millis()
+                );
+            }
+        }
         Some(Decision::Reception { age_s }) => {
             let off = age_s.map_or_else(
                 || "not a valid time".to_owned(),
                 |age| format!("{age:.3} s behind the wall clock"),
             );
             log::warn!(
-                "{topic}: stamped at reception: its header stamps are on another clock ({off}: \
+                "{name}: stamped at reception: its header stamps are on another clock ({off}: \
                  simulated time, a computer not synchronised with this one, or no stamps)"
             );
         }
         None => {}
     }
     if let Some(age_s) = stamped.late_by_s {
-        let n = count(&stats.late);
+        let n = count(&topic.stats.late);
         if n <= 10 || n.is_multiple_of(100) {
             log::warn!(
-                "late message on {topic}: stamped {age_s:.3} s before its reception (a lagging \
+                "late message on {name}: stamped {age_s:.3} s before its reception (a lagging \
                  link, or the wall clock stepped; {n} late on this topic)"
             );
         }
@@ -477,7 +509,7 @@ impl TelemetryIn {
         register(registry.register(&mut self.scan, Token(4), Interest::READABLE))?;
         let mut events = Events::with_capacity(16);
         let t = &self.profile.topics;
-        let mut telemetry = Telemetry::new(self.profile.joints);
+        let mut telemetry = Telemetry::new(self.profile.joints, self.profile.stamps);
         let (mut cloud_thinned, mut scan_thinned) = (false, false);
         while !stop.load(Ordering::SeqCst) {
             if let Err(e) = poll.poll(&mut events, Some(TELEMETRY_TICK))
@@ -485,44 +517,54 @@ impl TelemetryIn {
             {
                 return Err(BridgeError::Thread(format!("poll: {e}")));
             }
-            let traction = (
-                t.traction_joints_velocity.as_str(),
+            // The controller and the watchdog hold the robot on flipper positions or IMU data
+            // older than the watchdog's timeout.
+            let fresh = Some(self.profile.watchdog_timeout);
+            let traction = TopicIn::new(
+                &t.traction_joints_velocity,
                 &stats.traction_joints_velocity,
+                None,
             );
-            drain(&self.traction, traction.0, traction.1, |msg| {
-                note_stamp(traction, telemetry.traction(&msg, Reception::now())?);
+            drain(&self.traction, traction.name, traction.stats, |msg| {
+                note_stamp(&traction, telemetry.traction(&msg, Reception::now())?);
                 Ok::<(), InError>(())
             });
-            let arms = (t.arms_joints_position.as_str(), &stats.arms_joints_position);
-            drain(&self.arms, arms.0, arms.1, |msg| {
+            let arms = TopicIn::new(&t.arms_joints_position, &stats.arms_joints_position, fresh);
+            drain(&self.arms, arms.name, arms.stats, |msg| {
                 let (state, stamped) = telemetry.arms(&msg, Reception::now())?;
-                note_stamp(arms, stamped);
+                note_stamp(&arms, stamped);
                 joints_out.publish(&state)?;
                 Ok::<(), InError>(())
             });
-            let imu = (t.imu.as_str(), &stats.imu);
-            drain(&self.imu, imu.0, imu.1, |msg| {
+            let imu = TopicIn::new(&t.imu, &stats.imu, fresh);
+            drain(&self.imu, imu.name, imu.stats, |msg| {
                 let (bus_imu, stamped) = telemetry.imu(&msg, Reception::now())?;
-                note_stamp(imu, stamped);
+                note_stamp(&imu, stamped);
                 imu_out.publish(&bus_imu)?;
                 Ok::<(), InError>(())
             });
-            let cloud = (t.point_cloud.as_str(), &stats.point_cloud);
-            drain(&self.cloud, cloud.0, cloud.1, |msg| {
+            let cloud = TopicIn::new(&t.point_cloud, &stats.point_cloud, None);
+            drain(&self.cloud, cloud.name, cloud.stats, |msg| {
                 let mut loan = cloud_out.loan()?;
                 let (every, stamped) = telemetry.point_cloud(&msg, Reception::now(), &mut loan)?;
-                note_stamp(cloud, stamped);
+                note_stamp(&cloud, stamped);
                 let points = msg.width as usize * msg.height as usize;
-                warn_thinned(&mut cloud_thinned, cloud.0, points, "point", every);
+                warn_thinned(&mut cloud_thinned, cloud.name, points, "point", every);
                 loan.send()?;
                 Ok::<(), InError>(())
             });
-            let scan = (t.laser_scan.as_str(), &stats.laser_scan);
-            drain(&self.scan, scan.0, scan.1, |msg| {
+            let scan = TopicIn::new(&t.laser_scan, &stats.laser_scan, None);
+            drain(&self.scan, scan.name, scan.stats, |msg| {
                 let mut loan = scan_out.loan()?;
                 let (every, stamped) = telemetry.laser_scan(&msg, Reception::now(), &mut loan)?;
-                note_stamp(scan, stamped);
-                warn_thinned(&mut scan_thinned, scan.0, msg.ranges.len(), "beam", every);
+                note_stamp(&scan, stamped);
+                warn_thinned(
+                    &mut scan_thinned,
+                    scan.name,
+                    msg.ranges.len(),
+                    "beam",
+                    every,
+                );
                 loan.send()?;
                 Ok::<(), InError>(())
             });

@@ -19,6 +19,7 @@
 //! builds Humble, and [`Bridge::start`](crate::Bridge::start) refuses a mismatch.
 
 use crate::safety::Limits;
+use crate::stamp::StampPolicy;
 use rosi_kinematics::{ModuleId, RobotGeometry};
 use serde::Deserialize;
 use std::path::Path;
@@ -235,6 +236,9 @@ pub struct Profile {
     pub limits: Limits,
     /// Age of telemetry or commands beyond which the driver sends zero speeds.
     pub watchdog_timeout: Duration,
+    /// Where the bus stamps of the robot's messages come from (`[stamps] source`, default
+    /// `auto`).
+    pub stamps: StampPolicy,
 }
 
 /// The longest watchdog timeout a profile may set.
@@ -252,6 +256,15 @@ struct ProfileFile {
     joints: JointsFile,
     limits: LimitsFile,
     watchdog: WatchdogFile,
+    #[serde(default)]
+    stamps: StampsFile,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct StampsFile {
+    #[serde(default)]
+    source: StampPolicy,
 }
 
 #[derive(Deserialize)]
@@ -360,6 +373,7 @@ impl Profile {
             },
             limits,
             watchdog_timeout: timeout,
+            stamps: file.stamps.source,
         })
     }
 }
@@ -597,6 +611,19 @@ mod tests {
         assert_eq!(p.qos.sensor.reliability, Reliability::BestEffort);
         assert_eq!(p.qos.command.reliability, Reliability::Reliable);
         assert_eq!(p.ros, RosSettings::default());
+    }
+
+    #[test]
+    fn the_stamps_come_from_the_headers_unless_the_profile_says_reception() {
+        assert_eq!(Profile::rosi().unwrap().stamps, StampPolicy::Auto);
+        let p = with("source = \"auto\"", "source = \"reception\"").unwrap();
+        assert_eq!(p.stamps, StampPolicy::Reception);
+        // Without the section: the default.
+        let no_section = ROSI_PROFILE_TOML.split("\n[stamps]").next().unwrap();
+        let p = Profile::from_toml_str(no_section, "test").unwrap();
+        assert_eq!(p.stamps, StampPolicy::Auto);
+        let text = error_text(with("source = \"auto\"", "source = \"header\""));
+        assert!(text.contains("unknown variant `header`"), "{text}");
     }
 
     #[test]

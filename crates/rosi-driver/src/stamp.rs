@@ -21,9 +21,15 @@
 //! stamp says how old it is. A header stamp ahead of the wall clock (another computer's
 //! clock a little ahead) is taken as the reception time: a bus stamp never lies after its
 //! message's reception.
+//!
+//! A robot whose sensors' computer is not synchronised with this one, but within those
+//! bounds, has every message stamped old by their difference, and the controller holds the
+//! robot for stale telemetry; its profile's `[stamps] source = "reception"`
+//! ([`StampPolicy::Reception`]) stamps every topic at reception, as before 2026-12-25.
 
 use crate::clock::{monotonic_ns, wall_ns};
 use crate::msg::builtin_interfaces::Time;
+use serde::Deserialize;
 
 /// The oldest a message's header stamp may be on reception for its topic to count as stamped
 /// on this machine's wall clock, and beyond which a message is late, s. A VLP-16 revolution
@@ -56,6 +62,18 @@ impl Reception {
             wall_ns: wall_ns(),
         }
     }
+}
+
+/// Where a robot profile takes the bus stamps of the robot's messages from (`[stamps] source`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StampPolicy {
+    /// Each topic from its headers where they are on this machine's wall clock, else from the
+    /// reception ([module docs](self)).
+    #[default]
+    Auto,
+    /// Every topic from the reception.
+    Reception,
 }
 
 /// Where a topic's bus stamps come from.
@@ -120,6 +138,18 @@ pub struct Stamper {
 }
 
 impl Stamper {
+    /// A topic's stamper under `policy`: undecided, or at reception from the start.
+    pub fn new(policy: StampPolicy) -> Self {
+        let source = match policy {
+            StampPolicy::Auto => StampSource::Undecided,
+            StampPolicy::Reception => StampSource::Reception,
+        };
+        Self {
+            source,
+            implausible: 0,
+        }
+    }
+
     /// Where this topic's stamps come from so far.
     pub fn source(&self) -> StampSource {
         self.source
@@ -260,6 +290,14 @@ mod tests {
             let s = imu.stamp(aged(1_000, 5), at(1_000));
             assert_eq!((s.stamp_ns, s.decision), (1_000 * MS, None), "{what}");
         }
+    }
+
+    #[test]
+    fn a_reception_policy_stamps_at_reception_from_the_first_message() {
+        let mut imu = Stamper::new(StampPolicy::Reception);
+        let s = imu.stamp(aged(500, 4), at(500));
+        assert_eq!((s.stamp_ns, s.decision), (500 * MS, None));
+        assert_eq!(imu.source(), StampSource::Reception);
     }
 
     #[test]

@@ -15,7 +15,7 @@ use crate::msg::builtin_interfaces::Time;
 use crate::msg::rosi_interfaces::RosiJointArray;
 use crate::msg::sensor_msgs::{Imu, LaserScan, PointCloud2};
 use crate::profile::JointMaps;
-use crate::stamp::{Reception, Stamped, Stamper};
+use crate::stamp::{Reception, StampPolicy, Stamped, Stamper};
 use crate::wheel_angles::WheelAngles;
 use rosi_bus::JointState;
 
@@ -33,17 +33,17 @@ pub struct Telemetry {
 }
 
 impl Telemetry {
-    /// No telemetry yet, for a robot with the profile's `joints`.
-    pub fn new(joints: JointMaps) -> Self {
+    /// No telemetry yet, for a robot with the profile's `joints`, stamped under `stamps`.
+    pub fn new(joints: JointMaps, stamps: StampPolicy) -> Self {
         Self {
             joints,
             state: JointState::default(),
             wheel_angles: WheelAngles::default(),
-            arms: Stamper::default(),
-            traction: Stamper::default(),
-            imu: Stamper::default(),
-            cloud: Stamper::default(),
-            scan: Stamper::default(),
+            arms: Stamper::new(stamps),
+            traction: Stamper::new(stamps),
+            imu: Stamper::new(stamps),
+            cloud: Stamper::new(stamps),
+            scan: Stamper::new(stamps),
         }
     }
 
@@ -159,7 +159,7 @@ mod tests {
     fn joint_states_carry_the_flippers_and_the_wheels_integrated_at_their_stamps() {
         let profile = Profile::rosi().expect("shipped profile");
         let maps = profile.joints;
-        let mut telemetry = Telemetry::new(profile.joints);
+        let mut telemetry = Telemetry::new(profile.joints, StampPolicy::Auto);
         let flippers = [0.1, 0.2, 0.3, 0.4];
         // 40 Hz track speeds of 2 rad/s, each received 5 ms after its sample.
         for k in 0..=40 {
@@ -182,7 +182,8 @@ mod tests {
 
     #[test]
     fn a_refused_message_does_not_decide_its_topics_stamps() {
-        let mut telemetry = Telemetry::new(Profile::rosi().expect("profile").joints);
+        let mut telemetry =
+            Telemetry::new(Profile::rosi().expect("profile").joints, StampPolicy::Auto);
         let good = rosi_bus::Imu {
             orientation: [0.0, 0.0, 0.0, 1.0],
             ..Default::default()

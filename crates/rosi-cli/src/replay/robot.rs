@@ -169,7 +169,7 @@ impl RobotInputs {
     /// No message yet, for the robot of `topics`.
     pub(super) fn new(topics: &RobotTopics) -> Self {
         Self {
-            telemetry: Telemetry::new(topics.profile.joints),
+            telemetry: Telemetry::new(topics.profile.joints, topics.profile.stamps),
             dropped: BTreeMap::new(),
         }
     }
