@@ -4,6 +4,8 @@
 //!
 //! - interop: a Cyclone DDS participant (python `cyclonedds`, the rosi-driver peer script)
 //!   plays the robot and `rosi-cli run` answers;
+//! - a robot clock 0.3 s behind: held for stale telemetry, until the profile stamps at
+//!   reception;
 //! - end to end: `rosi-cli sim --ros2` plays the robot and `rosi-cli run --record` controls it
 //!   and records the bus into a bag, finished on SIGINT, that `rosi-cli replay` replays.
 //!
@@ -193,6 +195,32 @@ struct PeerReport {
 /// The forward speed of the interop run, m/s.
 const INTEROP_SPEED: f64 = 0.1;
 
+/// The Cyclone DDS robot (the rosi-driver peer script, `robot_peer.py`) on `domain` inside
+/// `ns`, with `args`, run to its end (at most a minute). Its raw flipper angles of nodes 1..4
+/// are 120 deg (project 30 deg) but node 4 at its upper limit (raw 160 deg, project 70 deg),
+/// where a push toward the ground would drive it past the limit; node 2 (sign -1, offset
+/// 45 deg) at raw 15 deg is at project 30 deg too.
+fn robot_peer(ns: &NetNs, python: &Path, domain: u16, args: &[&str]) -> Finished {
+    // Cyclone DDS on the namespace's loopback, multicast enabled.
+    let cyclone = "<CycloneDDS><Domain><General><Interfaces>\
+        <NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>";
+    let angles = [120f64, 15.0, 120.0, 160.0].map(f64::to_radians);
+    let angles = angles.map(|a| a.to_string()).join(",");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../rosi-driver/tests/peers/robot_peer.py"
+    );
+    let mut peer = ns.command(python);
+    peer.arg(script)
+        .args(["--domain", &domain.to_string(), "--angles", &angles])
+        .args(args)
+        .env("CYCLONEDDS_URI", cyclone);
+    finish(
+        Guarded::spawn(peer, "the cyclonedds peer"),
+        Duration::from_secs(60),
+    )
+}
+
 #[test]
 fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when_silent() {
     let Some(python) = require(peer_python()) else {
@@ -203,9 +231,6 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
     };
     let domain = 44;
     let scratch = Scratch::new("interop", domain);
-    // Cyclone DDS on the namespace's loopback, multicast enabled.
-    let cyclone = "<CycloneDDS><Domain><General><Interfaces>\
-        <NetworkInterface name=\"lo\" multicast=\"true\"/></Interfaces></General></Domain></CycloneDDS>";
     let bag = scratch.0.join("interop.mcap");
     let run = rosi_cli_run(
         &ns,
@@ -219,27 +244,12 @@ fn cyclone_dds_robot_gets_typed_signed_commands_from_rosi_cli_run_and_zeros_when
             &bag.to_string_lossy(),
         ],
     );
-    // Raw angles of nodes 1..4, raw 120 deg (project 30 deg) but node 4 at its upper limit
-    // (raw 160 deg, project 70 deg), where a push toward the ground would drive it past the
-    // limit. Node 2 (sign -1, offset 45 deg) at raw 15 deg is at project 30 deg too.
-    let angles = [120f64, 15.0, 120.0, 160.0].map(f64::to_radians);
-    let angles = angles.map(|a| a.to_string()).join(",");
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../rosi-driver/tests/peers/robot_peer.py"
-    );
-    let mut peer = ns.command(&python);
-    peer.arg(script)
-        .args(["--domain", &domain.to_string(), "--angles", &angles])
-        .args([
-            "--imu-age",
-            &IMU_AGE_S.to_string(),
-            "--zero-traction-stamps",
-        ])
-        .env("CYCLONEDDS_URI", cyclone);
-    let peer = finish(
-        Guarded::spawn(peer, "the cyclonedds peer"),
-        Duration::from_secs(60),
+    let imu_age = IMU_AGE_S.to_string();
+    let peer = robot_peer(
+        &ns,
+        &python,
+        domain,
+        &["--imu-age", &imu_age, "--zero-traction-stamps"],
     );
     let (run, context) = stop_run(run, &peer.context("peer"));
     assert!(peer.ok, "the peer failed\n{context}");
@@ -410,6 +420,64 @@ fn check_stamps(
     }
     assert!(run.out.contains(" imu.late=0 "), "{context}");
     Ok(())
+}
+
+/// A robot whose IMU's clock is 0.3 s behind this machine's (not synchronised, but within the
+/// second of `rosi_driver::stamp`): under the profile's `[stamps] source = "auto"` every IMU
+/// sample is 0.3 s old on arrival, the controller holds the robot for stale telemetry (no
+/// non-zero command within the peer's wait), and the log says why and what to do; with
+/// `source = "reception"` the same robot gets its commands.
+#[test]
+fn a_robot_clock_behind_this_one_holds_the_robot_until_the_profile_stamps_at_reception() {
+    let Some(python) = require(peer_python()) else {
+        return;
+    };
+    let Some(ns) = require(NetNs::create("cli-clock").map_err(|e| e.to_string())) else {
+        return;
+    };
+    let domain = 46;
+    let scratch = Scratch::new("clock", domain);
+    for (source, moves) in [("auto", false), ("reception", true)] {
+        let profile = scratch.0.join(format!("{source}.toml"));
+        let text =
+            test_profile(domain).replace("source = \"auto\"", &format!("source = \"{source}\""));
+        std::fs::write(&profile, text).expect("profile");
+        let run = rosi_cli_run(&ns, &profile, &["--preset", "step", "--speed", "0.1"]);
+        let peer = robot_peer(
+            &ns,
+            &python,
+            domain,
+            &[
+                "--imu-age",
+                "0.3",
+                "--discovery-timeout",
+                "8",
+                "--alive",
+                "0.4",
+            ],
+        );
+        let (run, context) = stop_run(run, &peer.context("peer"));
+        let context = format!("source = {source:?}\n{context}");
+        assert_eq!(peer.ok, moves, "{context}");
+        // The first sample 0.3 s old and then the time it took to arrive.
+        let warned = run.err.lines().any(|l| {
+            let age_ms = l
+                .split_once("/rosi/sensors/imu: its first message was ")
+                .and_then(|(_, rest)| rest.split_once(" ms old on arrival, more than the 100 ms"))
+                .and_then(|(age, _)| age.parse::<f64>().ok());
+            age_ms.is_some_and(|age| (300.0..400.0).contains(&age))
+                && l.contains("[stamps] source = \"reception\"")
+        });
+        assert_eq!(warned, !moves, "{context}");
+        if !moves {
+            assert!(peer.out.contains("no non-zero commands"), "{context}");
+            assert!(
+                run.err
+                    .contains("controller holds the robot: telemetry is stale"),
+                "{context}"
+            );
+        }
+    }
 }
 
 /// The end-to-end case: scenario, its `rosi-cli run` preset (the table chosen from the 2D
