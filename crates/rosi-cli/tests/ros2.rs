@@ -9,7 +9,7 @@
 //! - end to end: `rosi-cli sim --ros2` plays the robot and `rosi-cli run --record` controls it
 //!   and records the bus into a bag, finished on SIGINT, that `rosi-cli replay` replays.
 //!
-//! Both use a profile with inverted joints, so a sign error anywhere shows. Each skips with a
+//! All use a profile with inverted joints, so a sign error anywhere shows. Each skips with a
 //! reason when its peer (the python with cyclonedds, see crates/rosi-driver/ci/install-peers.sh)
 //! or the rights to create a namespace are missing, unless `ROSI_REQUIRE_PEERS=1`.
 
