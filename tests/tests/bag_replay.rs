@@ -279,7 +279,9 @@ const WALL_NS: u64 = 1_798_156_800_000_000_000;
 /// positions and track speeds as raw joint arrays, the IMU, the VLP-16's clouds), headers
 /// stamped on the wall clock at the samples' times, logged 2 ms later (their reception),
 /// without the other bus topics, the clock, the run description or the commands; but with the
-/// ground truth (on the same wall clock), which a robot has not, for the odometry's evaluation.
+/// ground truth (on the same wall clock, logged at its stamps), which a robot has not, for the
+/// odometry's evaluation. The replay's ticks begin at the first ground truth, 2 ms before the
+/// first telemetry arrives: each input reaches the controller a tick after the bus bag's.
 /// Each topic's messages are numbered from 1 (their MCAP sequence); the flipper-position
 /// message `three_joints` (if any) has only three joints.
 fn robot_bag(source: &Path, dir: &Path, name: &str, three_joints: Option<u32>) -> PathBuf {
@@ -334,6 +336,7 @@ fn robot_bag(source: &Path, dir: &Path, name: &str, three_joints: Option<u32>) -
         } else if msg.is::<GroundTruth>() {
             let mut truth: GroundTruth = msg.decode().unwrap();
             truth.header.stamp_ns += WALL_NS;
+            // Logged at its stamp: an outside reference, not received from the robot.
             writer.write(&truth).unwrap();
         }
     }
@@ -365,11 +368,10 @@ fn a_bag_of_the_robots_own_topics_replays_through_its_profile() {
         report.published["/rosi/sensors/imu"],
         count("/rosi/sensors/imu")
     );
-    // The controller goes through the bus bag's sequence. Its distances come from wheel
-    // angles integrated from the track speeds (held between the 20 Hz messages), not from
-    // the simulated encoders: each change comes within a control period or two of the bus
-    // replay's (the ticks of the robot's bag start 2 ms after the bus bag's, at its first
-    // message's reception).
+    // The controller goes through the bus bag's sequence. Its inputs reach it a tick later
+    // (`robot_bag`), and its distances come from wheel angles integrated from the track
+    // speeds (held between the 20 Hz messages), not from the simulated encoders: each change
+    // comes within two control periods of the bus replay's.
     let changes = |log: &rosi_cli::sim::controller::ControllerLog| {
         log.transitions
             .iter()
@@ -615,11 +617,16 @@ fn peer_python() -> Result<PathBuf, String> {
 
 /// Runs the peer script `command` on `path`; its JSON output.
 fn peer(python: &Path, command: &str, path: &Path) -> serde_json::Value {
+    peer_with(python, command, &[path])
+}
+
+/// `peer_bag.py COMMAND PATHS...`'s JSON.
+fn peer_with(python: &Path, command: &str, paths: &[&Path]) -> serde_json::Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/rosi-bag/ci/peer_bag.py");
     let out = Command::new(python)
         .arg(script)
         .arg(command)
-        .arg(path)
+        .args(paths)
         .output()
         .unwrap();
     assert!(
@@ -713,4 +720,89 @@ fn a_bag_written_by_rosbags_is_replayed() {
         assert_eq!(c.recomputed, recomputed, "{}", c.topic);
     }
     assert_eq!(report.comparisons.len(), 4);
+}
+
+/// Each message of the bag at `path`: topic, type, log time and CDR payload, in file order.
+fn messages_of(path: &Path) -> Vec<(String, String, u64, Vec<u8>)> {
+    Bag::open(path)
+        .unwrap()
+        .messages()
+        .map(|msg| {
+            let msg = msg.unwrap();
+            let c = &msg.channel;
+            (
+                c.topic.clone(),
+                c.schema_name.clone(),
+                msg.log_time,
+                msg.data,
+            )
+        })
+        .collect()
+}
+
+/// rosbag2's SQLite storage, as a Humble robot's `ros2 bag record` writes it, written by the
+/// `rosbags` peer from the rail bag and from its robot version (`robot_bag`), and imported
+/// (`rosi_bag::rosbag2`): every message comes back with its topic, type, receive time and
+/// payload; the rail run replays to its recorded commands bit for bit (its run description,
+/// an MCAP record, does not pass through SQLite: the run is the default rail run it was), and
+/// the robot's own topics through the profile to the states of their MCAP bag's replay.
+#[test]
+fn a_rosbag2_sqlite_bag_imports_to_its_messages_and_replays() {
+    let Some(python) = require(peer_python()) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let robot_mcap = robot_bag(&rail_bag().path, dir.path(), "robot.mcap", None);
+    let mut replays = Vec::new();
+    for (name, source) in [("rail", rail_bag().path.as_path()), ("robot", &robot_mcap)] {
+        let db3 = dir.path().join(format!("{name}-db3"));
+        let written = peer_with(&python, "to-db3", &[source, &db3]);
+        let imported = dir.path().join(format!("{name}-imported.mcap"));
+        let counts = rosi_bag::rosbag2::import_sqlite(&db3, &imported).unwrap();
+        for (topic, n) in &counts {
+            assert_eq!(written["counts"][topic], *n, "{name} {topic}");
+        }
+        let mut want = messages_of(source);
+        // SQLite keeps them by receive time (rosbag2's index), the MCAP bag in file order.
+        want.sort_by_key(|m| m.2);
+        let mut got = messages_of(&imported);
+        got.sort_by_key(|m| m.2);
+        assert_eq!(got.len(), want.len(), "{name}");
+        assert!(got == want, "{name}: the imported messages differ");
+        replays.push(
+            replay(&ReplayOptions {
+                compare: true,
+                ..ReplayOptions::fast(&imported)
+            })
+            .unwrap(),
+        );
+    }
+    let [rail, robot] = &replays[..] else {
+        unreachable!()
+    };
+    eprint!("{rail}{robot}");
+    assert_eq!(rail.comparisons.len(), 3);
+    assert!(rail.identical(), "{rail}");
+    assert_eq!(robot.robot_topics.len(), 3, "{robot}");
+    let direct = replay(&ReplayOptions::fast(&robot_mcap)).unwrap();
+    let states = |r: &rosi_cli::replay::ReplayReport| {
+        r.controller
+            .transitions
+            .iter()
+            .map(|c| (c.from, c.to, c.at_ns))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(states(robot), states(&direct));
+    // A folder without .db3 files, and a file that is not SQLite, are named.
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let out = dir.path().join("never.mcap");
+    for (input, says) in [
+        (empty.as_path(), "a folder without .db3 files"),
+        (rail_bag().path.as_path(), "not a rosbag2 SQLite bag"),
+    ] {
+        let err = rosi_bag::rosbag2::import_sqlite(input, &out).unwrap_err();
+        assert!(err.to_string().contains(says), "{err}");
+        assert!(!out.exists(), "{err}: an output was left");
+    }
 }

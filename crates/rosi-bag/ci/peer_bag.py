@@ -10,6 +10,10 @@ compare exactly).
 `peer_bag.py write DIR`: writes a rosbag2 (MCAP storage) with `rosbags` as ROS 2 tools would:
 sensor_msgs Imu, JointState and PointCloud2 on the ROSI profile's topics, 2 s at 20 Hz, wall
 clock stamps; prints the message counts as JSON.
+
+`peer_bag.py to-db3 BAG.mcap DIR`: writes every message of the bag, with its topic, type (from
+the bag's schemas), QoS and receive time, into a rosbag2 of SQLite storage (`.db3`, storage
+version 8, as `ros2 bag record` writes it) with `rosbags`; prints the message counts as JSON.
 """
 
 import json
@@ -120,12 +124,33 @@ def write(directory):
     return {'counts': counts}
 
 
+def to_db3(source, directory):
+    from rosbags.highlevel import AnyReader
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    counts = {}
+    with AnyReader([Path(source)], default_typestore=get_typestore(Stores.EMPTY)) as reader, \
+            Writer(Path(directory), version=8, storage_plugin=StoragePlugin.SQLITE3) as writer:
+        conns = {}
+        for c in reader.connections:
+            qos = c.ext.offered_qos_profiles if hasattr(c.ext, 'offered_qos_profiles') else ''
+            conns[c.id] = writer.add_connection(c.topic, c.msgtype, typestore=reader.typestore,
+                                                offered_qos_profiles=qos)
+        for c, timestamp, raw in reader.messages():
+            writer.write(conns[c.id], timestamp, raw)
+            counts[c.topic] = counts.get(c.topic, 0) + 1
+    return {'counts': counts}
+
+
 def main():
     command, path = sys.argv[1], sys.argv[2]
     if command == 'read':
         print(json.dumps({'mcap': read_mcap(path), 'rosbags': read_rosbags(path)}))
     elif command == 'write':
         print(json.dumps(write(path)))
+    elif command == 'to-db3':
+        print(json.dumps(to_db3(path, sys.argv[3])))
     else:
         raise SystemExit(f'unknown command {command!r}')
 

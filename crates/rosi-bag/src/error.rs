@@ -28,6 +28,23 @@ pub enum BagError {
         /// The file.
         path: PathBuf,
     },
+    /// The file is a rosbag2 SQLite bag (`.db3`), not MCAP.
+    #[error(
+        "{path}: a rosbag2 SQLite bag, not MCAP: `rosi-cli bag import {path} OUT.mcap` writes \
+         its messages into an MCAP bag"
+    )]
+    Sqlite {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A rosbag2 SQLite bag could not be read.
+    #[error("{path}: {reason}")]
+    Rosbag2 {
+        /// The file or folder.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// The file has no footer: its writer did not finish it (a crash, a kill, a full disk).
     #[error(
         "{path}: truncated MCAP ({size} bytes, no footer and end magic): the recording was not \

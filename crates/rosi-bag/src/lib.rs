@@ -10,6 +10,8 @@
 //! - [`Bag`] reads bags, this crate's or ROS 2 tools', with an error that names the file, the
 //!   chunk or the topic at fault ([`BagError`]); [`Bag::index`] reads a finished bag's
 //!   channels, message times and metadata from its summary, without decompressing it.
+//! - [`rosbag2`] imports rosbag2's SQLite storage (`.db3`, `ros2 bag record` before Iron)
+//!   into MCAP.
 //! - [`recorder`] is the recorder node: every bus topic into a bag, as a lock-step participant
 //!   in simulation (nothing is lost) or free-running on the robot.
 //!
@@ -29,6 +31,7 @@ mod error;
 mod index;
 mod reader;
 pub mod recorder;
+pub mod rosbag2;
 mod writer;
 
 pub use convert::{BagTopic, ConvertError, Qos};

@@ -155,6 +155,9 @@ impl Bag {
     fn from_storage(bytes: Storage, path: PathBuf, recovering: bool) -> Result<Self, BagError> {
         let slice = bytes.as_slice();
         if !slice.starts_with(MAGIC) {
+            if slice.starts_with(b"SQLite format 3\0") {
+                return Err(BagError::Sqlite { path });
+            }
             return Err(BagError::NotMcap { path });
         }
         let complete = slice.len() >= 2 * MAGIC.len() + RECORD_PREFIX && slice.ends_with(MAGIC);
@@ -180,11 +183,16 @@ impl Bag {
         let metadata = file.metadata().map_err(io)?;
         // A directory opens, but cannot be mapped ("No such device").
         if !metadata.is_file() {
-            return Err(io(std::io::Error::other(if metadata.is_dir() {
-                "a folder, not a bag"
-            } else {
-                "not a regular file"
-            })));
+            return Err(io(std::io::Error::other(
+                if path.join("metadata.yaml").is_file() {
+                    "a rosbag2 folder, not a bag: give its .mcap file, or `rosi-cli bag import` \
+                 the folder of .db3 files"
+                } else if metadata.is_dir() {
+                    "a folder, not a bag"
+                } else {
+                    "not a regular file"
+                },
+            )));
         }
         let bytes = if metadata.len() == 0 {
             // Nothing to map (mapping zero bytes is an error on some systems).

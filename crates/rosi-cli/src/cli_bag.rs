@@ -37,6 +37,14 @@ enum BagCommand {
         #[arg(long)]
         recover: bool,
     },
+    /// Write the messages of a rosbag2 SQLite bag (`.db3`, what `ros2 bag record` wrote before
+    /// Iron, as on a Humble robot) into an MCAP bag, for `replay` and ROS 2 tools.
+    Import {
+        /// A `.db3` file, or the folder of a split recording's.
+        input: PathBuf,
+        /// The MCAP bag to write (not overwritten).
+        output: PathBuf,
+    },
     /// Rewrite a bag, finished or not (after a crash), into a finished one: every message up
     /// to the last complete chunk.
     Recover {
@@ -163,6 +171,15 @@ pub fn bag(args: &BagArgs) -> Result<bool, BagCommandError> {
         BagCommand::Info { file, recover } => print!("{}", open(file, *recover)?.info()?),
         BagCommand::States { file, recover } => {
             println!("{}", state_timeline(&open(file, *recover)?)?);
+        }
+        BagCommand::Import { input, output } => {
+            let counts = rosi_bag::rosbag2::import_sqlite(input, output)?;
+            println!(
+                "imported {} messages on {} topics into {}",
+                counts.values().sum::<u64>(),
+                counts.len(),
+                output.display(),
+            );
         }
         BagCommand::Recover { input, output } => {
             let (counts, finished) = rosi_bag::recover(input, output)?;

@@ -357,6 +357,7 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
     std::fs::write(&log, "FLASER 3 1 1 1 0 0 0 0 0 0 1.0 host 1.0\n").expect("write");
     let log = log.to_str().expect("UTF-8 path");
     let under_file = format!("{file}/out");
+    let imported = dir.join("imported.mcap").to_string_lossy().into_owned();
     for (args, says) in [
         (
             vec!["sim", "--scenario", "rail", "--record", file],
@@ -390,6 +391,12 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
             vec!["replay", file, "--profile", file],
             &format!("profile {file}: TOML parse error"),
         ),
+        // Not a rosbag2 SQLite bag; and an existing output, refused before the input is read.
+        (
+            vec!["bag", "import", file, &imported],
+            "not a rosbag2 SQLite bag: file is not a database",
+        ),
+        (vec!["bag", "import", "none.db3", file], "never overwritten"),
     ] {
         let out = rosi_cli(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
@@ -405,6 +412,10 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
         );
     }
     assert_eq!(std::fs::read_to_string(file).expect("read"), "keep me");
+    assert!(
+        !std::path::Path::new(&imported).exists(),
+        "a failed import left its output"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
