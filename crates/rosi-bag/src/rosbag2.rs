@@ -6,7 +6,8 @@
 //! message into a finished MCAP bag as rosbag2's MCAP storage would: each topic a channel
 //! with its type as its `ros2msg` schema, `cdr` messages, its `offered_qos_profiles`, and
 //! each message's receive time (rosbag2's `timestamp`) as its log and publish time; messages
-//! numbered from 1 per topic. The schema text is the bag's own where it has one (the
+//! numbered from 1 per topic; a message compressed on its own (`--compression-mode message`,
+//! zstd) is decompressed. The schema text is the bag's own where it has one (the
 //! `message_definitions` table of storage version 8 and later), else this crate's definition
 //! of the type where it knows it, else empty: `rosi-cli replay` and this crate's reader go by
 //! the type's name.
@@ -40,7 +41,17 @@ fn db3_files(input: &Path) -> Result<Vec<PathBuf>, BagError> {
         }
     }
     if files.is_empty() {
-        return Err(bad("a folder without .db3 files".into()));
+        let compressed = std::fs::read_dir(input)
+            .map_err(|e| bad(format!("cannot list: {e}")))?
+            .filter_map(Result::ok)
+            .any(|e| e.path().to_string_lossy().ends_with(".db3.zstd"));
+        return Err(bad(if compressed {
+            "its .db3 files are compressed whole (`--compression-mode file`): decompress \
+             them with `zstd -d` first"
+                .into()
+        } else {
+            "a folder without .db3 files".into()
+        }));
     }
     // `NAME_<k>.db3`: by k, then by name.
     let split = |path: &PathBuf| {
@@ -52,6 +63,19 @@ fn db3_files(input: &Path) -> Result<Vec<PathBuf>, BagError> {
     };
     files.sort_by_key(split);
     Ok(files)
+}
+
+/// The zstd frame's magic number, little endian: rosbag2's `--compression-mode message` stores
+/// each message so, where a CDR message begins with its encapsulation header.
+const ZSTD_MAGIC: [u8; 4] = [0x28, 0xb5, 0x2f, 0xfd];
+
+/// The CDR message of a stored `data`, decompressed if rosbag2 compressed it.
+fn payload(data: Vec<u8>) -> std::io::Result<Vec<u8>> {
+    if data.starts_with(&ZSTD_MAGIC) {
+        zstd::decode_all(data.as_slice())
+    } else {
+        Ok(data)
+    }
 }
 
 /// This crate's definition (its `.msg` text with its dependencies) of the ROS 2 type `name`.
@@ -249,7 +273,12 @@ fn write_all(files: &[PathBuf], mut writer: BagWriter) -> Result<TopicCounts, Ba
             let read = |e| db3.error("messages", e);
             let topic_id: i64 = row.get(0).map_err(read)?;
             let timestamp: i64 = row.get(1).map_err(read)?;
-            let data: Vec<u8> = row.get(2).map_err(read)?;
+            let data = payload(row.get(2).map_err(read)?).map_err(|e| {
+                db3.error(
+                    "messages",
+                    format!("a zstd message that does not decompress: {e}"),
+                )
+            })?;
             let (channel, count) = ids
                 .get(&topic_id)
                 .and_then(|topic| channels.get_mut(topic))

@@ -61,7 +61,15 @@ fn a_split_humble_bag_is_imported_in_order_with_the_types_definitions() {
     let at = |k: i64| (1, 1_000 + k, imu_cdr(k as u64));
     db3(&folder.join("run_10.db3"), "cdr", &[at(21), at(20)]);
     db3(&folder.join("run_0.db3"), "cdr", &[at(1), at(0)]);
-    db3(&folder.join("run_2.db3"), "cdr", &[at(10)]);
+    // One message compressed on its own, as `--compression-mode message` stores it.
+    let zstd_at = |k: i64| {
+        (
+            1,
+            1_000 + k,
+            zstd::encode_all(&imu_cdr(k as u64)[..], 3).unwrap(),
+        )
+    };
+    db3(&folder.join("run_2.db3"), "cdr", &[zstd_at(10)]);
     std::fs::write(
         folder.join("metadata.yaml"),
         "rosbag2_bagfile_information: {}\n",
@@ -145,6 +153,15 @@ fn a_bag_that_cannot_be_imported_is_named_and_leaves_no_output() {
         assert!(text.contains(says), "{text}");
         assert!(!out.exists());
     }
+    // A folder of whole-file compressed `.db3.zstd` (`--compression-mode file`).
+    let zipped = dir.path().join("zipped");
+    std::fs::create_dir(&zipped).unwrap();
+    std::fs::write(zipped.join("run_0.db3.zstd"), [0x28, 0xb5, 0x2f, 0xfd]).unwrap();
+    let text = import_sqlite(&zipped, &out).unwrap_err().to_string();
+    assert!(
+        text.contains("decompress them with `zstd -d` first"),
+        "{text}"
+    );
     // An existing output is not overwritten.
     std::fs::write(&out, "keep").unwrap();
     let input = db3(&dir.path().join("good.db3"), "cdr", &[(1, 0, imu_cdr(0))]);
