@@ -1,8 +1,15 @@
-//! Reader of Carmen `.clf` logs (plain text or bzip2-compressed): `FLASER` scans and `ODOM`
-//! wheel odometry. Other messages (`PARAM`, `SYNC`, `RLASER`, ...) and `#` comments are skipped.
+//! Reader of Carmen `.clf` logs (plain text or bzip2-compressed): `FLASER` and
+//! `ROBOTLASER1` scans and `ODOM` wheel odometry. Other messages (`PARAM`, `SYNC`, `RLASER`,
+//! ...) and `#` comments are skipped.
 //!
 //! Line formats (Carmen):
 //! - `FLASER n r1..rn x y theta odom_x odom_y odom_theta ipc_timestamp ipc_hostname logger_timestamp`
+//! - `ROBOTLASER1 laser_type start_angle field_of_view angular_resolution maximum_range
+//!   accuracy remission_mode n r1..rn m e1..em laser_x laser_y laser_theta robot_x robot_y
+//!   robot_theta laser_tv laser_rv forward_safety_dist side_safety_dist turn_axis
+//!   ipc_timestamp ipc_hostname logger_timestamp` (Carmen 0.7's, of the logs of many later
+//!   data sets: the beams from `start_angle` every `angular_resolution`, rad, the scan's
+//!   wheel-odometry pose the robot's)
 //! - `ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp`
 //!
 //! Times are the `ipc_timestamp` in seconds (the clock of the ground-truth relations).
@@ -149,8 +156,8 @@ pub fn read_clf(path: &Path) -> Result<ClfLog, OdomError> {
     parse_clf(BufReader::new(reader)).map_err(|e| e.in_file(path))
 }
 
-/// Parses a Carmen log from text. A malformed `FLASER` or `ODOM` line is an error that names
-/// its 1-based line number.
+/// Parses a Carmen log from text. A malformed `FLASER`, `ROBOTLASER1` or `ODOM` line is an
+/// error that names its 1-based line number.
 pub fn parse_clf(reader: impl BufRead) -> Result<ClfLog, OdomError> {
     let mut log = ClfLog::default();
     for (index, line) in reader.lines().enumerate() {
@@ -166,6 +173,10 @@ pub fn parse_clf(reader: impl BufRead) -> Result<ClfLog, OdomError> {
             Some("FLASER") => {
                 let values: Vec<&str> = fields.collect();
                 log.scans.push(parse_flaser(&values).map_err(parse)?);
+            }
+            Some("ROBOTLASER1") => {
+                let values: Vec<&str> = fields.collect();
+                log.scans.push(parse_robotlaser1(&values).map_err(parse)?);
             }
             Some("ODOM") => {
                 let values: Vec<&str> = fields.collect();
@@ -225,6 +236,57 @@ fn parse_flaser(values: &[&str]) -> Result<LaserScan2, String> {
     })
 }
 
+/// A count field of a line: a non-negative integer.
+fn count(field: Option<&&str>, what: &str) -> Result<usize, String> {
+    field
+        .ok_or(format!("ROBOTLASER1 without {what}"))?
+        .parse()
+        .map_err(|_| format!("ROBOTLASER1 {what} is not an integer"))
+}
+
+fn parse_robotlaser1(values: &[&str]) -> Result<LaserScan2, String> {
+    // laser_type start_angle fov resolution max_range accuracy remission_mode n.
+    let n = count(values.get(7), "beam count")?;
+    let m = n
+        .checked_add(8)
+        .map_or(Ok(0), |k| count(values.get(k), "remission count"))?;
+    // The counts, the n ranges and m remissions, 6 poses, 5 velocities and distances, ipc
+    // timestamp, hostname, logger timestamp (counts near usize::MAX must not wrap around).
+    let expected = n
+        .checked_add(m)
+        .and_then(|nm| nm.checked_add(8 + 1 + 6 + 5 + 3));
+    if expected != Some(values.len()) {
+        return Err(format!(
+            "ROBOTLASER1 with {n} beams and {m} remissions needs {} fields after the tag, found {}",
+            expected.map_or_else(|| "more".to_owned(), |e| e.to_string()),
+            values.len()
+        ));
+    }
+    if n < 2 {
+        return Err(format!("ROBOTLASER1 with {n} beams"));
+    }
+    let angle_min = number(values[1], "start_angle")?;
+    let angle_increment = number(values[3], "angular_resolution")?;
+    if angle_increment == 0.0 {
+        return Err("ROBOTLASER1 angular_resolution is 0".into());
+    }
+    let ranges = values[8..8 + n]
+        .iter()
+        .map(|f| number(f, "range"))
+        .collect::<Result<Vec<_>, _>>()?;
+    // After the remissions: laser x y theta, robot x y theta, ..., ipc_timestamp.
+    let after = 9 + n + m;
+    let p = |k: usize, what: &str| number(values[after + k], what);
+    let odom = Pose2::new(p(3, "robot_x")?, p(4, "robot_y")?, p(5, "robot_theta")?);
+    Ok(LaserScan2 {
+        time: p(11, "ipc_timestamp")?,
+        ranges,
+        angle_min,
+        angle_increment,
+        odom,
+    })
+}
+
 fn parse_odom(values: &[&str]) -> Result<OdomRecord, String> {
     if values.len() != 9 {
         return Err(format!(
@@ -260,6 +322,36 @@ FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1\n";
         assert_eq!(s.odom, Pose2::new(1.0, 2.0, 0.5));
         assert!((s.beam_angle(2) - 0.0).abs() < 1e-12);
         assert_eq!(log.max_range(), 4.0);
+    }
+
+    /// A `ROBOTLASER1` scan of 3 beams from -0.5 rad every 0.25 rad with 2 remissions: the
+    /// laser at (1.1, 2.0, 0.5), the robot at (1.0, 2.0, 0.5), at 70.4 s.
+    const ROBOTLASER1: &str = "ROBOTLASER1 0 -0.5 0.5 0.25 81.9 0.01 0 3 1.5 2.5 3.5 2 7 8 \
+1.1 2.0 0.5 1.0 2.0 0.5 0.3 0.0 0.2 0.1 0.0 70.4 nohost 0.3";
+
+    #[test]
+    fn robotlaser1_scans_are_read_with_their_own_angles_and_the_robots_pose() {
+        let log = parse_clf(format!("{LOG}{ROBOTLASER1}\n").as_bytes()).expect("valid log");
+        let s = &log.scans[1];
+        assert_eq!(s.ranges, [1.5, 2.5, 3.5]);
+        assert_eq!((s.angle_min, s.angle_increment), (-0.5, 0.25));
+        assert!((s.beam_angle(2) - 0.0).abs() < 1e-12);
+        assert_eq!(s.odom, Pose2::new(1.0, 2.0, 0.5));
+        assert_eq!(s.time, 70.4);
+        // One remission fewer than counted, and no beams' resolution.
+        for (from, to, says) in [
+            (
+                " 2 7 8 ",
+                " 2 7 ",
+                "needs 28 fields after the tag, found 27",
+            ),
+            (" 0.25 81.9", " 0 81.9", "angular_resolution is 0"),
+        ] {
+            let text = format!("{LOG}{}\n", ROBOTLASER1.replace(from, to));
+            let e = parse_clf(text.as_bytes()).expect_err("malformed");
+            let text = e.to_string();
+            assert!(text.contains("line 5") && text.contains(says), "{text}");
+        }
     }
 
     #[test]

@@ -440,3 +440,35 @@ fn a_log_without_wheel_odometry_runs_on_scan_matching_alone() {
     assert!(alone_off < 1.0 && held_off > 10.0, "{alone_off} {held_off}");
     std::fs::remove_dir_all(&tmp).ok();
 }
+
+/// The `aces` log with each `FLASER` line written as the `ROBOTLASER1` line of the same scan
+/// (its beams from -90 deg every degree, the laser at the robot's pose) reads to the same
+/// scans, bit for bit: the two formats feed the odometry alike.
+#[test]
+fn aces_as_robotlaser1_reads_to_the_same_scans() {
+    let Some(dir) = radish() else {
+        return;
+    };
+    let log = read_clf(&dir.join("aces.clf.bz2")).unwrap();
+    let lines: String = log
+        .scans
+        .iter()
+        .map(|s| {
+            let ranges: Vec<String> = s.ranges.iter().map(f64::to_string).collect();
+            let (x, y, theta) = (s.odom.x, s.odom.y, s.odom.yaw);
+            format!(
+                "ROBOTLASER1 0 {} {} {} 50.0 0.01 0 {} {} 0 {x} {y} {theta} {x} {y} {theta} \
+                 0 0 0 0 0 {} nohost 0\n",
+                s.angle_min,
+                s.angle_increment * (s.ranges.len() - 1) as f64,
+                s.angle_increment,
+                s.ranges.len(),
+                ranges.join(" "),
+                s.time
+            )
+        })
+        .collect();
+    let again = rosi_odom::clf::parse_clf(lines.as_bytes()).unwrap();
+    assert_eq!(again.scans.len(), 7374);
+    assert_eq!(again.scans, log.scans);
+}

@@ -9,13 +9,15 @@ use rosi_odom::OdomError;
 use rosi_odom::clf::parse_clf;
 use rosi_odom::relations::parse_relations;
 
-/// A valid log: a comment, a parameter, odometry and scans.
-const LOG: [&str; 5] = [
+/// A valid log: a comment, a parameter, odometry and scans of both kinds.
+const LOG: [&str; 6] = [
     "# a comment",
     "PARAM robot_use_laser on nohost 0",
     "ODOM 1.0 2.0 0.5 0.1 0.0 0.0 70.1 nohost 0.0",
     "FLASER 4 1.0 2.0 3.0 4.0 0 0 0 1.0 2.0 0.5 70.2 nohost 0.1",
     "FLASER 2 1.5 2.5 0 0 0 1.1 2.0 0.5 70.3 nohost 0.2",
+    "ROBOTLASER1 0 -0.5 0.5 0.25 81.9 0.01 0 3 1.5 2.5 3.5 2 7 8 1.1 2.0 0.5 1.0 2.0 0.5 0.3 0.0 \
+     0.2 0.1 0.0 70.4 nohost 0.3",
 ];
 
 /// A valid relations file.
@@ -35,7 +37,15 @@ fn field() -> impl Strategy<Value = String> {
         (0u64..64).prop_map(|k| (u64::MAX - k).to_string()),
         Just("18446744073709551616".to_owned()),
         prop::sample::select(vec![
-            "nan", "inf", "-inf", "1e999", "FLASER", "ODOM", "", "-"
+            "nan",
+            "inf",
+            "-inf",
+            "1e999",
+            "FLASER",
+            "ROBOTLASER1",
+            "ODOM",
+            "",
+            "-"
         ])
         .prop_map(str::to_owned),
         "[^ \t\r\n]{0,12}",
@@ -112,18 +122,21 @@ proptest! {
 #[test]
 fn the_valid_texts_parse_and_a_bad_count_is_named() {
     let log = parse_clf(LOG.join("\n").as_bytes()).expect("a valid log");
-    assert_eq!((log.scans.len(), log.odometry.len()), (2, 1));
+    assert_eq!((log.scans.len(), log.odometry.len()), (3, 1));
     assert_eq!(
         parse_relations(RELATIONS.join("\n").as_bytes())
             .map(|r| r.len())
             .ok(),
         Some(2)
     );
-    for keep in [0, 2] {
-        let (text, changed) = replaced(&LOG, 3, 1, &(usize::MAX - 8).to_string(), keep);
-        assert_eq!(
-            parse_clf(text.as_bytes()).map_err(error_line).err(),
-            Some(changed)
-        );
+    // The beam counts of both scans (FLASER's first field, ROBOTLASER1's eighth).
+    for (line, which) in [(3, 1), (5, 8)] {
+        for keep in [0, 2] {
+            let (text, changed) = replaced(&LOG, line, which, &(usize::MAX - 8).to_string(), keep);
+            assert_eq!(
+                parse_clf(text.as_bytes()).map_err(error_line).err(),
+                Some(changed)
+            );
+        }
     }
 }
