@@ -208,16 +208,7 @@ fn parse_flaser(values: &[&str]) -> Result<LaserScan2, String> {
     // n ranges, 6 pose values, ipc timestamp, hostname, logger timestamp (a count too large
     // for any line, near usize::MAX, must not wrap around to a short one).
     let expected = n.checked_add(1 + 6 + 3);
-    if expected != Some(values.len()) {
-        return Err(format!(
-            "FLASER with {n} beams needs {} fields after the tag, found {}",
-            expected.map_or_else(|| "more".to_owned(), |e| e.to_string()),
-            values.len()
-        ));
-    }
-    if n < 2 {
-        return Err(format!("FLASER with {n} beams"));
-    }
+    scan_shape("FLASER", n, &format!("{n} beams"), expected, values.len())?;
     let ranges = values[1..=n]
         .iter()
         .map(|f| number(f, "range"))
@@ -234,6 +225,27 @@ fn parse_flaser(values: &[&str]) -> Result<LaserScan2, String> {
         angle_increment,
         odom,
     })
+}
+
+/// `Ok` if a `tag` scan line of `n` beams (its `counts` as said in an error) has the `expected`
+/// number of fields after the tag (`None`: more than any line holds) and at least two beams.
+fn scan_shape(
+    tag: &str,
+    n: usize,
+    counts: &str,
+    expected: Option<usize>,
+    found: usize,
+) -> Result<(), String> {
+    if expected != Some(found) {
+        return Err(format!(
+            "{tag} with {counts} needs {} fields after the tag, found {found}",
+            expected.map_or_else(|| "more".to_owned(), |e| e.to_string()),
+        ));
+    }
+    if n < 2 {
+        return Err(format!("{tag} with {n} beams"));
+    }
+    Ok(())
 }
 
 /// A count field of a line: a non-negative integer.
@@ -255,16 +267,8 @@ fn parse_robotlaser1(values: &[&str]) -> Result<LaserScan2, String> {
     let expected = n
         .checked_add(m)
         .and_then(|nm| nm.checked_add(8 + 1 + 6 + 5 + 3));
-    if expected != Some(values.len()) {
-        return Err(format!(
-            "ROBOTLASER1 with {n} beams and {m} remissions needs {} fields after the tag, found {}",
-            expected.map_or_else(|| "more".to_owned(), |e| e.to_string()),
-            values.len()
-        ));
-    }
-    if n < 2 {
-        return Err(format!("ROBOTLASER1 with {n} beams"));
-    }
+    let counts = format!("{n} beams and {m} remissions");
+    scan_shape("ROBOTLASER1", n, &counts, expected, values.len())?;
     let angle_min = number(values[1], "start_angle")?;
     let angle_increment = number(values[3], "angular_resolution")?;
     if angle_increment == 0.0 {
