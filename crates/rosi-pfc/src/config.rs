@@ -549,6 +549,20 @@ impl SequenceConfig {
                 ),
             )
         })?;
+        // A pitch beyond 90 deg is no pitch the body can have: such a threshold is never met,
+        // and the sequence would stay in A (a unit slip, radians for degrees, is the likelier
+        // cause of one).
+        for (name, magnitude) in [
+            ("positive_threshold_deg", self.positive_threshold_deg),
+            ("negative_threshold_deg", -self.negative_threshold_deg),
+        ] {
+            if magnitude >= 90.0 {
+                return Err(ConfigError::invalid(
+                    f(name),
+                    format!("must lie within 90 deg of level, got {magnitude} deg away"),
+                ));
+            }
+        }
         non_negative(&f("hysteresis_deg"), self.hysteresis_deg)?;
         if self.hysteresis_deg
             >= self
@@ -989,6 +1003,14 @@ mod tests {
             field_of(s.validate("sequence").unwrap_err()),
             "sequence.negative_threshold_deg"
         );
+        for (positive, negative, field) in [
+            (90.0, -3.0, "sequence.positive_threshold_deg"),
+            (3.0, -1e19, "sequence.negative_threshold_deg"),
+        ] {
+            s = SequenceConfig::thesis_step();
+            (s.positive_threshold_deg, s.negative_threshold_deg) = (positive, negative);
+            assert_eq!(field_of(s.validate("sequence").unwrap_err()), field);
+        }
     }
 
     #[test]
