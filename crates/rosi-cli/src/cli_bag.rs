@@ -7,6 +7,7 @@ use rosi_cli::bag_states::state_timeline;
 use rosi_cli::record::RecordedRun;
 use rosi_cli::replay::{Pacing, ReplayOptions, replay};
 use rosi_cli::sim::mission::SpeedError;
+use rosi_odom::config::Parameters;
 use rosi_odom::odom3d::Odometry3dConfig;
 use rosi_pfc::{Config, ConfigError};
 use std::path::{Path, PathBuf};
@@ -89,7 +90,7 @@ pub struct ReplayArgs {
     profile: Option<PathBuf>,
     /// For a bag without a run description (of ROS 2 tools, or recorded from the robot's own
     /// topics): the flipper control law, as `rosi-cli run` takes it (default pfc; the run
-    /// without any of these four: `sim --scenario rail`'s).
+    /// without any of these five: `sim --scenario rail`'s).
     #[arg(long, value_enum)]
     controller: Option<ControllerArg>,
     /// For a bag without a run description: the sequence table, as `rosi-cli run` takes it
@@ -103,15 +104,21 @@ pub struct ReplayArgs {
     /// instead of the preset's.
     #[arg(long)]
     config: Option<PathBuf>,
+    /// For a bag without a run description: the odometry's parameters (TOML; see
+    /// rosi_odom::config3d) for its clouds, instead of the defaults.
+    #[arg(long)]
+    odom_config: Option<PathBuf>,
 }
 
 impl ReplayArgs {
-    /// The run of `--controller`, `--preset`, `--speed` and `--config`, if any is given.
+    /// The run of `--controller`, `--preset`, `--speed`, `--config` and `--odom-config`, if
+    /// any is given.
     fn run(&self) -> Result<Option<RecordedRun>, BagCommandError> {
         if self.controller.is_none()
             && self.preset.is_none()
             && self.speed.is_none()
             && self.config.is_none()
+            && self.odom_config.is_none()
         {
             return Ok(None);
         }
@@ -120,12 +127,16 @@ impl ReplayArgs {
             |p| Config::from_file(p),
             |path, source| BagCommandError::Config { path, source },
         )?;
+        let read = |p: &Path| Odometry3dConfig::from_file(p);
+        let odometry = read_file_arg(self.odom_config.as_deref(), read, |path, source| {
+            BagCommandError::OdometryConfig { path, source }
+        })?;
         let run = RecordedRun::live(
             self.controller.unwrap_or(ControllerArg::Pfc).into(),
             self.preset.unwrap_or(PresetArg::Rail).into(),
             self.speed,
             config,
-            Odometry3dConfig::default(),
+            odometry.unwrap_or_default(),
         )?;
         Ok(Some(run))
     }
@@ -150,6 +161,14 @@ pub enum BagCommandError {
         path: PathBuf,
         /// What is wrong with it.
         source: ConfigError,
+    },
+    /// The `--odom-config` file could not be used.
+    #[error("{}", file_argument_error("--odom-config", path, source))]
+    OdometryConfig {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: rosi_odom::config::OdomConfigError,
     },
     /// The `--speed` is not one ROSI can drive.
     #[error("--speed: {0}")]

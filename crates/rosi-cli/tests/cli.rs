@@ -391,6 +391,10 @@ fn an_existing_bag_a_file_for_a_folder_or_bad_parameters_are_refused() {
             vec!["replay", file, "--profile", file],
             &format!("profile {file}: TOML parse error"),
         ),
+        (
+            vec!["replay", file, "--odom-config", file],
+            "cannot parse the odometry parameters",
+        ),
         // Not a rosbag2 SQLite bag; and an existing output, refused before the input is read.
         (
             vec!["bag", "import", file, &imported],
