@@ -1,15 +1,14 @@
 //! The `bag` and `replay` subcommands: arguments, output and exit status.
 
-use crate::cli_sim::{ControllerArg, PresetArg, file_argument_error, read_file_arg};
+use crate::cli_sim::{
+    ControllerArg, ParameterFileError, PresetArg, controller_config, odometry_parameters,
+};
 use clap::{Args, Subcommand};
 use rosi_bag::Bag;
 use rosi_cli::bag_states::state_timeline;
 use rosi_cli::record::RecordedRun;
 use rosi_cli::replay::{Pacing, ReplayOptions, replay};
 use rosi_cli::sim::mission::SpeedError;
-use rosi_odom::config::Parameters;
-use rosi_odom::odom3d::Odometry3dConfig;
-use rosi_pfc::{Config, ConfigError};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rosi-cli bag`.
@@ -122,21 +121,12 @@ impl ReplayArgs {
         {
             return Ok(None);
         }
-        let config = read_file_arg(
-            self.config.as_deref(),
-            |p| Config::from_file(p),
-            |path, source| BagCommandError::Config { path, source },
-        )?;
-        let read = |p: &Path| Odometry3dConfig::from_file(p);
-        let odometry = read_file_arg(self.odom_config.as_deref(), read, |path, source| {
-            BagCommandError::OdometryConfig { path, source }
-        })?;
         let run = RecordedRun::live(
             self.controller.unwrap_or(ControllerArg::Pfc).into(),
             self.preset.unwrap_or(PresetArg::Rail).into(),
             self.speed,
-            config,
-            odometry.unwrap_or_default(),
+            controller_config(self.config.as_deref())?,
+            odometry_parameters(self.odom_config.as_deref())?.unwrap_or_default(),
         )?;
         Ok(Some(run))
     }
@@ -154,22 +144,9 @@ pub enum BagCommandError {
     /// A bad argument.
     #[error("{0}")]
     Argument(String),
-    /// The `--config` file could not be used.
-    #[error("{}", file_argument_error("--config", path, source))]
-    Config {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        source: ConfigError,
-    },
-    /// The `--odom-config` file could not be used.
-    #[error("{}", file_argument_error("--odom-config", path, source))]
-    OdometryConfig {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        source: rosi_odom::config::OdomConfigError,
-    },
+    /// A parameter file could not be used.
+    #[error(transparent)]
+    Parameters(#[from] ParameterFileError),
     /// The `--speed` is not one ROSI can drive.
     #[error("--speed: {0}")]
     Speed(#[from] SpeedError),

@@ -1,14 +1,13 @@
 //! The `run` subcommand: arguments, signals, output and exit status.
 
-use crate::cli_sim::{ControllerArg, PresetArg, file_argument_error, read_file_arg};
+use crate::cli_sim::{
+    ControllerArg, ParameterFileError, PresetArg, controller_config, odometry_parameters,
+};
 use clap::Args;
 use rosi_cli::live::{self, LiveError, RunOptions};
 use rosi_cli::sim::report::TableEntry;
 use rosi_driver::{Profile, ProfileError};
-use rosi_odom::config::{OdomConfigError, Parameters};
-use rosi_odom::odom3d::Odometry3dConfig;
-use rosi_pfc::{Config, ConfigError};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -51,22 +50,9 @@ pub enum RunCommandError {
     /// The profile could not be used.
     #[error(transparent)]
     Profile(#[from] ProfileError),
-    /// The configuration file could not be used.
-    #[error("{}", file_argument_error("--config", path, source))]
-    Config {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        source: ConfigError,
-    },
-    /// The odometry's parameter file could not be used.
-    #[error("{}", file_argument_error("--odom-config", path, source))]
-    OdometryConfig {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        source: OdomConfigError,
-    },
+    /// A parameter file could not be used.
+    #[error(transparent)]
+    Parameters(#[from] ParameterFileError),
     /// The signal handler could not be installed.
     #[error("cannot handle SIGINT/SIGTERM: {0}")]
     Signal(#[from] ctrlc::Error),
@@ -79,16 +65,8 @@ pub enum RunCommandError {
 pub fn run(args: &RunArgs) -> Result<(), RunCommandError> {
     rosi_driver::logging::init_stderr(log::Level::Info);
     let profile = Profile::load(&args.profile)?;
-    let config = read_file_arg(
-        args.config.as_deref(),
-        |p| Config::from_file(p),
-        |path, source| RunCommandError::Config { path, source },
-    )?;
-    let read = |p: &Path| Odometry3dConfig::from_file(p);
-    let odometry = read_file_arg(args.odom_config.as_deref(), read, |path, source| {
-        RunCommandError::OdometryConfig { path, source }
-    })?
-    .unwrap_or_default();
+    let config = controller_config(args.config.as_deref())?;
+    let odometry = odometry_parameters(args.odom_config.as_deref())?.unwrap_or_default();
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
     ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst))?;

@@ -176,14 +176,9 @@ pub struct SimArgs {
 /// Why `sim` could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SimCommandError {
-    /// The configuration file could not be used.
-    #[error("{}", file_argument_error("--config", path, source))]
-    Config {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        source: ConfigError,
-    },
+    /// A parameter file could not be used.
+    #[error(transparent)]
+    Parameters(#[from] ParameterFileError),
     /// The output directory could not be written.
     #[error("{path}: {source}")]
     Output {
@@ -191,14 +186,6 @@ pub enum SimCommandError {
         path: PathBuf,
         /// The I/O error.
         source: std::io::Error,
-    },
-    /// The odometry's parameter file could not be used.
-    #[error("{}", file_argument_error("--odom-config", path, source))]
-    OdometryConfig {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        source: rosi_odom::config::OdomConfigError,
     },
     /// `--height` was given for flat ground, which has no obstacle.
     #[error("--height: the flat scenario has no obstacle to set the height of")]
@@ -223,12 +210,8 @@ pub fn sim(args: &SimArgs) -> Result<bool, SimCommandError> {
             source,
         })?;
     }
-    let config = read_file_arg(
-        args.config.as_deref(),
-        |p| Config::from_file(p),
-        |path, source| SimCommandError::Config { path, source },
-    )?
-    .or_else(|| args.preset.map(|p| Preset::from(p).config()));
+    let config = controller_config(args.config.as_deref())?
+        .or_else(|| args.preset.map(|p| Preset::from(p).config()));
     let run_config = RunConfig {
         seed: args.seed,
         speed: args.speed,
@@ -378,10 +361,7 @@ fn create_folder(dir: &std::path::Path) -> std::io::Result<()> {
 
 /// The odometry node of `--odom` or `--odom-config`: ROSI's, with the file's parameters.
 fn odometry_setup(args: &SimArgs) -> Result<Option<OdometrySetup>, SimCommandError> {
-    let read = |p: &Path| Odometry3dConfig::from_file(p);
-    let parameters = read_file_arg(args.odom_config.as_deref(), read, |path, source| {
-        SimCommandError::OdometryConfig { path, source }
-    })?;
+    let parameters = odometry_parameters(args.odom_config.as_deref())?;
     if !args.odom && parameters.is_none() {
         return Ok(None);
     }
@@ -402,13 +382,47 @@ pub fn file_argument_error(flag: &str, path: &Path, error: &dyn std::fmt::Displa
     }
 }
 
-/// Reads the file of an optional argument with `read`; its error, with the file's name, is
-/// the command's error `wrap` makes.
-pub fn read_file_arg<T, E, W>(
+/// A parameter file of the command line that could not be used, named with its flag.
+#[derive(Debug, thiserror::Error)]
+pub enum ParameterFileError {
+    /// `--config`: the controller configuration.
+    #[error("{}", file_argument_error("--config", path, source))]
+    Controller {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: ConfigError,
+    },
+    /// `--odom-config`: the odometry's parameters.
+    #[error("{}", file_argument_error("--odom-config", path, source))]
+    Odometry {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: rosi_odom::config::OdomConfigError,
+    },
+}
+
+/// The controller configuration of `--config` at `path`, if given.
+pub fn controller_config(path: Option<&Path>) -> Result<Option<Config>, ParameterFileError> {
+    path.map(|path| {
+        Config::from_file(path).map_err(|source| ParameterFileError::Controller {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
+    .transpose()
+}
+
+/// The odometry's parameters of `--odom-config` at `path`, if given.
+pub fn odometry_parameters(
     path: Option<&Path>,
-    read: impl FnOnce(&Path) -> Result<T, E>,
-    wrap: impl FnOnce(PathBuf, E) -> W,
-) -> Result<Option<T>, W> {
-    path.map(|path| read(path).map_err(|source| wrap(path.to_path_buf(), source)))
-        .transpose()
+) -> Result<Option<Odometry3dConfig>, ParameterFileError> {
+    path.map(|path| {
+        Odometry3dConfig::from_file(path).map_err(|source| ParameterFileError::Odometry {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
+    .transpose()
 }
