@@ -46,6 +46,7 @@ use rosi_kinematics::RobotGeometry;
 use rosi_pfc::ConfigError;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::thread::Scope;
 use std::time::{Duration, Instant};
@@ -351,8 +352,8 @@ enum Recorded {
 
 /// Where the replay takes a bag's input messages.
 enum Route {
-    /// A bus input.
-    Bus,
+    /// A bus input (its bag topic).
+    Bus(&'static str),
     /// One of the robot's topics.
     Robot(RobotTopic),
 }
@@ -374,7 +375,7 @@ impl Routes {
                 return Ok(None);
             }
         }
-        Ok(Inputs::input_topic(channel)?.map(|_| Route::Bus))
+        Ok(Inputs::input_topic(channel)?.map(Route::Bus))
     }
 }
 
@@ -771,12 +772,9 @@ impl Outputs {
 struct Survey {
     /// Log times of the `/clock` messages, ns.
     clock: Vec<u64>,
-    /// Log times of the bus inputs, per bag topic, ns.
-    bus: BTreeMap<&'static str, Vec<u64>>,
-    /// Log times of the robot profile's topics (of their types), ns.
-    robot: BTreeMap<RobotTopic, Vec<u64>>,
-    /// Topics that are neither inputs, outputs, the clock nor the profile's, with their types.
-    ignored: BTreeMap<String, String>,
+    /// Every other topic with messages, by topic and type: its (first) channel of that type
+    /// and their log times, ns.
+    channels: BTreeMap<(String, String), (Arc<ChannelInfo>, Vec<u64>)>,
     /// The bag's run description, if it has one.
     description: Option<BTreeMap<String, String>>,
 }
@@ -796,22 +794,19 @@ struct Plan {
 }
 
 impl Survey {
-    /// Surveys `bag` for the bus inputs and the topics of the robot of `topics`: from its
-    /// index if it has one, else by reading it through (also when the index is damaged: the
-    /// messages are what is replayed, and reading them checks every chunk). Either way the type
-    /// of every input and clock channel is checked.
-    fn of(bag: &Bag, topics: &RobotTopics) -> Result<Self, BagError> {
+    /// Surveys `bag`: from its index if it has one, else by reading it through (also when the
+    /// index is damaged: the messages are what is replayed, and reading them checks every
+    /// chunk). The clock's channel is checked here, the inputs' by [`Survey::plan`].
+    fn of(bag: &Bag) -> Result<Self, BagError> {
         let mut survey = Self {
             clock: Vec::new(),
-            bus: BTreeMap::new(),
-            robot: BTreeMap::new(),
-            ignored: BTreeMap::new(),
+            channels: BTreeMap::new(),
             description: None,
         };
         let metadata = match bag.index().ok().flatten() {
             Some(index) => {
                 for indexed in &index.channels {
-                    survey.note(&indexed.channel, &indexed.log_times, topics)?;
+                    survey.note(&indexed.channel, &indexed.log_times)?;
                 }
                 index.metadata
             }
@@ -819,7 +814,7 @@ impl Survey {
                 let mut messages = bag.messages();
                 for msg in messages.by_ref() {
                     let msg = msg?;
-                    survey.note(&msg.channel, &[msg.log_time], topics)?;
+                    survey.note(&msg.channel, &[msg.log_time])?;
                 }
                 messages.metadata().to_vec()
             }
@@ -831,14 +826,8 @@ impl Survey {
         Ok(survey)
     }
 
-    /// Notes the messages of `channel` logged at `log_times` (ns): a channel's own check, once
-    /// for all of them, and their times.
-    fn note(
-        &mut self,
-        channel: &ChannelInfo,
-        log_times: &[u64],
-        topics: &RobotTopics,
-    ) -> Result<(), BagError> {
+    /// Notes the messages of `channel` logged at `log_times` (ns).
+    fn note(&mut self, channel: &Arc<ChannelInfo>, log_times: &[u64]) -> Result<(), BagError> {
         if log_times.is_empty() {
             return Ok(());
         }
@@ -847,68 +836,56 @@ impl Survey {
             self.clock.extend_from_slice(log_times);
             return Ok(());
         }
-        let robot = topics.topic(channel);
-        if let Some(topic) = robot {
-            self.robot
-                .entry(topic)
-                .or_default()
-                .extend_from_slice(log_times);
-        }
-        match Inputs::input_topic(channel) {
-            Ok(Some(topic)) => self
-                .bus
-                .entry(topic)
-                .or_default()
-                .extend_from_slice(log_times),
-            Ok(None) if robot.is_none() && !is_output(channel) => {
-                self.ignored
-                    .entry(channel.topic.clone())
-                    .or_insert_with(|| channel.schema_name.clone());
-            }
-            Ok(None) => {}
-            // A bus topic of another type is the robot's if it is of the robot's type.
-            Err(e) if robot.is_none() => return Err(e),
-            Err(_) => {}
-        }
+        self.channels
+            .entry((channel.topic.clone(), channel.schema_name.clone()))
+            .or_insert_with(|| (Arc::clone(channel), Vec::new()))
+            .1
+            .extend_from_slice(log_times);
         Ok(())
     }
 
     /// The inputs: the bus topics, or for a bag recorded from the robot's own topics (its
     /// flipper positions and no bus joint states) those topics read through the profile of
-    /// `topics`, with the bus topics that are not the profile's.
-    fn plan(&self, topics: RobotTopics) -> Plan {
-        let robot_bag = self.robot.contains_key(&RobotTopic::Arms)
-            && !self.bus.contains_key(JointState::ROS_TOPIC);
-        let mut ignored = self.ignored.clone();
+    /// `topics`, with the bus topics that are not the profile's. Each channel is taken as
+    /// [`Routes::route`] takes its messages, and its type checked so.
+    fn plan(&self, topics: RobotTopics) -> Result<Plan, BagError> {
+        let channels = || self.channels.values().map(|(channel, _)| channel);
+        let robot_bag = channels().any(|c| topics.topic(c) == Some(RobotTopic::Arms))
+            && !channels().any(|c| c.topic == JointState::ROS_TOPIC);
+        let routes = Routes {
+            robot: robot_bag.then_some(topics),
+        };
         let mut present = BTreeSet::new();
         let mut inputs = Vec::new();
-        let mut robot_topics = Vec::new();
-        for (&topic, times) in &self.bus {
-            if !(robot_bag && topics.is_profile_topic(topic)) {
-                present.insert(topic);
-                inputs.extend_from_slice(times);
-            }
-        }
-        for (&topic, times) in &self.robot {
-            let name = topics.name(topic);
-            if robot_bag {
-                present.insert(topic.bus_topic());
-                inputs.extend_from_slice(times);
-                robot_topics.push((name.to_owned(), topic.bus_topic()));
-            } else if !self.bus.contains_key(name) {
-                ignored.insert(name.to_owned(), topic.type_name());
+        let mut robot_topics = BTreeMap::new();
+        let mut ignored = BTreeMap::new();
+        for (channel, times) in self.channels.values() {
+            match routes.route(channel)? {
+                Some(Route::Bus(topic)) => {
+                    present.insert(topic);
+                    inputs.extend_from_slice(times);
+                }
+                Some(Route::Robot(topic)) => {
+                    present.insert(topic.bus_topic());
+                    inputs.extend_from_slice(times);
+                    robot_topics.insert(topic, (channel.topic.clone(), topic.bus_topic()));
+                }
+                None if !is_output(channel) => {
+                    ignored
+                        .entry(channel.topic.clone())
+                        .or_insert_with(|| channel.schema_name.clone());
+                }
+                None => {}
             }
         }
         inputs.sort_unstable();
-        Plan {
-            routes: Routes {
-                robot: robot_bag.then_some(topics),
-            },
+        Ok(Plan {
+            routes,
             present,
             inputs,
-            robot_topics,
+            robot_topics: robot_topics.into_values().collect(),
             ignored,
-        }
+        })
     }
 }
 
@@ -1001,8 +978,8 @@ pub fn replay(options: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
     let mut outputs = Outputs::new(&bus)?;
     let topics = RobotTopics::of(profile);
     let arms_topic = topics.name(RobotTopic::Arms).to_owned();
-    let survey = Survey::of(&bag, &topics)?;
-    let plan = survey.plan(topics);
+    let survey = Survey::of(&bag)?;
+    let plan = survey.plan(topics)?;
     publishers.robot = plan.routes.robot.as_ref().map(RobotInputs::new);
     let description = survey.description.as_ref();
     let run = RecordedRun::from_metadata(description, options.run.as_ref()).map_err(|reason| {

@@ -61,16 +61,6 @@ impl RobotTopic {
         }
     }
 
-    /// The ROS 2 type of this topic, as MCAP schemas name it.
-    pub(super) fn type_name(self) -> String {
-        match self {
-            Self::Arms | Self::Traction => RosiJointArray::DEFINITION.full_name(),
-            Self::Imu => sensor_msgs::Imu::DEFINITION.full_name(),
-            Self::PointCloud => sensor_msgs::PointCloud2::DEFINITION.full_name(),
-            Self::LaserScan => sensor_msgs::LaserScan::DEFINITION.full_name(),
-        }
-    }
-
     /// Whether `channel` carries this topic's ROS 2 type.
     fn carries(self, channel: &ChannelInfo) -> bool {
         match self {
