@@ -511,39 +511,40 @@ impl TelemetryIn {
         let t = &self.profile.topics;
         let mut telemetry = Telemetry::new(self.profile.joints, self.profile.stamps);
         let (mut cloud_thinned, mut scan_thinned) = (false, false);
+        // The controller and the watchdog hold the robot on flipper positions or IMU data
+        // older than the watchdog's timeout.
+        let fresh = Some(self.profile.watchdog_timeout);
+        let traction = TopicIn::new(
+            &t.traction_joints_velocity,
+            &stats.traction_joints_velocity,
+            None,
+        );
+        let arms = TopicIn::new(&t.arms_joints_position, &stats.arms_joints_position, fresh);
+        let imu = TopicIn::new(&t.imu, &stats.imu, fresh);
+        let cloud = TopicIn::new(&t.point_cloud, &stats.point_cloud, None);
+        let scan = TopicIn::new(&t.laser_scan, &stats.laser_scan, None);
         while !stop.load(Ordering::SeqCst) {
             if let Err(e) = poll.poll(&mut events, Some(TELEMETRY_TICK))
                 && e.kind() != std::io::ErrorKind::Interrupted
             {
                 return Err(BridgeError::Thread(format!("poll: {e}")));
             }
-            // The controller and the watchdog hold the robot on flipper positions or IMU data
-            // older than the watchdog's timeout.
-            let fresh = Some(self.profile.watchdog_timeout);
-            let traction = TopicIn::new(
-                &t.traction_joints_velocity,
-                &stats.traction_joints_velocity,
-                None,
-            );
             drain(&self.traction, traction.name, traction.stats, |msg| {
                 note_stamp(&traction, telemetry.traction(&msg, Reception::now())?);
                 Ok::<(), InError>(())
             });
-            let arms = TopicIn::new(&t.arms_joints_position, &stats.arms_joints_position, fresh);
             drain(&self.arms, arms.name, arms.stats, |msg| {
                 let (state, stamped) = telemetry.arms(&msg, Reception::now())?;
                 note_stamp(&arms, stamped);
                 joints_out.publish(&state)?;
                 Ok::<(), InError>(())
             });
-            let imu = TopicIn::new(&t.imu, &stats.imu, fresh);
             drain(&self.imu, imu.name, imu.stats, |msg| {
                 let (bus_imu, stamped) = telemetry.imu(&msg, Reception::now())?;
                 note_stamp(&imu, stamped);
                 imu_out.publish(&bus_imu)?;
                 Ok::<(), InError>(())
             });
-            let cloud = TopicIn::new(&t.point_cloud, &stats.point_cloud, None);
             drain(&self.cloud, cloud.name, cloud.stats, |msg| {
                 let mut loan = cloud_out.loan()?;
                 let (every, stamped) = telemetry.point_cloud(&msg, Reception::now(), &mut loan)?;
@@ -553,7 +554,6 @@ impl TelemetryIn {
                 loan.send()?;
                 Ok::<(), InError>(())
             });
-            let scan = TopicIn::new(&t.laser_scan, &stats.laser_scan, None);
             drain(&self.scan, scan.name, scan.stats, |msg| {
                 let mut loan = scan_out.loan()?;
                 let (every, stamped) = telemetry.laser_scan(&msg, Reception::now(), &mut loan)?;
