@@ -87,16 +87,15 @@ fn rail_bag() -> &'static RailBag {
 /// The commands and controller status of the bag at `path`: per topic, each message's log
 /// time and CDR payload.
 fn outputs_of(path: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
+    let topics = [
+        FlipperCommand::ROS_TOPIC,
+        TractionCommand::ROS_TOPIC,
+        ControllerStatus::ROS_TOPIC,
+    ];
     let mut outputs: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
-    for msg in Bag::open(path).unwrap().messages() {
-        let msg = msg.unwrap();
-        if msg.is::<FlipperCommand>() || msg.is::<TractionCommand>() || msg.is::<ControllerStatus>()
-        {
-            let topic = msg.channel.topic.clone();
-            outputs
-                .entry(topic)
-                .or_default()
-                .push((msg.log_time, msg.data));
+    for (topic, _, log_time, data) in messages_of(path) {
+        if topics.contains(&topic.as_str()) {
+            outputs.entry(topic).or_default().push((log_time, data));
         }
     }
     outputs
