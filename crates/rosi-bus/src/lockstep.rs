@@ -241,9 +241,10 @@ impl ClockParticipant {
         let mut acks = bus.publisher_on(&ack_topic(name))?;
         acks.wait_for_subscribers(1, timeout)?;
         // The owner's clock is there (made before the subscriber just seen), and an owner
-        // that waits for its participants keeps it until it has this announcement: noting it now makes its going away `Gone` at the
-        // next wait, even before the first tick. Else a participant that never waited long
-        // for a tick, or whose owner failed before ticking, waited out its timeout.
+        // that waits for its participants keeps it until it has this announcement: noting it
+        // now makes its going away `Gone` at the next wait, even before the first tick. Else
+        // a participant that never waited long for a tick, or whose owner failed before
+        // ticking, waited out its timeout.
         clock.liveness(Duration::MAX);
         acks.publish(&ClockAck {
             header: Header::default(),
