@@ -15,14 +15,18 @@
 //! - [`bridge`]: the node that runs all of it between DDS and the bus.
 //! - [`robot`]: the robot's side of the same interface, for a simulated robot behind ROS 2.
 //!
-//! The cores (mapping, stamp, telemetry, safety, watchdog) are pure functions and structs; only
-//! [`bridge`] and [`robot`] do I/O. The driver holds no control logic: it forwards, maps, limits
-//! and stops.  # Conventions  On the bus everything is in the project's conventions (`rosi-
-//! kinematics` docs): module order 1 front-right, 2 rear-right, 3 front-left, 4 rear-left; flipper
-//! angle `theta` below the outward horizontal (0 out, pi/2 down), positive flipper speed pushes the
-//! tip toward the ground; positive wheel speed drives forward. On the ROS 2 side everything is raw,
-//! as the robot publishes it; the profile's per-joint sign and offset relate the two: `project =
-//! sign * raw + offset` for angles, `project = sign * raw` for speeds.
+//! The cores (mapping, stamp, telemetry, safety, watchdog) are pure functions and structs;
+//! only [`bridge`] and [`robot`] do I/O. The driver holds no control logic: it forwards, maps,
+//! limits and stops.
+//!
+//! # Conventions
+//!
+//! On the bus everything is in the project's conventions (`rosi-kinematics` docs): module
+//! order 1 front-right, 2 rear-right, 3 front-left, 4 rear-left; flipper angle `theta` below
+//! the outward horizontal (0 out, pi/2 down), positive flipper speed pushes the tip toward
+//! the ground; positive wheel speed drives forward. On the ROS 2 side everything is raw, as
+//! the robot publishes it; the profile's per-joint sign and offset relate the two:
+//! `project = sign * raw + offset` for angles, `project = sign * raw` for speeds.
 
 pub mod bridge;
 pub mod clock;
